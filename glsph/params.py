@@ -1,0 +1,148 @@
+"""The simulation parameters: one validated, immutable dataclass.
+
+Units are the caller's; the built-in scenes use metres and seconds with a rest
+density of 1 (density measured in units of 1000 kg/m^3), which keeps every
+field O(1) so that the paper's 16-bit float attachments do not overflow.
+
+The domain is the box [0, Lx] x [0, Ly] x [0, Lz] with y up; it is cut into
+nx x ny x nz cubic cells of edge dx = Lx / nx (= Ly / ny = Lz / nz).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from .errors import ParameterError
+
+INTEGRATORS = ("symplectic_euler", "verlet")
+SAMPLINGS = ("exact", "hardware")
+PRECISIONS = ("float32", "float16")
+
+
+def _vec3(name, value):
+    try:
+        vec = tuple(float(c) for c in value)
+    except TypeError:
+        raise ParameterError(f"{name} must be a sequence of 3 numbers, got {value!r}") from None
+    if len(vec) != 3 or not all(math.isfinite(c) for c in vec):
+        raise ParameterError(f"{name} must be 3 finite numbers, got {value!r}")
+    return vec
+
+
+@dataclass(frozen=True)
+class Params:
+    grid: tuple = (32, 32, 32)          # cells (nx, ny, nz); nz a multiple of 4
+    domain: tuple = (1.0, 1.0, 1.0)     # box size (Lx, Ly, Lz)
+    h: float = 0.2                      # kernel radius
+    mass: float = 4.3e-5                # mass of one particle
+    rest_density: float = 1.0
+    gas_constant: float = 400.0         # k in p = k (rho - rho_0)
+    viscosity: float = 0.02             # mu
+    surface_tension: float = 0.0        # sigma; 0 drops the colour pass
+    surface_threshold: float = 1.5      # eps: no surface force where |n| <= eps
+    gravity: tuple = (0.0, -9.81, 0.0)
+    dt: float = 0.002
+    restitution: float = 0.3            # normal velocity kept after a wall hit
+    integrator: str = "symplectic_euler"
+    sampling: str = "exact"             # exact: texelFetch of 8 cells; hardware: bilinear texture()
+    self_correction: bool = False       # remove the particle's own interpolated splat (DESIGN.md 2)
+    precision: str = "float32"          # attachment format of the fields
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
+        try:
+            grid = tuple(int(c) for c in self.grid)
+        except (TypeError, ValueError):
+            raise ParameterError(f"grid must be 3 integers (nx, ny, nz), got {self.grid!r}") from None
+        if len(grid) != 3 or any(c != g for c, g in zip(grid, self.grid)):
+            raise ParameterError(f"grid must be 3 integers (nx, ny, nz), got {self.grid!r}")
+        for axis, c in zip("xyz", grid):
+            if not 4 <= c <= 1024 or c % 4:
+                raise ParameterError(
+                    f"grid n{axis} = {c}: each axis must be a multiple of 4 in [4, 1024]")
+        set_("grid", grid)
+        set_("domain", _vec3("domain", self.domain))
+        if min(self.domain) <= 0:
+            raise ParameterError(f"domain {self.domain}: every side must be > 0")
+        dxs = [L / c for L, c in zip(self.domain, grid)]
+        if max(dxs) - min(dxs) > 1e-9 * max(dxs):
+            raise ParameterError(
+                f"domain {self.domain} and grid {grid} give non-cubic cells {dxs}: "
+                "domain[a] / grid[a] must be equal on all three axes")
+        set_("gravity", _vec3("gravity", self.gravity))
+        for name in ("h", "mass", "rest_density", "gas_constant", "viscosity",
+                     "surface_tension", "surface_threshold", "dt", "restitution"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ParameterError(f"{name} must be a finite number, got {value!r}")
+            set_(name, float(value))
+        positive = ("h", "mass", "rest_density", "dt")
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise ParameterError(f"{name} = {getattr(self, name)} must be > 0")
+        for name in ("gas_constant", "viscosity", "surface_tension", "surface_threshold"):
+            if getattr(self, name) < 0:
+                raise ParameterError(f"{name} = {getattr(self, name)} must be >= 0")
+        if not 0.0 <= self.restitution <= 1.0:
+            raise ParameterError(f"restitution = {self.restitution} must lie in [0, 1]")
+        if self.h < 2 * self.dx:
+            raise ParameterError(
+                f"h = {self.h:g} is under two cells: allowed h >= 2 dx = {2 * self.dx:g} "
+                f"(dx = {self.dx:g} for grid {grid}); use a coarser grid or a larger h")
+        if self.h > 0.5 * min(self.domain):
+            raise ParameterError(
+                f"h = {self.h:g} must be at most half the smallest domain side ({0.5 * min(self.domain):g})")
+        for name, allowed in (("integrator", INTEGRATORS), ("sampling", SAMPLINGS),
+                              ("precision", PRECISIONS)):
+            if getattr(self, name) not in allowed:
+                raise ParameterError(f"{name} = {getattr(self, name)!r} must be one of {allowed}")
+        if not isinstance(self.self_correction, bool):
+            raise ParameterError(f"self_correction must be true or false, got {self.self_correction!r}")
+
+    @classmethod
+    def create(cls, n=None, **fields):
+        """Build Params; `n` is shorthand for a cubic grid (n, n, n) on a cubic domain."""
+        unknown = set(fields) - {f.name for f in dataclasses.fields(cls)}
+        if unknown:
+            raise ParameterError(f"unknown parameter(s) {sorted(unknown)}; allowed: {sorted(names())}")
+        if n is not None:
+            if "grid" in fields:
+                raise ParameterError("give either n or grid, not both")
+            domain = _vec3("domain", fields.get("domain", cls.domain))
+            if len(set(domain)) != 1:
+                raise ParameterError(f"n = {n} needs a cubic domain, got {domain}; set grid = (nx, ny, nz)")
+            if isinstance(n, bool) or not isinstance(n, int):
+                raise ParameterError(f"n must be an integer, got {n!r}")
+            fields["grid"] = (n, n, n)
+        return cls(**fields)
+
+    def replace(self, **changes):
+        """A copy with some fields changed (n allowed, as in create)."""
+        current = dataclasses.asdict(self)
+        if "n" in changes:
+            current.pop("grid")
+        current.update(changes)
+        return Params.create(**current)
+
+    @property
+    def dx(self) -> float:
+        return self.domain[0] / self.grid[0]
+
+    @property
+    def groups(self) -> int:
+        """Slice groups: four z slices each, one draw per group."""
+        return self.grid[2] // 4
+
+    @property
+    def point_size(self) -> float:
+        """Sprite edge in pixels: the kernel's diameter 2h/dx plus one pixel of guard
+        against rounding, so that every cell centre within h of the particle is covered."""
+        return 2.0 * self.h / self.dx + 1.0
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def names():
+    return {f.name for f in dataclasses.fields(Params)} | {"n"}
