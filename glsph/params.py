@@ -47,6 +47,7 @@ class Params:
     integrator: str = "symplectic_euler"
     sampling: str = "exact"             # exact: texelFetch of 8 cells; hardware: bilinear texture()
     self_correction: bool = False       # remove the particle's own interpolated splat (DESIGN.md 2)
+    clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
     precision: str = "float32"          # attachment format of the fields
 
     def __post_init__(self):
@@ -97,8 +98,9 @@ class Params:
                               ("precision", PRECISIONS)):
             if getattr(self, name) not in allowed:
                 raise ParameterError(f"{name} = {getattr(self, name)!r} must be one of {allowed}")
-        if not isinstance(self.self_correction, bool):
-            raise ParameterError(f"self_correction must be true or false, got {self.self_correction!r}")
+        for name in ("self_correction", "clamp_pressure"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
 
     @classmethod
     def create(cls, n=None, **fields):

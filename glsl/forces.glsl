@@ -1,0 +1,76 @@
+// The per-particle terms of CONVENTIONS.md: sample the fields at P_i, take
+// out the particle's own interpolated splat if asked, add the parts that are
+// not separable (viscosity's -mu v_i F.w, the surface force's normalisation).
+#include "density_field.glsl"
+
+uniform sampler2D u_force0;
+uniform sampler2D u_force1;
+uniform sampler2D u_force2;
+uniform sampler2D u_force3;
+#if defined(FORCE_SPLIT)
+// evaluate(): the viscosity part in its own field, the pressure part in u_force*
+uniform sampler2D u_visc0;
+uniform sampler2D u_visc1;
+uniform sampler2D u_visc2;
+uniform sampler2D u_visc3;
+#endif
+#if defined(HAS_SURFACE_TENSION)
+uniform sampler2D u_color0;
+uniform sampler2D u_color1;
+uniform sampler2D u_color2;
+uniform sampler2D u_color3;
+uniform float u_surface_tension;
+uniform float u_surface_threshold;
+#endif
+uniform vec3 u_gravity;
+
+struct Forces {
+    float density;
+    vec3 pressure;     // f_p (with FORCE_SPLIT), else f_p + f_v^sep
+    vec3 viscosity;    // f_v (with FORCE_SPLIT), else -mu v_i F.w only
+    vec3 surface;
+    vec3 acceleration;
+};
+
+Forces particle_forces(vec3 p, vec3 v) {
+    Forces f;
+    f.density = particle_density(p);
+    float pressure_i = pressure_of(f.density);
+    vec4 F = sample_field(u_force0, u_force1, u_force2, u_force3, p);
+#if defined(HAS_SURFACE_TENSION)
+    vec4 C = sample_field(u_color0, u_color1, u_color2, u_color3, p);
+#endif
+#if defined(SELF_CORRECTION)
+    // Own splat as the sampler saw it; the exact self terms of f_p and n are
+    // zero, that of lapl c is m/rho_i lapl W_poly6(0).
+    Trilinear t = trilinear_at(p);
+    float m_rho = u_mass / f.density;
+    for (int c = 0; c < 8; ++c) {
+        ivec3 cell = corner_cell(t, c);
+        float w = corner_weight(t, c);
+        vec3 r = cell_center(cell) - p;
+        float r2 = dot(r, r);
+        float p_cell = pressure_of(density_at_cell(cell));
+        F.xyz += w * (0.5 * m_rho * (p_cell + pressure_i)) * grad_spiky(r, sqrt(r2));
+#if defined(HAS_SURFACE_TENSION)
+        C -= w * m_rho * vec4(grad_poly6(r, r2), lapl_poly6(r2));
+#endif
+    }
+#if defined(HAS_SURFACE_TENSION)
+    C.w += m_rho * lapl_poly6(0.0);
+#endif
+#endif
+    f.pressure = F.xyz;
+    f.viscosity = -u_viscosity * v * F.w;
+#if defined(FORCE_SPLIT)
+    f.viscosity += sample_field(u_visc0, u_visc1, u_visc2, u_visc3, p).xyz;
+#endif
+    f.surface = vec3(0.0);
+#if defined(HAS_SURFACE_TENSION)
+    float n_len = length(C.xyz);
+    if (n_len > u_surface_threshold)
+        f.surface = (-u_surface_tension * C.w / n_len) * C.xyz;
+#endif
+    f.acceleration = (f.pressure + f.viscosity + f.surface) / f.density + u_gravity;
+    return f;
+}

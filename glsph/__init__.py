@@ -1,0 +1,14 @@
+"""glsph: SPH liquids on the GPU through OpenGL splatting.
+
+A port of Kolb & Cuntz, "Dynamic Particle Coupling for GPU-based Fluid
+Simulation" (2005), with the physics of Müller, Charypar & Gross (2003):
+particles are coupled without neighbour search or sorting, by splatting each
+particle's contribution as point sprites into a 3D grid held as slices in four
+render targets, then sampling that grid back at the particles.
+"""
+from .errors import ContextError, GlsphError, ParameterError, ShaderError
+from .params import Params
+from .simulation import Simulation
+
+__all__ = ["Simulation", "Params", "GlsphError", "ParameterError", "ContextError", "ShaderError"]
+__version__ = "0.1.0"

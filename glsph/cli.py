@@ -1,0 +1,291 @@
+"""The `glsph` command line: render image sequences, list scenes, show the GL context.
+
+Subcommands live in COMMANDS, each a pair of functions: add_parser(subparsers)
+creates its argparse parser, run(args) does the work and returns the exit
+code. A new subcommand (bench, dump, stress, ...) is one more entry.
+
+Every failure glsph expects (a GlsphError, a bad argument, a missing file)
+ends with exit status 1 or 2 and one `glsph: error: ...` line on stderr, no
+traceback; Ctrl-C during a render stops after the current frame (status 130)
+and says how to resume.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import sys
+import tomllib
+from pathlib import Path
+from typing import Callable, NamedTuple
+
+from .errors import GlsphError, ParameterError
+
+# Default length of `glsph render`: frames 1/20 s of simulated time apart (25 steps at
+# the built-in scenes' dt = 0.002), so the GIF plays in real time at 20 fps, and 80 of
+# them: 4 s, which covers the cup's ~1.2 s pour, the fall into the cup and the sloshing
+# that follows. That is 1975 steps, a few minutes on llvmpipe at 32^3 (see the README).
+DEFAULT_FRAMES = 80
+DEFAULT_FRAME_INTERVAL = 0.05       # simulated seconds between frames
+DEFAULT_SIZE = (640, 480)
+DEFAULT_CHECKPOINT_EVERY = 10
+
+
+class Command(NamedTuple):
+    add_parser: Callable   # add_parser(subparsers) -> argparse.ArgumentParser
+    run: Callable          # run(args) -> int
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with the one-line error format of the rest of the tool."""
+
+    def error(self, message):
+        self.exit(2, f"glsph: error: {message} (see `{self.prog} --help`)\n")
+
+
+# ---- argument types ----
+
+def _numbers(text: str, count: int, what: str) -> tuple:
+    try:
+        values = tuple(float(c) for c in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"{what} must be {count} comma-separated numbers, got {text!r}")
+    return values
+
+
+def vec3(text):
+    return _numbers(text, 3, "a point")
+
+
+def value_range(text):
+    return _numbers(text, 2, "a range")
+
+
+def image_size(text: str) -> tuple:
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(p.isdigit() for p in parts):
+        raise argparse.ArgumentTypeError(f"size must be WIDTHxHEIGHT in pixels, e.g. 640x480, got {text!r}")
+    return int(parts[0]), int(parts[1])
+
+
+def positive_int(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    return int(text)
+
+
+def parse_override(text: str) -> tuple:
+    """`key=value`, the value read as TOML (h=0.15, n=64, gravity=[0,-9.81,0], flag=true);
+    a bare word that is not TOML is taken as a string (integrator=verlet)."""
+    key, sep, raw = text.partition("=")
+    key, raw = key.strip(), raw.strip()
+    if not sep or not key or not raw:
+        raise ParameterError(f"--set expects key=value, got {text!r}")
+    try:
+        value = tomllib.loads(f"value = {raw}")["value"]
+    except tomllib.TOMLDecodeError:
+        if not raw.replace("_", "").isalnum():
+            raise ParameterError(f"--set {key}: {raw!r} is not a TOML value (number, true/false, "
+                                 f"[list] or \"string\")") from None
+        value = raw
+    return key, value
+
+
+# ---- glsph render ----
+
+RENDER_OPTIONS = ("frames", "steps_per_frame", "size", "style", "color", "color_range", "export",
+                  "checkpoint_every")
+
+
+def add_render_parser(subparsers):
+    from .export import FORMATS
+    from .render import STYLES
+    from .render.colormap import QUANTITIES
+    p = subparsers.add_parser(
+        "render", help="simulate a scene and write a PNG sequence, a GIF and frames.json",
+        description="Simulate SCENE and write DIR/frame_NNNNN.png, DIR/animation.gif and DIR/frames.json "
+                    "(parameters, simulated time of each frame). A checkpoint is kept in DIR so that "
+                    "--resume can continue an interrupted run with identical frames.")
+    p.add_argument("scene", nargs="?", metavar="SCENE",
+                   help="a built-in scene (see `glsph scenes`) or a TOML scene file; optional with --resume")
+    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created if needed)")
+    p.add_argument("--frames", type=positive_int, metavar="N", help=f"frames to write (default {DEFAULT_FRAMES})")
+    p.add_argument("--steps-per-frame", type=positive_int, metavar="K",
+                   help=f"simulation steps between frames (default: {DEFAULT_FRAME_INTERVAL:g} s of simulated "
+                        "time, 25 steps at dt = 0.002)")
+    p.add_argument("--size", type=image_size, metavar="WxH",
+                   help=f"image size in pixels (default {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]})")
+    p.add_argument("--style", choices=STYLES, help="particles, the free surface, or both side by side "
+                                                   "(default particles)")
+    p.add_argument("--color", choices=sorted(QUANTITIES), help="what colours the particles (default speed)")
+    p.add_argument("--color-range", type=value_range, metavar="LO,HI",
+                   help="values at the ends of the colour bar (default: speed 0 to free fall over the domain "
+                        "height, density 0.5 to 1.5 rest densities)")
+    p.add_argument("--camera-eye", type=vec3, metavar="X,Y,Z", help="camera position (default: the scene's)")
+    p.add_argument("--camera-target", type=vec3, metavar="X,Y,Z", help="point looked at (default: the scene's)")
+    p.add_argument("--camera-fov", type=float, metavar="DEG", help="vertical field of view for a 4:3 image")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a parameter; the value is TOML (repeatable): --set h=0.15 --set n=64")
+    p.add_argument("--export", choices=FORMATS, help="also write each frame's particles as PLY or legacy VTK")
+    p.add_argument("--checkpoint-every", type=positive_int, metavar="N",
+                   help=f"checkpoint every N frames (default {DEFAULT_CHECKPOINT_EVERY}; also at the end and on Ctrl-C)")
+    p.add_argument("--resume", action="store_true", help="continue from DIR's checkpoint; --frames may grow")
+    p.add_argument("--gif", action=argparse.BooleanOptionalAction, default=True,
+                   help="write DIR/animation.gif at the end (default on)")
+    return p
+
+
+def _camera(args, scene_camera: dict) -> dict:
+    camera = dict(scene_camera)
+    for key, value in (("eye", args.camera_eye), ("target", args.camera_target), ("fov", args.camera_fov)):
+        if value is not None:
+            camera[key] = value
+    return {k: (list(v) if isinstance(v, (tuple, list)) else v) for k, v in camera.items()}
+
+
+def _new_job(args):
+    from .render.job import RenderJob, RenderSettings
+    from .simulation import Simulation
+    if args.scene is None:
+        raise ParameterError("render needs a SCENE (a built-in name or a TOML file) unless --resume is given")
+    overrides = dict(parse_override(text) for text in args.set)
+    sim = Simulation.from_scene(args.scene, **overrides)
+    steps = args.steps_per_frame or max(1, round(DEFAULT_FRAME_INTERVAL / sim.params.dt))
+    settings = RenderSettings(
+        frames=args.frames or DEFAULT_FRAMES, steps_per_frame=steps, size=args.size or DEFAULT_SIZE,
+        style=args.style or "particles", color=args.color or "speed", color_range=args.color_range,
+        camera=_camera(args, sim.scene.camera), export=args.export,
+        checkpoint_every=args.checkpoint_every or DEFAULT_CHECKPOINT_EVERY)
+    return RenderJob.start(sim, settings, args.out, args.scene)
+
+
+def _resumed_job(args):
+    from .render.job import RenderJob
+    if args.set:
+        raise ParameterError("--set cannot be combined with --resume: the checkpoint fixes the parameters")
+    job = RenderJob.resume(args.out, args.frames)
+    stored = job.settings
+    if args.scene is not None and args.scene not in (job.log.header["source"], job.log.header["scene"]):
+        raise ParameterError(f"--resume: {args.out} holds a render of {job.log.header['source']!r}, not {args.scene!r}")
+    mismatched = [name for name in RENDER_OPTIONS[1:]
+                  if getattr(args, name) is not None and getattr(args, name) != getattr(stored, name)]
+    camera = _camera(args, stored.camera)
+    if camera != stored.camera:
+        mismatched.append("camera")
+    if mismatched:
+        job.release()
+        flags = ", ".join("--" + name.replace("_", "-") for name in mismatched)
+        raise ParameterError(f"--resume: {flags} differ from the run in {args.out}; a resumed run keeps its "
+                             "settings (only --frames may change)")
+    return job
+
+
+def run_render(args) -> int:
+    from .render.progress import Progress, duration
+    job = _resumed_job(args) if args.resume else _new_job(args)
+    s = job.settings
+    if job.first_frame >= s.frames:
+        print(f"glsph: {args.out} already holds all {s.frames} frames", file=sys.stderr)
+        job.release()
+        return 0
+
+    def request_stop(signum, frame):
+        if job.stop_requested:              # a second Ctrl-C aborts at once
+            raise KeyboardInterrupt
+        job.stop_requested = True
+        print("\nglsph: stopping after this frame (Ctrl-C again to abort)", file=sys.stderr, flush=True)
+
+    progress = Progress(s.frames, job.first_frame)
+    previous = signal.signal(signal.SIGINT, request_stop)
+    try:
+        completed = job.run(progress)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        progress.close()
+    t = job.timing
+    rendered = job.last_frame + 1 - job.first_frame
+    if rendered:
+        per_step = f", {1000 * t['simulation'] / t['steps']:.1f} ms/step" if t["steps"] else ""
+        print(f"glsph: {rendered} frames at {s.size[0]}x{s.size[1]} in {duration(sum(t[k] for k in ('simulation', 'rendering', 'output')))}: "
+              f"simulation {t['simulation'] / rendered:.3f} s/frame ({s.steps_per_frame} steps{per_step}), "
+              f"rendering {t['rendering'] / rendered:.3f} s/frame, output {t['output'] / rendered:.3f} s/frame",
+              file=sys.stderr)
+    if not completed:
+        scene = args.scene or job.log.header["source"]
+        print(f"glsph: stopped after frame {job.last_frame + 1} of {s.frames} (checkpoint saved); continue with:\n"
+              f"  glsph render {scene} --out {args.out} --resume", file=sys.stderr)
+        job.release()
+        return 130
+    if args.gif:
+        job.write_gif()
+    job.release()
+    print(f"wrote {s.frames} frames to {args.out}" + (" (animation.gif, frames.json)" if args.gif else " (frames.json)"))
+    return 0
+
+
+# ---- glsph scenes / glsph info ----
+
+def add_scenes_parser(subparsers):
+    return subparsers.add_parser("scenes", help="list the built-in scenes",
+                                 description="List the built-in scenes with a one-line description each.")
+
+
+def run_scenes(args) -> int:
+    from .scenes import describe
+    scenes = describe()
+    width = max(len(name) for name in scenes)
+    for name, text in scenes.items():
+        print(f"{name.ljust(width)}  {text}")
+    return 0
+
+
+def add_info_parser(subparsers):
+    return subparsers.add_parser("info", help="show the OpenGL renderer, version and limits in use",
+                                 description="Create the headless context and print what glsph will run on "
+                                             "(llvmpipe means software rendering on the CPU).")
+
+
+def run_info(args) -> int:
+    from . import __version__
+    from .context import get_context, limits
+    ctx = get_context()
+    print(f"glsph {__version__}")
+    for key, value in limits(ctx).items():
+        print(f"{key}: {value}")
+    return 0
+
+
+COMMANDS = [
+    Command(add_render_parser, run_render),
+    Command(add_scenes_parser, run_scenes),
+    Command(add_info_parser, run_info),
+]
+
+
+def build_parser() -> Parser:
+    parser = Parser(prog="glsph", description="SPH liquids on the GPU through OpenGL splatting (Kolb & Cuntz 2005).")
+    subparsers = parser.add_subparsers(title="commands", metavar="COMMAND", required=True)
+    for command in COMMANDS:
+        command.add_parser(subparsers).set_defaults(run=command.run)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except GlsphError as exc:
+        print(f"glsph: error: {exc}", file=sys.stderr)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"glsph: error: {where}{exc.strerror or exc}", file=sys.stderr)
+    except KeyboardInterrupt:
+        print("\nglsph: interrupted", file=sys.stderr)
+        return 130
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,458 @@
+"""The float64 numpy oracle: the reference every GPU result is tested against.
+
+Two paths, both in float64, both following CONVENTIONS.md to the letter:
+
+- `evaluate` is Müller, Charypar & Gross (2003) by direct summation over all
+  pairs (DESIGN.md section 1): the physics the grid only approximates.
+- The grid twin mirrors the GPU passes of Kolb & Cuntz (2005) one for one and
+  under the same names: `density`, `color`, `force` splat particles into
+  (nz, ny, nx[, 4]) fields, `sample` and `particle_density` read them back at
+  particles, and `evaluate_grid` combines them into per-particle forces exactly
+  as the integrate shader does. A GPU field should equal its twin here up to
+  float32 (or float16) rounding; the grid twin in turn approaches `evaluate` as
+  the grid is refined.
+
+`collide`, `integrate` and `step` complete one simulation step. The oracle
+always samples with the exact trilinear rule; `sampling = "hardware"` and
+`precision` only change the GPU's rounding, not the mathematics, so they are
+ignored here.
+
+Arrays: positions and velocities are (N, 3) (a 4th column is accepted and
+ignored, except that `alive=None` then reads it as the alive flag, as in the
+GPU's position texture); `alive` is an (N,) bool mask. Float32 input is
+converted to float64 on entry.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .kernels import kernel_constants
+
+# Elements per temporary array in the chunked loops: about 16-50 MB per float64
+# array, so that 10 000 particles fit in well under 2 GB.
+_PAIR_BUDGET = 2_000_000
+
+
+# ---------------------------------------------------------------- helpers
+
+def _xyz(a):
+    return np.asarray(a, dtype=np.float64)[:, :3]
+
+
+def _alive(alive, positions):
+    positions = np.asarray(positions)
+    if alive is None:
+        if positions.ndim == 2 and positions.shape[1] == 4:
+            return positions[:, 3] > 0.5     # the GPU's position.w flag
+        return np.ones(len(positions), dtype=bool)
+    alive = np.asarray(alive)
+    if alive.dtype != bool:
+        alive = alive > 0.5
+    return alive
+
+
+def _pressure(rho, params):
+    """p = k (rho - rho_0); with params.clamp_pressure (where Params has it) cut at 0,
+    as the shaders' pressure_of(), for p_i, p_j and the cell value p(c) alike."""
+    p = params.gas_constant * (np.asarray(rho, dtype=np.float64) - params.rest_density)
+    return np.maximum(p, 0.0) if getattr(params, "clamp_pressure", False) else p
+
+
+def _shape(params):
+    nx, ny, nz = params.grid
+    return nz, ny, nx
+
+
+# The five kernels, on r_vec (M, 3) and r2 = |r_vec|^2 (M,). Each is zero for
+# r >= h, so callers may pass pairs beyond h (the clamped sampling corners).
+
+def _w_poly6(kc, r2):
+    return kc.poly6 * np.clip(kc.h ** 2 - r2, 0.0, None) ** 3
+
+
+def _grad_poly6(kc, rvec, r2):
+    return (kc.poly6_grad * np.clip(kc.h ** 2 - r2, 0.0, None) ** 2)[:, None] * rvec
+
+
+def _lapl_poly6(kc, r2):
+    h2 = kc.h ** 2
+    return np.where(r2 < h2, kc.poly6_lapl * (h2 - r2) * (3 * h2 - 7 * r2), 0.0)
+
+
+def _grad_spiky(kc, rvec, r2):
+    r = np.sqrt(r2)
+    # grad W_spiky(0) = 0: the direction is undefined there (CONVENTIONS.md)
+    scale = np.divide(kc.spiky_grad * np.clip(kc.h - r, 0.0, None) ** 2, r,
+                      out=np.zeros_like(r), where=r > 0)
+    return scale[:, None] * rvec
+
+
+def _lapl_visc(kc, r2):
+    return kc.visc_lapl * np.clip(kc.h - np.sqrt(r2), 0.0, None)
+
+
+def _direct_pairs(x, h):
+    """Yield (i, j, r_vec = x_i - x_j, r2) for every pair with r < h, self included.
+    Pairs at r = h are skipped: every kernel is zero there."""
+    n = len(x)
+    rows = max(1, _PAIR_BUDGET // max(n, 1))
+    for s in range(0, n, rows):
+        d = x[s:s + rows, None, :] - x[None, :, :]
+        r2 = np.einsum("ijk,ijk->ij", d, d)
+        i, j = np.nonzero(r2 < h * h)
+        yield s + i, j, d[i, j], r2[i, j]
+
+
+def _grid_pairs(x, params):
+    """Yield (p, flat, r_vec = x_c - x_p, r2) for every particle p and grid cell c
+    with |x_c - x_p| < h; flat is the cell's index into field.reshape(-1).
+
+    Per particle only a cube of K^3 cells around it is examined, K = ceil(2h/dx)
+    (the most cell centres that fit strictly inside an interval of length 2h)."""
+    dx, h = params.dx, params.h
+    n = np.array(params.grid)                     # (nx, ny, nz)
+    nx, ny = params.grid[0], params.grid[1]
+    k = int(np.ceil(2 * h / dx))
+    offs = np.arange(k)
+    # first cell index strictly beyond x - h on each axis
+    start = np.floor(x / dx - 0.5 - h / dx).astype(np.int64) + 1
+    rows = max(1, _PAIR_BUDGET // k ** 3)
+    for s in range(0, len(x), rows):
+        idx = start[s:s + rows, :, None] + offs                    # (b, 3, K)
+        d = (idx + 0.5) * dx - x[s:s + rows, :, None]             # x_c - x_p per axis
+        d2 = np.where((idx >= 0) & (idx < n[None, :, None]), d * d, np.inf)
+        r2 = d2[:, 2, :, None, None] + d2[:, 1, None, :, None] + d2[:, 0, None, None, :]
+        inside = r2 < h * h                                       # (b, K, K, K) as [k, j, i]
+        b, kk, jj, ii = np.nonzero(inside)
+        flat = (idx[b, 2, kk] * ny + idx[b, 1, jj]) * nx + idx[b, 0, ii]
+        rvec = np.stack([d[b, 0, ii], d[b, 1, jj], d[b, 2, kk]], axis=1)
+        yield s + b, flat, rvec, r2[inside]
+
+
+def _accumulate(flat, values, ncell, out):
+    """out[:, ch] += values[:, ch] summed per cell (np.bincount: faster than add.at)."""
+    for ch in range(values.shape[1]):
+        out[:, ch] += np.bincount(flat, weights=values[:, ch], minlength=ncell)
+
+
+def _corners(points, params):
+    """The 8 trilinear corners of each point: clamped cell indices (N, 8, 3) as
+    (i, j, k) and weights (N, 8), exactly as CONVENTIONS.md 'Trilinear sampling'."""
+    n = np.array(params.grid)
+    u = points / params.dx - 0.5
+    i0 = np.floor(u)
+    f = u - i0                                    # not clamped
+    i0 = i0.astype(np.int64)
+    idx = np.empty((len(points), 8, 3), dtype=np.int64)
+    w = np.empty((len(points), 8))
+    for c in range(8):
+        bits = np.array([c & 1, (c >> 1) & 1, (c >> 2) & 1])
+        idx[:, c] = np.clip(i0 + bits, 0, n - 1)
+        w[:, c] = np.prod(np.where(bits == 1, f, 1.0 - f), axis=1)
+    return idx, w
+
+
+def _corner_offsets(points, idx, params):
+    """r_vec = x_c - P for the clamped corner cells, flattened to (N*8, 3), and r2."""
+    rvec = ((idx + 0.5) * params.dx - points[:, None, :]).reshape(-1, 3)
+    return rvec, np.einsum("ij,ij->i", rvec, rvec)
+
+
+def _gather(field, idx):
+    return field[idx[..., 2], idx[..., 1], idx[..., 0]]
+
+
+# ---------------------------------------------------------------- direct sums
+
+def evaluate(positions, velocities, params, alive=None):
+    """Müller 2003 by direct summation over all pairs (self included).
+
+    Returns 'density' (N,), 'pressure_force', 'viscosity_force', 'surface_force',
+    'acceleration' (N, 3); rows of particles not alive are zeros."""
+    alive = _alive(alive, positions)
+    x, v = _xyz(positions)[alive], _xyz(velocities)[alive]
+    kc, m, n = kernel_constants(params.h), params.mass, len(x)
+
+    rho = np.zeros(n)
+    for i, j, _, r2 in _direct_pairs(x, params.h):
+        rho += np.bincount(i, weights=m * _w_poly6(kc, r2), minlength=n)
+    p = _pressure(rho, params)
+
+    fp, fv, cn, cl = (np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n))
+    for i, j, rvec, r2 in _direct_pairs(x, params.h):
+        coef = -m * (p[i] + p[j]) / (2 * rho[j])
+        _accumulate(i, coef[:, None] * _grad_spiky(kc, rvec, r2), n, fp)
+        coef = params.viscosity * m * _lapl_visc(kc, r2) / rho[j]
+        _accumulate(i, coef[:, None] * (v[j] - v[i]), n, fv)
+        if params.surface_tension > 0:
+            _accumulate(i, (m / rho[j])[:, None] * _grad_poly6(kc, rvec, r2), n, cn)
+            cl += np.bincount(i, weights=m / rho[j] * _lapl_poly6(kc, r2), minlength=n)
+    fs = _surface(cn, cl, params)
+    return _pack(alive, rho, fp, fv, fs, params)
+
+
+def _surface(n_vec, lapl, params):
+    """f_s = -sigma lapl_c n/|n| where |n| > eps, else 0."""
+    if params.surface_tension == 0:
+        return np.zeros_like(n_vec)
+    norm = np.linalg.norm(n_vec, axis=1)
+    on = norm > params.surface_threshold
+    fs = np.zeros_like(n_vec)
+    fs[on] = -params.surface_tension * lapl[on, None] * n_vec[on] / norm[on, None]
+    return fs
+
+
+def _pack(alive, rho, fp, fv, fs, params):
+    """Full-length per-particle outputs: the alive rows filled, the others zero."""
+    out = {}
+    acc = (fp + fv + fs) / rho[:, None] + np.asarray(params.gravity)
+    for key, val in (("density", rho), ("pressure_force", fp), ("viscosity_force", fv),
+                     ("surface_force", fs), ("acceleration", acc)):
+        full = np.zeros((len(alive),) + val.shape[1:])
+        full[alive] = val
+        out[key] = full
+    return out
+
+
+# ---------------------------------------------------------------- grid twin
+
+def density(positions, alive, params):
+    """Density pass: D[c] = sum over alive j of m W_poly6(|x_c - P_j|), shape (nz, ny, nx)."""
+    x = _xyz(positions)[_alive(alive, positions)]
+    kc, shape = kernel_constants(params.h), _shape(params)
+    out = np.zeros((int(np.prod(shape)), 1))
+    for _, flat, _, r2 in _grid_pairs(x, params):
+        _accumulate(flat, (params.mass * _w_poly6(kc, r2))[:, None], len(out), out)
+    return out.reshape(shape)
+
+
+def sample(field, points, params):
+    """Trilinear S(P) with clamped indices; field (nz, ny, nx) -> (N,), (nz, ny, nx, C) -> (N, C)."""
+    field = np.asarray(field, dtype=np.float64)
+    idx, w = _corners(_xyz(points), params)
+    vals = _gather(field, idx)                    # (N, 8) or (N, 8, C)
+    return np.einsum("nc,nc...->n...", w, vals)
+
+
+def particle_density(D, positions, params):
+    """rho_j = S_D(P_j), plus with self_correction m W_poly6(0) minus the particle's
+    own splat as the sampling interpolates it (its 8 corners, its own position)."""
+    x = _xyz(positions)
+    rho = sample(D, x, params)
+    if params.self_correction:
+        kc = kernel_constants(params.h)
+        idx, w = _corners(x, params)
+        _, r2 = _corner_offsets(x, idx, params)
+        own = (w * _w_poly6(kc, r2).reshape(w.shape)).sum(axis=1)
+        rho = rho + params.mass * (kc.poly6 * params.h ** 6 - own)
+    return rho
+
+
+def color(positions, alive, D, params):
+    """Colour pass: C[c] = sum_j m/rho_j (grad W_poly6(x_c - P_j), lapl W_poly6), (nz, ny, nx, 4)."""
+    x = _xyz(positions)[_alive(alive, positions)]
+    rho = particle_density(D, x, params)
+    kc, shape = kernel_constants(params.h), _shape(params)
+    out = np.zeros((int(np.prod(shape)), 4))
+    for p, flat, rvec, r2 in _grid_pairs(x, params):
+        mr = params.mass / rho[p]
+        vals = np.concatenate([mr[:, None] * _grad_poly6(kc, rvec, r2),
+                               (mr * _lapl_poly6(kc, r2))[:, None]], axis=1)
+        _accumulate(flat, vals, len(out), out)
+    return out.reshape(shape + (4,))
+
+
+def _force_parts(positions, velocities, alive, D, params):
+    """The force pass split in its parts: (nz, ny, nx, 7) = pressure xyz, viscosity xyz,
+    the visc-Laplacian weight sum w. Kept apart so that f_p and f_v can be reported."""
+    alive = _alive(alive, positions)
+    x, v = _xyz(positions)[alive], _xyz(velocities)[alive]
+    rho = particle_density(D, x, params)
+    p_part = _pressure(rho, params)
+    p_cell = _pressure(np.asarray(D).reshape(-1), params)    # raw cell value, never corrected
+    kc, shape, m = kernel_constants(params.h), _shape(params), params.mass
+    out = np.zeros((int(np.prod(shape)), 7))
+    for p, flat, rvec, r2 in _grid_pairs(x, params):
+        coef = -m * (p_cell[flat] + p_part[p]) / (2 * rho[p])
+        lv = m / rho[p] * _lapl_visc(kc, r2)
+        vals = np.concatenate([coef[:, None] * _grad_spiky(kc, rvec, r2),
+                               params.viscosity * lv[:, None] * v[p], lv[:, None]], axis=1)
+        _accumulate(flat, vals, len(out), out)
+    return out.reshape(shape + (7,))
+
+
+def force(positions, velocities, alive, D, params, part="all"):
+    """Force pass, (nz, ny, nx, 4): xyz = -sum m (p(c)+p_j)/(2 rho_j) grad W_spiky
+    + mu sum m v_j/rho_j lapl W_visc, w = sum m/rho_j lapl W_visc. part = "pressure"
+    or "viscosity" keeps only that term in xyz (w unchanged)."""
+    parts = _force_parts(positions, velocities, alive, D, params)
+    return _select(parts, part)
+
+
+def _select(parts, part):
+    if part == "all":
+        xyz = parts[..., 0:3] + parts[..., 3:6]
+    elif part == "pressure":
+        xyz = parts[..., 0:3]
+    elif part == "viscosity":
+        xyz = parts[..., 3:6]
+    else:
+        raise ValueError(f"part must be 'all', 'pressure' or 'viscosity', got {part!r}")
+    return np.concatenate([xyz, parts[..., 6:7]], axis=-1)
+
+
+def particle_color(C, D, positions, rho, params):
+    """Cs = S_C(P_i), (N, 4), with self_correction minus the particle's own
+    interpolated gradient splat and with its Laplacian self term made exact."""
+    x = _xyz(positions)
+    cs = sample(C, x, params)
+    if params.self_correction:
+        kc = kernel_constants(params.h)
+        idx, w = _corners(x, params)
+        rvec, r2 = _corner_offsets(x, idx, params)
+        mr = params.mass / np.asarray(rho, dtype=np.float64)
+        grad = (w[..., None] * _grad_poly6(kc, rvec, r2).reshape(w.shape + (3,))).sum(axis=1)
+        lapl = (w * _lapl_poly6(kc, r2).reshape(w.shape)).sum(axis=1)
+        cs[:, :3] -= mr[:, None] * grad
+        cs[:, 3] += mr * (_lapl_poly6(kc, np.zeros(1))[0] - lapl)
+    return cs
+
+
+def particle_forces(parts, D, positions, velocities, rho, params):
+    """Per-particle (f_p, f_v) from the split force field as the integrate pass
+    computes them: f_p = pressure part of S_F (self-corrected if asked),
+    f_v = viscosity part of S_F - mu v_i S_F.w."""
+    x, v = _xyz(positions), _xyz(velocities)
+    rho = np.asarray(rho, dtype=np.float64)
+    fs = sample(parts, x, params)                 # (N, 7)
+    fp = fs[:, 0:3].copy()
+    if params.self_correction:
+        kc = kernel_constants(params.h)
+        idx, w = _corners(x, params)
+        rvec, r2 = _corner_offsets(x, idx, params)
+        p_cell = _pressure(_gather(np.asarray(D, dtype=np.float64), idx), params)   # (N, 8), raw
+        p_i = _pressure(rho, params)
+        coef = -params.mass * (p_cell + p_i[:, None]) / (2 * rho[:, None])
+        grad = _grad_spiky(kc, rvec, r2).reshape(w.shape + (3,))
+        fp -= ((w * coef)[..., None] * grad).sum(axis=1)
+    fv = fs[:, 3:6] - params.viscosity * v * fs[:, 6:7]
+    return fp, fv
+
+
+def evaluate_grid(positions, velocities, params, alive=None):
+    """The grid path of one step's force evaluation, same keys as `evaluate`:
+    density pass -> [colour pass if sigma > 0] -> force pass -> per-particle terms."""
+    alive = _alive(alive, positions)
+    x, v = _xyz(positions)[alive], _xyz(velocities)[alive]
+    D = density(x, None, params)
+    rho = particle_density(D, x, params)
+    parts = _force_parts(x, v, None, D, params)
+    fp, fv = particle_forces(parts, D, x, v, rho, params)
+    if params.surface_tension > 0:
+        cs = particle_color(color(x, None, D, params), D, x, rho, params)
+        fs = _surface(cs[:, :3], cs[:, 3], params)
+    else:
+        fs = np.zeros_like(fp)
+    return _pack(alive, rho, fp, fv, fs, params)
+
+
+# ---------------------------------------------------------------- integration
+
+def _collide_annulus(x, v, ob, e):
+    """The Annulus rule of glsph/obstacles.py, applied in place to points strictly inside.
+
+    With r_in = 0 (a disc) the axis rho = 0 counts as inside: there is no inner face,
+    and the docstring's 'at rho = 0 the radial direction is +x' only matters there."""
+    cx, cz = ob.center
+    ox, oz = x[:, 0] - cx, x[:, 2] - cz
+    rho = np.hypot(ox, oz)
+    radial = (rho < ob.r_out) & ((rho > ob.r_in) if ob.r_in > 0 else True)
+    inside = radial & (x[:, 1] > ob.y0) & (x[:, 1] < ob.y1)
+    if not inside.any():
+        return
+    xi, vi, rh = x[inside], v[inside], rho[inside]
+    ux = np.divide(ox[inside], rh, out=np.ones_like(rh), where=rh > 0)
+    uz = np.divide(oz[inside], rh, out=np.zeros_like(rh), where=rh > 0)
+    depths = [ob.y1 - xi[:, 1], xi[:, 1] - ob.y0, ob.r_out - rh,
+              rh - ob.r_in if ob.r_in > 0 else np.full_like(rh, np.inf)]
+    face = np.zeros(len(rh), dtype=np.int64)
+    best = depths[0]
+    for f in (1, 2, 3):                           # strict <: the first smallest wins
+        better = depths[f] < best
+        face[better] = f
+    zero = np.zeros_like(rh)
+    normal = np.select([face[:, None] == f for f in range(4)],
+                       [np.stack([zero, zero + 1, zero], 1), np.stack([zero, zero - 1, zero], 1),
+                        np.stack([ux, zero, uz], 1), np.stack([-ux, zero, -uz], 1)])
+    radius = np.where(face == 2, ob.r_out, ob.r_in)
+    on_side = face >= 2
+    xi[face == 0, 1] = ob.y1
+    xi[face == 1, 1] = ob.y0
+    xi[on_side, 0] = cx + radius[on_side] * ux[on_side]
+    xi[on_side, 2] = cz + radius[on_side] * uz[on_side]
+    vn = np.einsum("ij,ij->i", vi, normal)
+    into = vn < 0
+    vi[into] -= (1 + e) * vn[into, None] * normal[into]
+    x[inside], v[inside] = xi, vi
+
+
+def collide(x, v, params, obstacles=()):
+    """Each obstacle in list order, then the domain box; returns new (x, v)."""
+    x, v = _xyz(x).copy(), _xyz(v).copy()
+    e = params.restitution
+    for ob in obstacles:
+        _collide_annulus(x, v, ob, e)
+    for a, L in enumerate(params.domain):
+        lo, hi = x[:, a] < 0, x[:, a] > L
+        x[lo, a], x[hi, a] = 0.0, L
+        flip = (lo & (v[:, a] < 0)) | (hi & (v[:, a] > 0))
+        v[flip, a] *= -e
+    return x, v
+
+
+def integrate(positions, velocities, alive, accel, params, obstacles=(), prev_positions=None,
+              time=0.0, emit_times=None):
+    """The integrate pass: move alive particles, then emit. Returns (positions, velocities, alive).
+
+    verlet: x' = 2x - x_prev + dt^2 a, v' = (x' - x)/dt; x_prev = x - dt v where
+    prev_positions is None, or (an (N, 4) array) where its w says the particle
+    was not alive in the previous state, i.e. this is that particle's first step.
+    Emission: a particle not alive with emit_times <= time + dt becomes alive as
+    it is stored and is not integrated in this step; np.inf means never."""
+    alive = _alive(alive, positions)
+    x, v = _xyz(positions).copy(), _xyz(velocities).copy()
+    a, dt = _xyz(accel)[alive], params.dt
+    xa, va = x[alive], v[alive]
+    if params.integrator == "symplectic_euler":
+        vn = va + dt * a
+        xn = xa + dt * vn
+    else:
+        if prev_positions is None:
+            prev = xa - dt * va
+        else:
+            prev_all = np.asarray(prev_positions, dtype=np.float64)
+            prev = prev_all[alive, :3].copy()
+            if prev_all.shape[1] == 4:
+                first = prev_all[alive, 3] <= 0.5
+                prev[first] = xa[first] - dt * va[first]
+        xn = 2 * xa - prev + dt * dt * a
+        vn = (xn - xa) / dt
+    x[alive], v[alive] = collide(xn, vn, params, obstacles)
+    new_alive = alive.copy()
+    if emit_times is not None:
+        new_alive |= ~alive & (np.asarray(emit_times, dtype=np.float64) <= time + dt)
+    return x, v, new_alive
+
+
+def step(positions, velocities, alive, params, obstacles=(), prev_positions=None, time=0.0,
+         emit_times=None, direct=False):
+    """One full step: forces through the grid path (or the direct sums), then integrate.
+
+    Returns dict(position, velocity, alive, density); density is rho_i used in this
+    step, i.e. the GPU's velocity.w, and 0 for particles not alive before the step
+    (including those emitted in it: they were not part of the fields)."""
+    alive = _alive(alive, positions)
+    ev = (evaluate if direct else evaluate_grid)(positions, velocities, params, alive=alive)
+    x, v, new_alive = integrate(positions, velocities, alive, ev["acceleration"], params,
+                                obstacles, prev_positions, time, emit_times)
+    return dict(position=x, velocity=v, alive=new_alive, density=ev["density"])

@@ -1,0 +1,245 @@
+"""The GPU passes of one step (DESIGN.md section 4), one function each.
+
+    density -> [color, if surface tension] -> force -> integrate (A -> B) -> swap
+
+A Pipeline owns the compiled shader variants, the slice atlases and the
+texture-unit plan; the pass functions only bind, set the per-draw uniforms
+and draw. Nothing is read back between passes.
+"""
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from .atlas import ATTACHMENTS, SliceAtlas
+from .kernels import kernel_constants
+from .obstacles import MAX_OBSTACLES
+from .shaders import build_program
+
+GL_CLIP_DISTANCE0 = 0x3000
+
+# Texture units, fixed once so sampler uniforms are set once per program.
+UNIT_DENSITY, UNIT_FORCE, UNIT_COLOR, UNIT_VISC = 0, 4, 8, 12
+UNIT_POSITION, UNIT_VELOCITY, UNIT_PREV_POSITION, UNIT_EMIT_TIME = 16, 17, 18, 19
+SAMPLER_UNITS = {
+    **{f"u_density{a}": UNIT_DENSITY + a for a in range(ATTACHMENTS)},
+    **{f"u_force{a}": UNIT_FORCE + a for a in range(ATTACHMENTS)},
+    **{f"u_color{a}": UNIT_COLOR + a for a in range(ATTACHMENTS)},
+    **{f"u_visc{a}": UNIT_VISC + a for a in range(ATTACHMENTS)},
+    "u_position": UNIT_POSITION, "u_velocity": UNIT_VELOCITY,
+    "u_prev_position": UNIT_PREV_POSITION, "u_emit_time": UNIT_EMIT_TIME,
+}
+
+
+def set_uniforms(program, values: dict):
+    """Set the uniforms the program kept; the compiler drops unused ones."""
+    for name, value in values.items():
+        if name in program:
+            program[name].value = value
+
+
+class Pipeline:
+    def __init__(self, ctx, params, state, obstacles=(), has_emitter=False):
+        self.ctx = ctx
+        self.params = params
+        self.state = state
+        self.obstacles = tuple(obstacles)
+        self.has_emitter = has_emitter
+        self.cache = {}
+        dtype = "f2" if params.precision == "float16" else "f4"
+        linear = params.sampling == "hardware"
+        grid = params.grid
+        self.density_atlas = SliceAtlas(ctx, grid, 1, dtype, linear, "density")
+        self.force_atlas = SliceAtlas(ctx, grid, 4, dtype, linear, "force")
+        self.color_atlas = SliceAtlas(ctx, grid, 4, dtype, linear, "color") if self.has_surface_tension else None
+        self.visc_atlas = None      # only evaluate() needs the viscosity part on its own
+        self.eval_targets = None
+        self.layout = self.density_atlas.layout
+        self.vao_cache = {}
+        self.constants = self._constants()
+
+    # ---- variants and constants ----
+
+    @property
+    def has_surface_tension(self) -> bool:
+        return self.params.surface_tension > 0.0
+
+    def _common_defines(self) -> dict:
+        d = {"MAX_OBSTACLES": MAX_OBSTACLES}
+        if self.params.sampling == "hardware":
+            d["SAMPLING_HARDWARE"] = True
+        if self.params.self_correction:
+            d["SELF_CORRECTION"] = True
+        if self.params.clamp_pressure:
+            d["CLAMP_PRESSURE"] = True
+        return d
+
+    def _constants(self) -> dict:
+        p, k = self.params, kernel_constants(self.params.h)
+        values = {
+            "u_h": p.h, "u_h2": p.h * p.h, "u_poly6": k.poly6, "u_poly6_grad": k.poly6_grad,
+            "u_poly6_lapl": k.poly6_lapl, "u_spiky_grad": k.spiky_grad, "u_visc_lapl": k.visc_lapl,
+            "u_mass": p.mass, "u_rest_density": p.rest_density, "u_gas_constant": p.gas_constant,
+            "u_viscosity": p.viscosity, "u_surface_tension": p.surface_tension,
+            "u_surface_threshold": p.surface_threshold, "u_gravity": p.gravity,
+            "u_dx": p.dx, "u_grid": p.grid, "u_tile_cols": self.layout.cols,
+            "u_atlas_size": tuple(float(s) for s in self.layout.size),
+            "u_domain": p.domain, "u_point_size": p.point_size, "u_state_width": self.state.width,
+            "u_dt": p.dt, "u_restitution": p.restitution, **SAMPLER_UNITS,
+        }
+        if self.obstacles:
+            a = [o.as_vec4s()[0] for o in self.obstacles] + [(0.0,) * 4] * (MAX_OBSTACLES - len(self.obstacles))
+            b = [o.as_vec4s()[1] for o in self.obstacles] + [(0.0,) * 4] * (MAX_OBSTACLES - len(self.obstacles))
+            values.update(u_obstacle_count=len(self.obstacles), u_obstacle_a=a, u_obstacle_b=b)
+        return values
+
+    def program(self, vertex: str, fragment: str, **defines):
+        key = (vertex, fragment, tuple(sorted(defines.items())))
+        if key not in self.cache:
+            prog = build_program(self.ctx, vertex, fragment, {**self._common_defines(), **defines})
+            set_uniforms(prog, self.constants)   # constants once, not per draw
+            self.cache[key] = prog
+        return self.cache[key]
+
+    def vao(self, program):
+        if id(program) not in self.vao_cache:
+            self.vao_cache[id(program)] = self.ctx.vertex_array(program, [])
+        return self.vao_cache[id(program)]
+
+    def integrate_defines(self, evaluate=False) -> dict:
+        d = {}
+        if self.has_surface_tension:
+            d["HAS_SURFACE_TENSION"] = True
+        if evaluate:
+            d.update(EVALUATE=True, FORCE_SPLIT=True)
+            return d
+        if self.obstacles:
+            d["HAS_OBSTACLES"] = True
+        if self.has_emitter:
+            d["HAS_EMITTER"] = True
+        if self.params.integrator == "verlet":
+            d["INTEGRATOR_VERLET"] = True
+        return d
+
+    # ---- binding ----
+
+    def bind_state(self, state_set, previous=None):
+        state_set.position.use(location=UNIT_POSITION)
+        state_set.velocity.use(location=UNIT_VELOCITY)
+        if previous is not None:
+            previous.position.use(location=UNIT_PREV_POSITION)
+        if self.state.emit_time is not None:
+            self.state.emit_time.use(location=UNIT_EMIT_TIME)
+
+    def bind_fields(self):
+        self.density_atlas.bind(UNIT_DENSITY)
+        self.force_atlas.bind(UNIT_FORCE)
+        if self.color_atlas is not None:
+            self.color_atlas.bind(UNIT_COLOR)
+        if self.visc_atlas is not None:
+            self.visc_atlas.bind(UNIT_VISC)
+
+    # ---- drawing ----
+
+    def splat(self, program, atlas):
+        """One draw of all particles per slice group, additively into four slices."""
+        ctx, layout = self.ctx, self.layout
+        atlas.clear()
+        atlas.fbo.use()
+        ctx.enable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE
+        ctx.blend_equation = moderngl.FUNC_ADD
+        ctx.enable_direct(GL_CLIP_DISTANCE0)
+        ctx.enable_direct(GL_CLIP_DISTANCE0 + 1)
+        vao = self.vao(program)
+        for group in range(layout.tiles):
+            x0, y0 = layout.tile_origin(group)
+            box = (x0, y0, layout.nx, layout.ny)
+            ctx.viewport = box
+            ctx.scissor = box   # guard: wide points may make fragments outside the viewport
+            program["u_group"].value = group
+            program["u_tile_origin"].value = (x0, y0)
+            vao.render(moderngl.POINTS, vertices=self.state.count)
+        ctx.disable_direct(GL_CLIP_DISTANCE0)
+        ctx.disable_direct(GL_CLIP_DISTANCE0 + 1)
+        ctx.disable(moderngl.BLEND)
+        ctx.scissor = None
+
+    def full_screen(self, program, fbo):
+        """One fragment per particle texel."""
+        fbo.use()
+        self.ctx.disable(moderngl.BLEND)
+        self.ctx.scissor = None
+        self.ctx.viewport = (0, 0, self.state.width, self.state.height)
+        self.vao(program).render(moderngl.TRIANGLES, vertices=3)
+
+
+# ---- the passes: numpy twins of the same names live in glsph/oracle.py ----
+
+def density(pipe: Pipeline):
+    pipe.bind_state(pipe.state.current)
+    pipe.splat(pipe.program("splat.vert", "density.frag", PASS_DENSITY=True), pipe.density_atlas)
+
+
+def color(pipe: Pipeline):
+    pipe.bind_state(pipe.state.current)
+    pipe.density_atlas.bind(UNIT_DENSITY)
+    pipe.splat(pipe.program("splat.vert", "color.frag", PASS_COLOR=True), pipe.color_atlas)
+
+
+def force(pipe: Pipeline, part: str = "all"):
+    """part: "all" (the step), or "pressure" / "viscosity" for evaluate()."""
+    defines = {"PASS_FORCE": True}
+    if pipe.params.viscosity > 0.0:
+        defines["HAS_VISCOSITY"] = True
+    target = pipe.force_atlas
+    if part == "pressure":
+        defines["FORCE_PRESSURE_ONLY"] = True
+    elif part == "viscosity":
+        defines["FORCE_VISCOSITY_ONLY"] = True
+        if pipe.visc_atlas is None:
+            pipe.visc_atlas = SliceAtlas(pipe.ctx, pipe.params.grid, 4, pipe.density_atlas.dtype,
+                                         pipe.params.sampling == "hardware", "viscosity")
+        target = pipe.visc_atlas
+    pipe.bind_state(pipe.state.current)
+    pipe.density_atlas.bind(UNIT_DENSITY)
+    pipe.splat(pipe.program("splat.vert", "force.frag", **defines), target)
+
+
+def integrate(pipe: Pipeline, time_after: float):
+    state = pipe.state
+    verlet = pipe.params.integrator == "verlet"
+    target = state.following(1)
+    pipe.bind_state(state.current, previous=state.previous if verlet else None)
+    pipe.bind_fields()
+    program = pipe.program("fullscreen.vert", "integrate.frag", **pipe.integrate_defines())
+    if "u_time_after" in program:
+        program["u_time_after"].value = time_after
+    pipe.full_screen(program, target.fbo)
+    state.advance()
+
+
+def evaluate(pipe: Pipeline) -> dict:
+    """Per-particle terms for the current state, as the integrate pass sees them."""
+    density(pipe)
+    if pipe.has_surface_tension:
+        color(pipe)
+    force(pipe, "pressure")
+    force(pipe, "viscosity")
+    state = pipe.state
+    if pipe.eval_targets is None:
+        size = (state.width, state.height)
+        textures = [pipe.ctx.texture(size, 4, dtype="f4") for _ in range(4)]
+        pipe.eval_targets = (textures, pipe.ctx.framebuffer(color_attachments=textures))
+    textures, fbo = pipe.eval_targets
+    pipe.bind_state(state.current)
+    pipe.bind_fields()
+    pipe.full_screen(pipe.program("fullscreen.vert", "integrate.frag", **pipe.integrate_defines(True)), fbo)
+    rows = [np.frombuffer(t.read(), dtype=np.float32).reshape(-1, 4)[:state.count] for t in textures]
+    return {
+        "density": rows[0][:, 3].copy(),
+        "pressure_force": rows[0][:, :3].copy(),
+        "viscosity_force": rows[1][:, :3].copy(),
+        "surface_force": rows[2][:, :3].copy(),
+        "acceleration": rows[3][:, :3].copy(),
+    }

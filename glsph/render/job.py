@@ -1,0 +1,155 @@
+"""RenderJob: run a simulation and write its frames, with checkpoints and resume.
+
+Frame i shows the state after i * steps_per_frame steps (frame 0 is the
+initial state). After each frame the PNG (and the optional particle export)
+is written, every `checkpoint_every` frames and at the end or on a stop
+request the simulation is checkpointed, and frames.json is rewritten. A resume
+loads the checkpoint, which restores the state bit for bit, and carries on
+from the frame after it, so its frames equal those of an uninterrupted run.
+The frame a checkpoint belongs to is derived from its step count, so a crash
+between writing the checkpoint and frames.json cannot misplace it.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from .. import export, frames
+from ..errors import ParameterError
+from .camera import Camera
+from .progress import Progress
+from .renderer import Renderer
+
+CHECKPOINT_NAME = "checkpoint.npz"
+GIF_NAME = "animation.gif"
+MAX_GIF_FPS = 50.0                  # GIF delays are in 1/100 s; browsers slow down anything faster
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """Everything that decides the pictures; a resume must use the same (frames may grow)."""
+    frames: int
+    steps_per_frame: int
+    size: tuple
+    style: str
+    color: str
+    color_range: tuple | None
+    camera: dict
+    export: str | None
+    checkpoint_every: int
+
+    def __post_init__(self):
+        for name, lo in (("frames", 1), ("steps_per_frame", 1), ("checkpoint_every", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+                raise ParameterError(f"{name.replace('_', '-')} must be an integer >= {lo}, got {value!r}")
+        if self.export is not None and self.export not in export.FORMATS:
+            raise ParameterError(f"export {self.export!r} must be one of {', '.join(export.FORMATS)}")
+        object.__setattr__(self, "size", tuple(self.size))
+        if self.color_range is not None:
+            object.__setattr__(self, "color_range", tuple(self.color_range))
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        return cls(**data)
+
+
+class RenderJob:
+    def __init__(self, sim, settings: RenderSettings, out: Path, log: frames.FrameLog, first_frame: int):
+        self.sim = sim
+        self.settings = settings
+        self.out = Path(out)
+        self.log = log
+        self.first_frame = first_frame
+        self.stop_requested = False     # set from a signal handler: stop after the current frame
+        self.last_frame = first_frame - 1
+        self.timing = {"simulation": 0.0, "rendering": 0.0, "output": 0.0, "steps": 0}
+        camera = Camera.from_scene(settings.camera, sim.params.domain)
+        self.renderer = Renderer(sim.ctx, settings.size, sim.params, sim.scene.obstacles if sim.scene else (),
+                                 camera, settings.style, settings.color, settings.color_range)
+
+    @classmethod
+    def start(cls, sim, settings: RenderSettings, out, source: str):
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        # a checkpoint left by an earlier run in this folder belongs to other frames
+        (out / CHECKPOINT_NAME).unlink(missing_ok=True)
+        header = {"scene": sim.scene.name if sim.scene else source, "source": source,
+                  "params": sim.params.to_dict(), "render": settings.to_dict(),
+                  "frame_pattern": frames.FRAME_PATTERN}
+        return cls(sim, settings, out, frames.FrameLog(out, header), 0)
+
+    @classmethod
+    def resume(cls, out, frames_total: int | None = None):
+        from ..simulation import Simulation
+        out = Path(out)
+        if not (out / frames.LOG_NAME).is_file() or not (out / CHECKPOINT_NAME).is_file():
+            raise ParameterError(f"{out} holds no {frames.LOG_NAME} and {CHECKPOINT_NAME} to resume from; "
+                                 "render without --resume first")
+        log = frames.FrameLog.read(out)
+        stored = dict(log.header["render"])
+        if frames_total is not None:
+            stored["frames"] = frames_total
+        settings = RenderSettings.from_dict(stored)
+        log.header["render"] = settings.to_dict()
+        sim = Simulation.load_checkpoint(out / CHECKPOINT_NAME)
+        frame, rest = divmod(sim.steps_done, settings.steps_per_frame)
+        if rest:
+            raise ParameterError(f"{out / CHECKPOINT_NAME}: {sim.steps_done} steps is not a whole number of "
+                                 f"frames of {settings.steps_per_frame} steps")
+        log.truncate(frame)
+        log.checkpoint = cls._checkpoint_entry(sim, frame)
+        return cls(sim, settings, out, log, frame + 1)
+
+    @staticmethod
+    def _checkpoint_entry(sim, frame: int) -> dict:
+        return {"file": CHECKPOINT_NAME, "frame": frame, "time": sim.time, "steps_done": sim.steps_done}
+
+    def run(self, progress: Progress | None = None) -> bool:
+        """Render the remaining frames; False when a stop request ended the run early."""
+        s, sim = self.settings, self.sim
+        name = self.log.header["scene"]
+        for index in range(self.first_frame, s.frames):
+            t0 = time.perf_counter()
+            steps = index * s.steps_per_frame - sim.steps_done
+            sim.step(steps)
+            sim.ctx.finish()                # so the split below charges the GPU work where it belongs
+            t1 = time.perf_counter()
+            image = self.renderer.render(sim.state.current.position, sim.state.current.velocity, sim.count,
+                                         caption=f"{name}  t = {sim.time:.3f} s")
+            t2 = time.perf_counter()
+            entry = {"index": index, "file": frames.FRAME_PATTERN.format(index),
+                     "time": sim.time, "steps_done": sim.steps_done}
+            frames.write_png(self.out / entry["file"], image)
+            if s.export:
+                entry["export"] = f"particles_{index:05d}.{s.export}"
+                export.write(s.export, self.out / entry["export"], sim.read_particles(),
+                             f"glsph {name} frame {index} t = {sim.time:.6f}")
+            self.log.add(entry)
+            last = index == s.frames - 1
+            if last or self.stop_requested or (index + 1) % s.checkpoint_every == 0:
+                sim.save_checkpoint(self.out / CHECKPOINT_NAME)
+                self.log.checkpoint = self._checkpoint_entry(sim, index)
+            self.log.write()
+            t3 = time.perf_counter()
+            self.last_frame = index
+            for key, seconds in (("simulation", t1 - t0), ("rendering", t2 - t1), ("output", t3 - t2)):
+                self.timing[key] += seconds
+            self.timing["steps"] += steps
+            if progress is not None:
+                progress.frame(index, steps, t1 - t0)
+            if self.stop_requested and not last:
+                return False
+        return True
+
+    def write_gif(self):
+        dt = self.settings.steps_per_frame * self.sim.params.dt
+        paths = [self.out / frames.FRAME_PATTERN.format(i) for i in range(self.settings.frames)]
+        frames.write_gif(self.out / GIF_NAME, paths, fps=min(MAX_GIF_FPS, 1.0 / dt))
+
+    def release(self):
+        self.renderer.release()

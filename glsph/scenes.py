@@ -1,0 +1,323 @@
+"""Scenes: parameters, initial particles, emitter, obstacles and camera.
+
+Built-in scenes are builders of declarative descriptions (the same structure a
+TOML file holds), so a TOML scene and a built-in one go through one path:
+
+    name = "mytank"
+    description = "a box of water"
+    [params]                      # any glsph.Params field, or n
+    n = 32
+    h = 0.2
+    [[block]]                     # a lattice of particles filling a box
+    lo = [0.0, 0.0, 0.0]
+    hi = [1.0, 0.3, 1.0]
+    spacing = 0.05
+    velocity = [0.0, 0.0, 0.0]    # optional
+    jitter = 0.0                  # optional, fraction of spacing, seeded
+    [emitter]                     # optional: a nozzle pouring layers of particles
+    center = [0.5, 0.85, 0.5]
+    radius = 0.07
+    velocity = [0.0, -2.0, 0.0]
+    spacing = 0.032
+    count = 2400
+    [[obstacle]]                  # "cup" (center, r_in, r_out, height, base) or "annulus"
+    type = "cup"
+    [camera]
+    eye = [0.5, 1.2, 2.3]
+    target = [0.5, 0.3, 0.5]
+    fov = 40.0
+
+When `mass` is not given it is rest_density * spacing^3 of the first block
+(or the emitter): a lattice at that spacing then sits at the rest density.
+Every unknown key or out-of-range value raises ParameterError naming it.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParameterError
+from .obstacles import Annulus, cup
+from .params import Params, names as param_names
+
+SEED = 20050101  # lattice jitter is seeded: a scene is the same every time
+
+
+@dataclass
+class Scene:
+    name: str
+    description: str
+    params: Params
+    position: np.ndarray
+    velocity: np.ndarray
+    alive: np.ndarray
+    emit_time: np.ndarray | None
+    obstacles: tuple
+    camera: dict
+    spec: dict = field(repr=False, default_factory=dict)
+
+    def to_toml(self) -> str:
+        """The scene as a TOML file that loads back to the same scene."""
+        spec = copy.deepcopy(self.spec)
+        spec["params"] = {k: v for k, v in self.params.to_dict().items()}
+        return _dump_toml(spec)
+
+
+# ---- built-in scenes ----
+
+def _cup_spec() -> dict:
+    """The paper's Figure 3: about 2400 particles poured from above into a cup,
+    a 32^3 force field, kernel radius 0.2 of the field's size."""
+    return {
+        "name": "cup",
+        "description": "the paper's Figure 3: 2400 particles poured into a cup, 32^3 grid, h = 0.2",
+        # The cup is only 2.6 kernel radii wide and there are no boundary
+        # particles, so near its walls and floor a kernel is half empty and
+        # liquid at rest measures about half the bulk density: the rest density
+        # is set to match (mass stays that of a lattice at density 1), and
+        # negative pressure is cut so the jet does not clump by suction.
+        "params": {"n": 32, "h": 0.2, "mass": 0.032 ** 3, "rest_density": 0.5, "clamp_pressure": True,
+                   "gas_constant": 400.0, "viscosity": 0.03, "dt": 0.002, "restitution": 0.2},
+        "emitter": {"center": [0.5, 0.85, 0.5], "radius": 0.1, "velocity": [0.0, -2.0, 0.0],
+                    "spacing": 0.032, "count": 2400, "jitter": 0.05},
+        "obstacle": [{"type": "cup", "center": [0.5, 0.5], "r_in": 0.26, "r_out": 0.32,
+                      "height": 0.5, "base": 0.05}],
+        "camera": {"eye": [0.5, 1.25, 2.2], "target": [0.5, 0.3, 0.5], "fov": 40.0},
+    }
+
+
+def _tank_spec() -> dict:
+    return {
+        "name": "tank",
+        "description": "a box of water at rest under gravity, 2400 particles, 32^3 grid",
+        "params": {"n": 32, "h": 0.2, "mass": 0.05 ** 3, "rest_density": 0.5, "clamp_pressure": True,
+                   "gas_constant": 400.0, "viscosity": 0.03, "dt": 0.002},
+        "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 0.3, 1.0], "spacing": 0.05, "jitter": 0.0}],
+        "camera": {"eye": [0.5, 1.0, 2.3], "target": [0.5, 0.2, 0.5], "fov": 40.0},
+    }
+
+
+SCENES = {"cup": _cup_spec, "tank": _tank_spec}
+
+
+def describe() -> dict:
+    return {name: builder()["description"] for name, builder in SCENES.items()}
+
+
+# ---- loading ----
+
+def load_scene(name_or_path, **overrides) -> Scene:
+    """A built-in name or a TOML file; overrides replace [params] entries."""
+    key = str(name_or_path)
+    if key in SCENES:
+        spec = SCENES[key]()
+    else:
+        path = Path(key)
+        if not path.is_file():
+            raise ParameterError(f"scene {key!r} is neither a built-in scene ({', '.join(SCENES)}) nor a file")
+        try:
+            spec = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+        spec.setdefault("name", path.stem)
+    return build_scene(spec, **overrides)
+
+
+def scene_from_toml(text: str) -> Scene:
+    return build_scene(tomllib.loads(text))
+
+
+_TOP_KEYS = {"name", "description", "params", "block", "emitter", "obstacle", "camera"}
+_BLOCK_KEYS = {"lo", "hi", "spacing", "velocity", "jitter"}
+_EMITTER_KEYS = {"center", "radius", "velocity", "spacing", "count", "jitter", "start"}
+_CAMERA_KEYS = {"eye", "target", "fov"}
+
+
+def _check_keys(where, table, allowed):
+    if not isinstance(table, dict):
+        raise ParameterError(f"{where} must be a table, got {type(table).__name__}")
+    unknown = set(table) - set(allowed)
+    if unknown:
+        raise ParameterError(f"unknown key(s) {sorted(unknown)} in {where}; allowed: {sorted(allowed)}")
+
+
+def _vector(where, value, length=3):
+    try:
+        vec = [float(c) for c in value]
+    except (TypeError, ValueError):
+        vec = []
+    if len(vec) != length or not all(math.isfinite(c) for c in vec):
+        raise ParameterError(f"{where} must be {length} finite numbers, got {value!r}")
+    return vec
+
+
+def _number(where, value, lo=None, hi=None, integer=False):
+    ok = isinstance(value, int if integer else (int, float)) and not isinstance(value, bool)
+    if not ok or not math.isfinite(value) or (lo is not None and value < lo) or (hi is not None and value > hi):
+        kind = "an integer" if integer else "a number"
+        bounds = f" in [{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"
+        raise ParameterError(f"{where} must be {kind}{bounds}, got {value!r}")
+    return value
+
+
+def build_scene(spec: dict, **overrides) -> Scene:
+    spec = copy.deepcopy(spec)
+    _check_keys("the scene", spec, _TOP_KEYS)
+    raw = dict(spec.get("params", {}))
+    _check_keys("[params]", raw, param_names())
+    bad = set(overrides) - param_names()
+    if bad:
+        raise ParameterError(f"unknown parameter override(s) {sorted(bad)}; allowed: {sorted(param_names())}")
+    if "n" in overrides:
+        raw.pop("grid", None)
+    if "grid" in overrides:
+        raw.pop("n", None)
+    raw.update(overrides)
+    blocks = spec.get("block", [])
+    emitter = spec.get("emitter")
+    if not blocks and emitter is None:
+        raise ParameterError("a scene needs at least one [[block]] or an [emitter]")
+    first_spacing = blocks[0].get("spacing") if blocks else emitter.get("spacing")
+    rest = raw.get("rest_density", Params.rest_density)
+    if "mass" not in raw:
+        _number("spacing", first_spacing, lo=1e-6)
+        raw["mass"] = float(rest) * float(first_spacing) ** 3
+    params = Params.create(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
+    rng = np.random.default_rng(SEED)
+
+    pos, vel, emit = [], [], []
+    for b, block in enumerate(blocks):
+        where = f"[[block]] {b + 1}"
+        _check_keys(where, block, _BLOCK_KEYS)
+        p, v = _lattice_block(where, block, params, rng)
+        pos.append(p)
+        vel.append(v)
+        emit.append(np.full(len(p), -np.inf))
+    if emitter is not None:
+        p, v, t = _emitter_particles(emitter, params, rng)
+        pos.append(p)
+        vel.append(v)
+        emit.append(t)
+    position = np.concatenate(pos)
+    velocity = np.concatenate(vel)
+    emit_time = np.concatenate(emit)
+    alive = np.isneginf(emit_time)
+    obstacles = _obstacles(spec.get("obstacle", []))
+    camera = spec.get("camera", {})
+    _check_keys("[camera]", camera, _CAMERA_KEYS)
+    L = params.domain
+    camera = {"eye": _vector("camera.eye", camera.get("eye", [0.5 * L[0], 1.1 * L[1], 0.5 * L[2] + 2.2 * max(L)])),
+              "target": _vector("camera.target", camera.get("target", [0.5 * c for c in L])),
+              "fov": float(_number("camera.fov", camera.get("fov", 40.0), 5.0, 150.0))}
+    spec["camera"] = camera
+    return Scene(name=str(spec.get("name", "scene")), description=str(spec.get("description", "")),
+                 params=params, position=position, velocity=velocity, alive=alive,
+                 emit_time=None if emitter is None else emit_time, obstacles=obstacles, camera=camera, spec=spec)
+
+
+def _lattice_block(where, block, params, rng):
+    lo = np.array(_vector(f"{where} lo", block.get("lo")))
+    hi = np.array(_vector(f"{where} hi", block.get("hi")))
+    s = float(_number(f"{where} spacing", block.get("spacing"), lo=1e-6))
+    jitter = float(_number(f"{where} jitter", block.get("jitter", 0.0), 0.0, 0.5))
+    v = np.array(_vector(f"{where} velocity", block.get("velocity", [0, 0, 0])))
+    L = np.array(params.domain)
+    if (lo < 0).any() or (hi > L).any() or (hi <= lo).any():
+        raise ParameterError(f"{where}: need 0 <= lo < hi <= domain {params.domain}, got lo={lo.tolist()}, hi={hi.tolist()}")
+    counts = np.floor((hi - lo) / s + 1e-9).astype(int)
+    if (counts < 1).any():
+        raise ParameterError(f"{where}: spacing {s} is larger than the block {(hi - lo).tolist()}")
+    axes = [lo[a] + (np.arange(counts[a]) + 0.5) * s for a in range(3)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    grid += rng.uniform(-jitter, jitter, grid.shape) * s
+    grid = np.clip(grid, 0.0, L)
+    return grid, np.tile(v, (len(grid), 1))
+
+
+def _emitter_particles(emitter, params, rng):
+    _check_keys("[emitter]", emitter, _EMITTER_KEYS)
+    c = np.array(_vector("emitter.center", emitter.get("center")))
+    r = float(_number("emitter.radius", emitter.get("radius"), lo=1e-6))
+    v = np.array(_vector("emitter.velocity", emitter.get("velocity")))
+    s = float(_number("emitter.spacing", emitter.get("spacing"), lo=1e-6))
+    count = int(_number("emitter.count", emitter.get("count"), 1, 10_000_000, integer=True))
+    jitter = float(_number("emitter.jitter", emitter.get("jitter", 0.0), 0.0, 0.5))
+    start = float(_number("emitter.start", emitter.get("start", 0.0), 0.0))
+    speed = float(np.linalg.norm(v))
+    if speed <= 0:
+        raise ParameterError("emitter.velocity must be non-zero: layers leave the nozzle one spacing apart")
+    # a disc of lattice points across the jet, layers one spacing apart in time
+    axis = v / speed
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    e1 = np.cross(axis, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    k = int(math.floor(r / s))
+    disc = [(i * s, j * s) for i in range(-k, k + 1) for j in range(-k, k + 1) if (i * i + j * j) * s * s <= r * r]
+    disc = np.array(disc)
+    layers = math.ceil(count / len(disc))
+    offsets = np.tile(disc, (layers, 1))[:count]
+    layer = np.repeat(np.arange(layers), len(disc))[:count]
+    pos = c + offsets[:, :1] * e1 + offsets[:, 1:] * e2
+    pos += rng.uniform(-jitter, jitter, pos.shape) * s
+    L = np.array(params.domain)
+    if (pos < 0).any() or (pos > L).any():
+        raise ParameterError(f"emitter nozzle (center {c.tolist()}, radius {r}) reaches outside the domain {params.domain}")
+    # emit each layer in the middle of the step that reaches its time, so float32
+    # rounding of the time cannot move a layer to a neighbouring step
+    t = start + layer * (s / speed)
+    step_index = np.maximum(np.ceil(t / params.dt - 1e-9), 1.0)
+    emit_time = (step_index - 0.5) * params.dt
+    return pos, np.tile(v, (count, 1)), emit_time
+
+
+def _obstacles(entries):
+    out = []
+    for o, entry in enumerate(entries):
+        where = f"[[obstacle]] {o + 1}"
+        kind = entry.get("type") if isinstance(entry, dict) else None
+        if kind == "cup":
+            _check_keys(where, entry, {"type", "center", "r_in", "r_out", "height", "base", "floor"})
+            kw = {k: entry[k] for k in ("r_in", "r_out", "height", "base", "floor") if k in entry}
+            for k, value in kw.items():
+                _number(f"{where} {k}", value)
+            out.extend(cup(center=tuple(_vector(f"{where} center", entry.get("center", [0.5, 0.5]), 2)), **kw))
+        elif kind == "annulus":
+            _check_keys(where, entry, {"type", "center", "r_in", "r_out", "y0", "y1"})
+            out.append(Annulus(tuple(_vector(f"{where} center", entry.get("center"), 2)),
+                               *(_number(f"{where} {k}", entry.get(k)) for k in ("r_in", "r_out", "y0", "y1"))))
+        else:
+            raise ParameterError(f"{where}: type must be \"cup\" or \"annulus\", got {kind!r}")
+    return tuple(out)
+
+
+# ---- TOML writing (the stdlib reads TOML but does not write it) ----
+
+def _toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} as TOML")
+
+
+def _dump_toml(spec: dict) -> str:
+    lines = [f"{k} = {_toml_value(v)}" for k, v in spec.items() if not isinstance(v, (dict, list))]
+    for k, v in spec.items():
+        if isinstance(v, dict):
+            lines.append(f"\n[{k}]")
+            lines.extend(f"{kk} = {_toml_value(vv)}" for kk, vv in v.items())
+        elif isinstance(v, list):
+            for item in v:
+                lines.append(f"\n[[{k}]]")
+                lines.extend(f"{kk} = {_toml_value(vv)}" for kk, vv in item.items())
+    return "\n".join(lines) + "\n"

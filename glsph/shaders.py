@@ -1,0 +1,135 @@
+"""GLSL loading: files from glsl/, #include, injected #defines, #line mapping.
+
+Each shader stage is a file in glsl/ whose first line is `#version`. The
+loader expands `#include "name.glsl"` recursively (with a depth guard), puts
+the caller's `#define`s right after `#version`, and emits `#line L S`
+directives, S being an index into the list of files that went into the text.
+A compile or link error is re-raised as ShaderError naming the .glsl file and
+line, with the driver's message and the offending lines.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from .errors import ShaderError
+
+_INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
+_MAX_DEPTH = 8
+
+
+def glsl_dir() -> Path:
+    """glsph/glsl when installed, ../glsl in a source checkout."""
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "glsl", here.parent / "glsl"):
+        if (candidate / "common.glsl").is_file():
+            return candidate
+    raise ShaderError(f"glsl/ shader folder not found next to {here}")
+
+
+class Source:
+    """The expanded text of one stage and the files it came from (index = #line source number)."""
+
+    def __init__(self, name: str, defines: dict | None = None, directory: Path | None = None):
+        self.directory = Path(directory) if directory else glsl_dir()
+        self.name = name
+        self.defines = dict(defines or {})
+        self.files: list[str] = []
+        self._lines: dict[str, list[str]] = {}
+        lines = self._read(name)
+        if not lines or not lines[0].startswith("#version"):
+            raise ShaderError(f"{name}:1: the first line of a stage must be #version")
+        out = [lines[0]]
+        for key, value in sorted(self.defines.items()):
+            out.append(f"#define {key} {_glsl_literal(value)}" if value is not True else f"#define {key}")
+        out.extend(self._expand(name, lines, start=1, depth=0))
+        self.text = "\n".join(out) + "\n"
+
+    def _read(self, name):
+        path = self.directory / name
+        if not path.is_file():
+            raise ShaderError(f"shader file {name} not found in {self.directory}")
+        lines = path.read_text().splitlines()
+        self._lines[name] = lines
+        return lines
+
+    def _expand(self, name, lines, start, depth):
+        if depth > _MAX_DEPTH:
+            raise ShaderError(f"{name}: #include nested deeper than {_MAX_DEPTH} (a cycle?)")
+        index = len(self.files)
+        self.files.append(name)
+        out = [f"#line {start + 1} {index}"]
+        for number, line in enumerate(lines[start:], start=start + 1):
+            match = _INCLUDE.match(line)
+            if match:
+                child = match.group(1)
+                out.extend(self._expand(child, self._read(child), start=0, depth=depth + 1))
+                out.append(f"#line {number + 1} {index}")
+            else:
+                out.append(line)
+        return out
+
+    def locate(self, source_index: int, line: int) -> tuple[str, int]:
+        if 0 <= source_index < len(self.files):
+            return self.files[source_index], line
+        return self.name, line
+
+    def excerpt(self, file: str, line: int, context: int = 2) -> str:
+        lines = self._lines.get(file, [])
+        lo, hi = max(1, line - context), min(len(lines), line + context)
+        return "\n".join(f"{'>' if k == line else ' '} {k:4d} | {lines[k - 1]}" for k in range(lo, hi + 1))
+
+    def numbered(self) -> str:
+        """The expanded text with line numbers, for debugging."""
+        return "\n".join(f"{k:4d}: {line}" for k, line in enumerate(self.text.splitlines(), 1))
+
+
+def _glsl_literal(value):
+    if isinstance(value, bool):
+        return "1" if value else "0"
+    return str(value)
+
+
+# Mesa: "0:12(5): error: ...", NVIDIA: "0(12) : error C1008: ...".
+_LOCATION = re.compile(r"(?m)^\s*(?:ERROR:\s*)?(\d+)(?::(\d+)\(\d+\)|\((\d+)\))\s*:\s*(.*)$")
+
+
+def explain(message: str, sources: dict) -> str:
+    """Rewrite a driver's compile log in terms of .glsl files and lines."""
+    found = []
+    for match in _LOCATION.finditer(message):
+        index = int(match.group(1))
+        line = int(match.group(2) or match.group(3))
+        found.append((index, line, match.group(4).strip()))
+    if not found:
+        return message.strip()
+    parts = []
+    for stage, source in sources.items():
+        if stage.lower() not in message.lower() and len(sources) > 1:
+            continue
+        for index, line, text in found:
+            file, line = source.locate(index, line)
+            parts.append(f"{file}:{line}: {text}\n{source.excerpt(file, line)}")
+        break
+    return "\n".join(parts) if parts else message.strip()
+
+
+def build_program(ctx, vertex: str, fragment: str, defines: dict | None = None, cache: dict | None = None):
+    """Compile and link vertex + fragment files; ShaderError maps failures to files and lines."""
+    import moderngl
+    key = (vertex, fragment, tuple(sorted((defines or {}).items())))
+    if cache is not None and key in cache:
+        return cache[key]
+    sources = {"vertex": Source(vertex, defines), "fragment": Source(fragment, defines)}
+    try:
+        prog = ctx.program(vertex_shader=sources["vertex"].text, fragment_shader=sources["fragment"].text)
+    except moderngl.Error as exc:
+        message = str(exc)
+        stage = "fragment" if "fragment" in message.lower() else "vertex"
+        if "link" in message.lower() and "compile" not in message.lower():
+            raise ShaderError(f"linking {vertex} + {fragment} failed: {message.strip()}") from None
+        detail = explain(message, {stage: sources[stage]})
+        raise ShaderError(f"compiling {sources[stage].name} failed:\n{detail}") from None
+    if cache is not None:
+        cache[key] = prog
+    return prog

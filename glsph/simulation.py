@@ -1,0 +1,204 @@
+"""Simulation: owns the GPU state and the passes; step() is the pass list.
+
+    density -> [color] -> force -> integrate (A -> B) -> swap      (DESIGN.md 4)
+
+Python only orchestrates: between passes and between steps the data stays on
+the GPU. Readbacks (read_particles, evaluate, read_fields) are for output,
+tests and dumps.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import passes
+from .context import get_context
+from .errors import ParameterError
+from .obstacles import MAX_OBSTACLES, Annulus
+from .params import Params
+from .state import ParticleState
+
+CHECKPOINT_VERSION = 1
+
+
+def _particle_array(name, value, count=None, columns=3):
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != columns or (count is not None and arr.shape[0] != count):
+        want = f"({count if count is not None else 'N'}, {columns})"
+        raise ParameterError(f"{name} must have shape {want}, got {arr.shape}")
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ParameterError(f"{name} of particle {i} is not finite ({arr[i].tolist()}); "
+                             f"{int(bad.sum())} particle(s) have NaN or infinite {name}")
+    return arr
+
+
+class Simulation:
+    def __init__(self, params: Params, positions, velocities=None, alive=None, obstacles=(),
+                 emit_times=None, scene=None, ctx=None):
+        if not isinstance(params, Params):
+            raise ParameterError(f"params must be a glsph.Params, got {type(params).__name__}")
+        self.params = params
+        self.scene = scene
+        self.obstacles = tuple(obstacles)
+        positions = _particle_array("position", positions)
+        count = positions.shape[0]
+        if count == 0:
+            raise ParameterError("a simulation needs at least one particle")
+        velocities = np.zeros_like(positions) if velocities is None else _particle_array("velocity", velocities, count)
+        alive = np.ones(count, bool) if alive is None else np.asarray(alive, bool).reshape(count)
+        domain = np.asarray(params.domain)
+        outside = ((positions < 0) | (positions > domain)).any(axis=1)
+        if outside.any():
+            i = int(np.flatnonzero(outside)[0])
+            raise ParameterError(f"particle {i} at {positions[i].tolist()} is outside the domain "
+                                 f"[0, {params.domain[0]:g}] x [0, {params.domain[1]:g}] x [0, {params.domain[2]:g}]; "
+                                 f"{int(outside.sum())} particle(s) outside")
+        if len(self.obstacles) > MAX_OBSTACLES or not all(isinstance(o, Annulus) for o in self.obstacles):
+            raise ParameterError(f"obstacles must be at most {MAX_OBSTACLES} glsph.obstacles.Annulus")
+        if emit_times is not None:
+            emit_times = np.asarray(emit_times, np.float64).reshape(count)
+            if np.isnan(emit_times).any():
+                raise ParameterError("emit_times must not be NaN (use inf for never)")
+
+        self.ctx = ctx or get_context()
+        self._check_limits()
+        sets = 3 if params.integrator == "verlet" else 2
+        self.state = ParticleState(self.ctx, count, sets)
+        self.state.upload(positions, velocities, alive)
+        if params.integrator == "verlet":
+            # "not alive" in the previous set makes the first step start from v
+            self.state.upload(positions, velocities, np.zeros(count, bool), which=self.state.previous)
+        if emit_times is not None:
+            self.state.upload_emit_times(emit_times)
+        self.pipeline = passes.Pipeline(self.ctx, params, self.state, self.obstacles,
+                                        has_emitter=emit_times is not None)
+        self.time = 0.0
+        self.steps_done = 0
+        self._emit_times = emit_times
+
+    def _check_limits(self):
+        p, info = self.params, self.ctx.info
+        lo, hi = info.get("GL_POINT_SIZE_RANGE") or (1.0, 64.0)
+        if p.point_size > hi:
+            raise ParameterError(
+                f"h = {p.h:g} needs point sprites of {p.point_size:.1f} px (2h/dx + 1) but this context "
+                f"allows at most {hi:g} px: h must be at most {(hi - 1) * p.dx / 2:g} at dx = {p.dx:g}")
+        from .atlas import TileLayout
+        size = TileLayout(p.grid).size
+        limit = info.get("GL_MAX_TEXTURE_SIZE", 16384)
+        if max(size) > limit:
+            raise ParameterError(f"grid {p.grid} needs {size[0]}x{size[1]} atlas textures, over the "
+                                 f"context's GL_MAX_TEXTURE_SIZE {limit}")
+
+    # ---- construction from scenes and checkpoints ----
+
+    @classmethod
+    def from_scene(cls, name_or_path, **overrides):
+        from .scenes import load_scene
+        scene = load_scene(name_or_path, **overrides)
+        return cls(scene.params, scene.position, scene.velocity, scene.alive, scene.obstacles,
+                   scene.emit_time, scene=scene)
+
+    @property
+    def count(self) -> int:
+        return self.state.count
+
+    # ---- stepping ----
+
+    def step(self, steps: int = 1):
+        if steps < 0:
+            raise ParameterError(f"steps = {steps} must be >= 0")
+        pipe = self.pipeline
+        for _ in range(steps):
+            passes.density(pipe)
+            if pipe.has_surface_tension:
+                passes.color(pipe)
+            passes.force(pipe)
+            passes.integrate(pipe, self.time + self.params.dt)
+            self.steps_done += 1
+            self.time = self.steps_done * self.params.dt   # no drift from summing dt
+
+    # ---- readback ----
+
+    def read_particles(self) -> dict:
+        pos, vel = self.state.download()
+        return {"position": pos[:, :3], "velocity": vel[:, :3], "density": vel[:, 3],
+                "alive": pos[:, 3] > 0.5}
+
+    def evaluate(self) -> dict:
+        """Per-particle density and forces for the current state, without integrating."""
+        return passes.evaluate(self.pipeline)
+
+    def read_fields(self) -> dict:
+        """The density, colour (None without surface tension) and force fields of the
+        current state, as (nz, ny, nx[, 4]) arrays indexed [z, y, x]."""
+        pipe = self.pipeline
+        passes.density(pipe)
+        if pipe.has_surface_tension:
+            passes.color(pipe)
+        passes.force(pipe)
+        return {"density": pipe.density_atlas.read(),
+                "color": pipe.color_atlas.read() if pipe.color_atlas is not None else None,
+                "force": pipe.force_atlas.read()}
+
+    # ---- checkpoints ----
+
+    def checkpoint(self) -> dict:
+        """Everything needed to continue bit-identically."""
+        pos, vel = self.state.download()
+        data = {"version": CHECKPOINT_VERSION, "position": pos, "velocity": vel,
+                "time": self.time, "steps_done": self.steps_done,
+                "params": repr(self.params.to_dict()),
+                "scene": self.scene.to_toml() if self.scene is not None else "",
+                "obstacles": np.array([o.as_vec4s() for o in self.obstacles]).reshape(-1, 8)}
+        if self.params.integrator == "verlet":
+            data["prev_position"] = self.state.download(self.state.previous)[0]
+        if self._emit_times is not None:
+            data["emit_time"] = self._emit_times
+        return data
+
+    def save_checkpoint(self, path):
+        """Write a .npz whole or not at all (temp file + rename)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, **self.checkpoint())
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    @classmethod
+    def load_checkpoint(cls, path):
+        import ast
+        from .scenes import scene_from_toml
+        with np.load(path, allow_pickle=False) as data:
+            if int(data["version"]) != CHECKPOINT_VERSION:
+                raise ParameterError(f"{path}: checkpoint version {int(data['version'])} is not {CHECKPOINT_VERSION}")
+            params = Params(**{k: tuple(v) if isinstance(v, list) else v
+                               for k, v in ast.literal_eval(str(data["params"])).items()})
+            scene_text = str(data["scene"])
+            scene = scene_from_toml(scene_text) if scene_text else None
+            obstacles = tuple(Annulus((r[0], r[1]), r[2], r[3], r[4], r[5]) for r in data["obstacles"])
+            pos, vel = data["position"], data["velocity"]
+            emit = data["emit_time"] if "emit_time" in data else None
+            sim = cls(params, pos[:, :3], vel[:, :3], pos[:, 3] > 0.5, obstacles, emit, scene=scene)
+            # exact bits back, density in velocity.w included
+            sim.state.current.position.write(sim.state._texels(pos))
+            sim.state.current.velocity.write(sim.state._texels(vel))
+            if "prev_position" in data:
+                prev = data["prev_position"]
+                sim.state.previous.position.write(sim.state._texels(prev))
+            sim.time = float(data["time"])
+            sim.steps_done = int(data["steps_done"])
+        return sim
+
+    def release(self):
+        self.state.release()
