@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -18,12 +19,19 @@ FRAME_PATTERN = "frame_{:05d}.png"
 LOG_NAME = "frames.json"
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_atomic(path, data: bytes):
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
+        os.chmod(tmp, 0o666 & ~_umask())     # mkstemp makes 0600; give what open() would
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -78,4 +86,10 @@ class FrameLog:
 
     def write(self):
         data = dict(self.header, frames=self.frames, checkpoint=self.checkpoint)
-        write_atomic(self.path, (json.dumps(data, indent=1) + "\n").encode())
+        text = json.dumps(data, indent=1)
+        text = _FLAT_LIST.sub(lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
+        write_atomic(self.path, (text + "\n").encode())
+
+
+# a list of numbers on one line: "grid": [32, 32, 32] rather than five lines
+_FLAT_LIST = re.compile(r"\[\s*([-+0-9.eE,\s]*?)\s*\]")

@@ -32,7 +32,7 @@ class Progress:
         self.sim_seconds += sim_seconds
         done = index + 1 - self.first
         elapsed = time.perf_counter() - self.start
-        rate = f"{self.steps / self.sim_seconds:.1f} steps/s" if self.sim_seconds > 0 else "- steps/s"
+        rate = f"{self.steps / self.sim_seconds:.1f} steps/s" if self.steps else "- steps/s"
         left = (self.total - index - 1) * elapsed / done
         line = f"frame {index + 1}/{self.total}  {rate}  {elapsed / done:.2f} s/frame  {duration(left)} left"
         if self.tty:
