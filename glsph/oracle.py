@@ -107,15 +107,15 @@ def _grid_pairs(x, params):
     """Yield (p, flat, r_vec = x_c - x_p, r2) for every particle p and grid cell c
     with |x_c - x_p| < h; flat is the cell's index into field.reshape(-1).
 
-    Per particle only a cube of K^3 cells around it is examined, K = ceil(2h/dx)
-    (the most cell centres that fit strictly inside an interval of length 2h)."""
+    Per particle only a cube of K^3 cells around it is examined: K = ceil(2h/dx)
+    is the most cell centres strictly inside an interval of length 2h; one more,
+    starting one lower, so that rounding in floor() can never drop a cell."""
     dx, h = params.dx, params.h
     n = np.array(params.grid)                     # (nx, ny, nz)
     nx, ny = params.grid[0], params.grid[1]
-    k = int(np.ceil(2 * h / dx))
+    k = int(np.ceil(2 * h / dx)) + 1
     offs = np.arange(k)
-    # first cell index strictly beyond x - h on each axis
-    start = np.floor(x / dx - 0.5 - h / dx).astype(np.int64) + 1
+    start = np.floor(x / dx - 0.5 - h / dx).astype(np.int64)     # last cell centre below x - h
     rows = max(1, _PAIR_BUDGET // k ** 3)
     for s in range(0, len(x), rows):
         idx = start[s:s + rows, :, None] + offs                    # (b, 3, K)
@@ -379,7 +379,7 @@ def _collide_annulus(x, v, ob, e):
     best = depths[0]
     for f in (1, 2, 3):                           # strict <: the first smallest wins
         better = depths[f] < best
-        face[better] = f
+        face[better], best = f, np.where(better, depths[f], best)
     zero = np.zeros_like(rh)
     normal = np.select([face[:, None] == f for f in range(4)],
                        [np.stack([zero, zero + 1, zero], 1), np.stack([zero, zero - 1, zero], 1),
