@@ -177,7 +177,7 @@ def _resumed_job(args):
     if mismatched:
         job.release()
         flags = ", ".join("--" + name.replace("_", "-") for name in mismatched)
-        raise ParameterError(f"--resume: {flags} differ from the run in {args.out}; a resumed run keeps its "
+        raise ParameterError(f"--resume: {flags} must match the run in {args.out}; a resumed run keeps its "
                              "settings (only --frames may change)")
     return job
 
