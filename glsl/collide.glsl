@@ -19,7 +19,9 @@ void reflect_into(inout vec3 v, vec3 n) {
 void collide_annulus(inout vec3 x, inout vec3 v, vec4 a, vec4 b) {
     vec2 d = x.xz - a.xy;
     float rho = length(d);
-    if (!(rho > a.z && rho < a.w && x.y > b.x && x.y < b.y))
+    // strictly inside; a disc (r_in = 0) includes its axis
+    bool within = (a.z > 0.0 ? rho > a.z : true) && rho < a.w;
+    if (!(within && x.y > b.x && x.y < b.y))
         return;
     vec2 radial = rho > 0.0 ? d / rho : vec2(1.0, 0.0);
     float depth_top = b.y - x.y;

@@ -99,6 +99,7 @@ def _float_blending_works(ctx) -> bool:
                       "gl_Position=vec4(p,0,1);}",
         fragment_shader="#version 430 core\nout vec4 c; void main(){c=vec4(0.5, 1e5, -3.0, 0.125);}")
     vao = ctx.vertex_array(prog, [])
+    previous = ctx.detect_framebuffer(0)  # rebinding a released framebuffer later is a GL error
     try:
         fbo.use()
         fbo.clear(0.25, 0.25, 0.25, 0.25)
@@ -111,5 +112,6 @@ def _float_blending_works(ctx) -> bool:
         got = np.frombuffer(tex.read(), dtype=np.float32)[:4]
         return bool(np.allclose(got, [1.25, 2e5 + 0.25, -5.75, 0.5]))
     finally:
+        previous.use()
         for obj in (vao, prog, fbo, tex):
             obj.release()

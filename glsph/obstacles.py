@@ -8,7 +8,8 @@ gradients by finite differences) so the shader and the oracle agree exactly.
 
 Collision of a particle strictly inside the solid: the four penetration depths
   top: y1 - y, bottom: y - y0, outer: r_out - rho, inner: rho - r_in (r_in > 0 only)
-are compared in that order and the first smallest wins; the particle moves onto
+(a disc, r_in = 0, counts its axis as inside) are compared in that order and
+the first smallest wins; the particle moves onto
 that face, and if its velocity points into the solid (v.n < 0, n the outward
 normal of the face) it becomes v - (1 + restitution)(v.n) n. At rho = 0 the
 radial direction is +x.
@@ -58,7 +59,8 @@ class Annulus:
         import numpy as np
         p = np.asarray(points, dtype=np.float64)
         rho = np.hypot(p[:, 0] - self.center[0], p[:, 2] - self.center[1])
-        return (rho > self.r_in) & (rho < self.r_out) & (p[:, 1] > self.y0) & (p[:, 1] < self.y1)
+        radial = ((rho > self.r_in) | (self.r_in == 0.0)) & (rho < self.r_out)
+        return radial & (p[:, 1] > self.y0) & (p[:, 1] < self.y1)
 
 
 def cup(center=(0.5, 0.5), r_in=0.26, r_out=0.32, height=0.5, base=0.05, floor=0.0):

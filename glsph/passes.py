@@ -121,6 +121,24 @@ class Pipeline:
             d["INTEGRATOR_VERLET"] = True
         return d
 
+    def release(self):
+        # moderngl rebinds the current framebuffer after creating one: never
+        # leave a framebuffer that is about to be deleted bound
+        self.ctx.detect_framebuffer(0).use()
+        for atlas in (self.density_atlas, self.force_atlas, self.color_atlas, self.visc_atlas):
+            if atlas is not None:
+                atlas.release()
+        if self.eval_targets is not None:
+            self.eval_targets[1].release()
+            for tex in self.eval_targets[0]:
+                tex.release()
+        for vao in self.vao_cache.values():
+            vao.release()
+        for prog in self.cache.values():
+            prog.release()
+        self.cache.clear()
+        self.vao_cache.clear()
+
     # ---- binding ----
 
     def bind_state(self, state_set, previous=None):

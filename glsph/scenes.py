@@ -95,7 +95,7 @@ def _tank_spec() -> dict:
     return {
         "name": "tank",
         "description": "a box of water at rest under gravity, 2400 particles, 32^3 grid",
-        "params": {"n": 32, "h": 0.2, "mass": 0.05 ** 3, "rest_density": 0.5, "clamp_pressure": True,
+        "params": {"n": 32, "h": 0.2, "mass": 0.05 ** 3, "rest_density": 1.0, "clamp_pressure": True,
                    "gas_constant": 400.0, "viscosity": 0.03, "dt": 0.002},
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 0.3, 1.0], "spacing": 0.05, "jitter": 0.0}],
         "camera": {"eye": [0.5, 1.0, 2.3], "target": [0.5, 0.2, 0.5], "fov": 40.0},

@@ -4,6 +4,8 @@ Each shader stage is a file in glsl/ whose first line is `#version`. The
 loader expands `#include "name.glsl"` recursively (with a depth guard), puts
 the caller's `#define`s right after `#version`, and emits `#line L S`
 directives, S being an index into the list of files that went into the text.
+Mesa prints every location as source 0 whatever #line said, so the file index
+is also carried in the line number itself: L = index * LINE_BASE + line.
 A compile or link error is re-raised as ShaderError naming the .glsl file and
 line, with the driver's message and the offending lines.
 """
@@ -16,6 +18,7 @@ from .errors import ShaderError
 
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
 _MAX_DEPTH = 8
+LINE_BASE = 10000  # files are shorter than this; line numbers carry the file index
 
 
 def glsl_dir() -> Path:
@@ -58,20 +61,23 @@ class Source:
             raise ShaderError(f"{name}: #include nested deeper than {_MAX_DEPTH} (a cycle?)")
         index = len(self.files)
         self.files.append(name)
-        out = [f"#line {start + 1} {index}"]
+        base = index * LINE_BASE
+        out = [f"#line {base + start + 1} {index}"]
         for number, line in enumerate(lines[start:], start=start + 1):
             match = _INCLUDE.match(line)
             if match:
                 child = match.group(1)
                 out.extend(self._expand(child, self._read(child), start=0, depth=depth + 1))
-                out.append(f"#line {number + 1} {index}")
+                out.append(f"#line {base + number + 1} {index}")
             else:
                 out.append(line)
         return out
 
     def locate(self, source_index: int, line: int) -> tuple[str, int]:
-        if 0 <= source_index < len(self.files):
-            return self.files[source_index], line
+        """(file, line) of a driver location; the line number carries the file index."""
+        index, line = divmod(line, LINE_BASE)
+        if 0 <= index < len(self.files):
+            return self.files[index], line
         return self.name, line
 
     def excerpt(self, file: str, line: int, context: int = 2) -> str:

@@ -201,4 +201,6 @@ class Simulation:
         return sim
 
     def release(self):
+        """Free the GPU objects now instead of at garbage collection."""
+        self.pipeline.release()
         self.state.release()
