@@ -1,0 +1,20 @@
+"""The paper's cup scene, end to end on the built-in defaults: 2000 steps."""
+import numpy as np
+
+import glsph
+
+
+def test_cup_2000_steps_ends_in_the_cup(ctx):
+    sim = glsph.Simulation.from_scene("cup")
+    wall, base = sim.scene.obstacles
+    sim.step(2000)
+    r = sim.read_particles()
+    x = r["position"]
+    assert r["alive"].all(), f"{(~r['alive']).sum()} particles never emitted"
+    assert np.isfinite(x).all() and np.isfinite(r["velocity"]).all()
+    assert ((x >= 0) & (x <= np.array(sim.params.domain))).all()
+    rho = np.hypot(x[:, 0] - wall.center[0], x[:, 2] - wall.center[1])
+    in_cup = (rho <= wall.r_in + 1e-6) & (x[:, 1] >= base.y1 - 1e-6) & (x[:, 1] < wall.y1)
+    print(f"cup after 2000 steps: {in_cup.sum()} of {len(x)} particles inside the cup's walls, "
+          f"max speed {np.linalg.norm(r['velocity'], axis=1).max():.3f} m/s")
+    assert in_cup.mean() > 0.97, f"only {in_cup.sum()} of {len(x)} particles inside the cup"

@@ -1,0 +1,45 @@
+"""The shader loader: includes, defines, #line mapping, readable errors."""
+import pytest
+
+from glsph import ShaderError
+from glsph.shaders import LINE_BASE, Source, build_program
+
+
+def test_expansion_exact(tmp_path):
+    (tmp_path / "a.frag").write_text('#version 430 core\nfloat x;\n#include "b.glsl"\nvoid main() {}\n')
+    (tmp_path / "b.glsl").write_text("float y;\n")
+    src = Source("a.frag", {"FOO": 3, "BAR": True}, directory=tmp_path)
+    assert src.text == ("#version 430 core\n#define BAR\n#define FOO 3\n"
+                        f"#line 2 0\nfloat x;\n#line {LINE_BASE + 1} 1\nfloat y;\n#line 4 0\nvoid main() {{}}\n")
+    assert src.files == ["a.frag", "b.glsl"]
+
+
+def test_include_cycle_is_refused(tmp_path):
+    (tmp_path / "a.frag").write_text('#version 430 core\n#include "b.glsl"\n')
+    (tmp_path / "b.glsl").write_text('#include "b.glsl"\n')
+    with pytest.raises(ShaderError, match="deeper than"):
+        Source("a.frag", directory=tmp_path)
+
+
+def test_broken_shader_names_file_and_line(ctx, tmp_path, monkeypatch):
+    import glsph.shaders as shaders
+    (tmp_path / "ok.vert").write_text("#version 430 core\nvoid main() { gl_Position = vec4(0.0); }\n")
+    (tmp_path / "x.frag").write_text('#version 430 core\n#include "inc.glsl"\nout vec4 c;\nvoid main() { c = vec4(f()); }\n')
+    (tmp_path / "inc.glsl").write_text("float f() {\n    return 1.0;\n}\nfloat g() { return undefined_name; }\n")
+    monkeypatch.setattr(shaders, "glsl_dir", lambda: tmp_path)
+    with pytest.raises(ShaderError) as err:
+        build_program(ctx, "ok.vert", "x.frag")
+    message = str(err.value)
+    assert "inc.glsl:4:" in message and "undefined_name" in message
+    assert ">    4 | float g() { return undefined_name; }" in message
+
+
+def test_all_pipeline_variants_compile(ctx):
+    import numpy as np
+    import glsph
+    from tests.helpers import cloud_params
+    for kw in ({}, {"sampling": "hardware", "self_correction": True, "integrator": "verlet", "clamp_pressure": True}):
+        sim = glsph.Simulation(cloud_params(n=16, **kw), np.full((3, 3), 0.5))
+        sim.step(1)
+        sim.evaluate()
+        sim.release()
