@@ -24,31 +24,42 @@ into the frame and depth-written so the glass drawn afterwards sorts with it).
 """
 from __future__ import annotations
 
+import math
+
 import moderngl
 
 from .particles import Sprites
 from .programs import load, set_uniforms
 
 DISTANCES_UNIT, THICKNESS_UNIT = 2, 3
-SMOOTHING_ITERATIONS = 2        # each is an x then a y pass
-MAX_FILTER_PIXELS = 12          # a filter half-width cap: bounds the cost when the liquid is near
+# In particle spacings: spheres that overlap at rest spacing, so the depth layer is closed;
+# thickness splats wider than that, so the absorption term is smooth across the silhouette
+# (each scaled to carry one particle's volume, so the thickness is the liquid's depth).
+DEPTH_RADIUS = 0.75
+THICKNESS_RADIUS = 1.5
+FILTER_RADIUS = 3.0             # spatial half-width of the smoothing: irons out the lattice
+DEPTH_FALLOFF = 1.0             # depth difference the smoothing still bridges
+SMOOTHING_ITERATIONS = 3        # each is an x then a y pass
+MAX_FILTER_PIXELS = 16          # a filter half-width cap: bounds the cost when the liquid is near
+ABSORPTION = 12.0               # per world unit: 4 cm of liquid lets 60 % through, 25 cm 5 %
 
 
 class FluidSurface:
     def __init__(self, ctx, size, spacing: float, cache: dict, **shared):
         self.ctx = ctx
         self.size = size
-        radius = 0.75 * spacing     # overlapping spheres: a closed depth layer at rest spacing
         depth_program = load(ctx, "render_particle.vert", "render_fluid_depth.frag", cache)
         thickness_program = load(ctx, "render_particle.vert", "render_thickness.frag", cache)
         self.smooth_program = load(ctx, "fullscreen.vert", "render_smooth.frag", cache)
         self.surface_program = load(ctx, "fullscreen.vert", "render_surface.frag", cache)
-        for program in (depth_program, thickness_program):
-            set_uniforms(program, **shared, radius=radius)
-        set_uniforms(self.smooth_program, **shared, distances=DISTANCES_UNIT, filter_radius=2.0 * spacing,
-                     depth_falloff=1.0 * spacing, max_radius_px=MAX_FILTER_PIXELS)
+        set_uniforms(depth_program, **shared, radius=DEPTH_RADIUS * spacing)
+        thickness_radius = THICKNESS_RADIUS * spacing
+        set_uniforms(thickness_program, **shared, radius=thickness_radius,
+                     volume_scale=spacing ** 3 / (4.0 / 3.0 * math.pi * thickness_radius ** 3))
+        set_uniforms(self.smooth_program, **shared, distances=DISTANCES_UNIT, filter_radius=FILTER_RADIUS * spacing,
+                     depth_falloff=DEPTH_FALLOFF * spacing, max_radius_px=MAX_FILTER_PIXELS)
         set_uniforms(self.surface_program, **shared, distances=DISTANCES_UNIT, thickness=THICKNESS_UNIT,
-                     water_color=(0.16, 0.42, 0.72), absorption=6.0,
+                     water_color=(0.16, 0.42, 0.72), absorption=ABSORPTION,
                      sky_horizon=(0.85, 0.9, 0.95), sky_zenith=(0.35, 0.55, 0.85))
         self.depth_sprites = Sprites(ctx, depth_program)
         self.thickness_sprites = Sprites(ctx, thickness_program)
