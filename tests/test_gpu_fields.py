@@ -122,3 +122,28 @@ def test_wrong_layout_is_caught(ctx, rng, monkeypatch, broken):
     assert layout.tiles > 1
     with pytest.raises(AssertionError):
         check_fields(sim, x, v)
+
+
+def test_non_cubic_grid_fields(ctx, rng):
+    """A long tank: 64 x 16 x 24 cells (six slice groups, tiles 64 x 16)."""
+    params = cloud_params(n=None, grid=(64, 16, 24), domain=(2.0, 0.5, 0.75), h=0.125,
+                          mass=2e-4 * 0.125 ** 3 / 0.2 ** 3)
+    x = rng.uniform((0.0, 0.0, 0.0), (2.0, 0.5, 0.75), (500, 3))
+    v = rng.normal(0.0, 0.3, x.shape)
+    sim = make_sim(params, x, v)
+    assert sim.pipeline.layout.size == (3 * 64, 2 * 16)
+    check_fields(sim, x, v)
+
+
+def test_tile_layout_roundtrip(rng):
+    for grid in ((16, 16, 16), (32, 32, 32), (64, 16, 24), (8, 12, 40)):
+        layout = TileLayout(grid)
+        assert layout.cols * layout.rows >= layout.tiles > (layout.cols - 1) * layout.rows
+        field = rng.normal(size=grid[::-1] + (4,)).astype(np.float32)
+        images = layout.scatter(field)
+        assert np.array_equal(layout.assemble(images), field)
+        # slice k is in attachment k % 4, tile k // 4, by the documented formula
+        k = grid[2] - 1
+        t = k // 4
+        x0, y0 = (t % layout.cols) * grid[0], (t // layout.cols) * grid[1]
+        assert np.array_equal(images[k % 4][y0:y0 + grid[1], x0:x0 + grid[0]], field[k])
