@@ -6,9 +6,9 @@ uniform mat4 projection;      // eye -> clip (perspective)
 uniform vec2 viewport_size;   // target size in pixels
 uniform vec3 light_dir;       // eye space, unit vector towards the light
 
-// Pixels per world unit at eye-space distance `distance` (vertical axis; pixels are square).
-float pixels_per_unit(float distance) {
-    return projection[1][1] * 0.5 * viewport_size.y / distance;
+// Pixels per world unit at eye-space distance `eye_distance` (vertical axis; pixels are square).
+float pixels_per_unit(float eye_distance) {
+    return projection[1][1] * 0.5 * viewport_size.y / eye_distance;
 }
 
 // Window depth (the default [0, 1] depth range) of an eye-space point.

@@ -7,11 +7,11 @@
 uniform float radius;
 
 flat in vec3 center_eye;
-out float distance;
+out float eye_distance;     // not "distance": that would hide the built-in function
 
 void main() {
     vec3 normal, eye;
     sphere_fragment(center_eye, radius, normal, eye);
-    distance = -eye.z;
+    eye_distance = -eye.z;
     gl_FragDepth = window_depth(eye);
 }

@@ -11,14 +11,14 @@ uniform float filter_radius;    // world units
 uniform float depth_falloff;    // world units: the range term's standard deviation
 uniform int max_radius_px;      // caps the cost for liquid close to the camera
 
-out float distance;
+out float smoothed;
 
 void main() {
     ivec2 size = textureSize(distances, 0);
     ivec2 px = ivec2(gl_FragCoord.xy);
     float z = texelFetch(distances, px, 0).r;
     if (z <= 0.0) {
-        distance = 0.0;
+        smoothed = 0.0;
         return;
     }
     float radius_px = min(filter_radius * pixels_per_unit(z), float(max_radius_px));
@@ -35,5 +35,5 @@ void main() {
         sum += w * zq;
         weights += w;
     }
-    distance = sum / weights;   // the centre tap always counts, so weights > 0
+    smoothed = sum / weights;   // the centre tap always counts, so weights > 0
 }
