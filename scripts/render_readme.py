@@ -3,9 +3,9 @@
     python3 scripts/render_readme.py            # docs/images/cup_{particles,surface,both}.png
 
 after --steps (default 550: t = 1.1 s, the jet still falling into a filling
-cup) at 480x360 per panel, so `both` is 960x360. The PNGs are reduced to a
-256-colour palette and optimised (about 3x smaller, no visible banding on
-these flat-shaded pictures), because they are committed.
+cup) at 480x360 per panel, so `both` is 960x360. The PNGs stay lossless RGB
+(a 256-colour palette would make them 3x smaller but bands the colour bar and
+the shading) and are written with pillow's slowest, smallest compression.
 """
 from __future__ import annotations
 
@@ -16,8 +16,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-
-from PIL import Image  # noqa: E402
 
 from glsph import Simulation  # noqa: E402
 from glsph.render import Camera, Renderer  # noqa: E402
@@ -44,7 +42,7 @@ def main(argv=None):
                                 caption=f"cup  t = {sim.time:.2f} s")
         renderer.release()
         path = args.out / f"cup_{style}.png"
-        image.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
+        image.save(path, optimize=True)
         print(f"wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path} "
               f"({path.stat().st_size // 1024} KiB)")
 
