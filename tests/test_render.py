@@ -98,6 +98,16 @@ def test_an_obstacle_in_front_tints_but_does_not_hide_the_liquid(ctx):
     assert differing(with_cup, empty_cup) > 0.02
 
 
+def test_density_colouring_reads_velocity_w(ctx):
+    # two spheres side by side; only their densities differ: low is purple, high is yellow
+    left, right = (0.35, 0.5, 0.5), (0.65, 0.5, 0.5)
+    image = render(ctx, state_textures(ctx, np.array([left, right]), density=[0.5, 1.5]), color="density")
+    row = image[SIZE[1] // 2].astype(int)
+    low, high = row[: SIZE[0] // 2], row[SIZE[0] // 2:]
+    assert (low[:, 2] - low[:, 1]).max() > 40          # a bluish purple pixel on the left
+    assert (high[:, 1] - high[:, 2]).max() > 80        # a yellow pixel on the right
+
+
 def test_odd_width_side_by_side_keeps_the_requested_size(ctx):
     image = render(ctx, state_textures(ctx, ball(50)), "both", size=(97, 40))
     assert image.shape == (40, 97, 3)
@@ -114,6 +124,9 @@ def test_camera_view_and_projection():
     assert CAMERA.projection(2 / 3)[0, 0] == pytest.approx(proj[0, 0])
     with pytest.raises(Exception, match="eye"):
         Camera(eye=(1, 2), target=(0, 0, 0))
+    scene = {"eye": [0.5, 1.0, 2.0], "target": [0.5, 0.3, 0.5], "fov": 40.0}
+    assert Camera.from_scene(scene, (1, 1, 1), eye=(2, 2, 2)) == Camera((2, 2, 2), (0.5, 0.3, 0.5), 40.0)
+    assert Camera.from_scene(None, (1, 1, 1)).target == (0.5, 0.3, 0.5)
 
 
 def test_colormap_ends_are_the_table_ends():
