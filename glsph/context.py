@@ -22,6 +22,7 @@ EGL_HELP = (
 )
 
 _context = None
+_parking = {}
 
 
 def get_context():
@@ -53,6 +54,18 @@ def create_context(require=True):
             ctx.release()
             raise ContextError(f"the OpenGL context ({renderer}) lacks what glsph needs: " + "; ".join(missing))
     return ctx
+
+
+def park_framebuffer(ctx):
+    """Bind a tiny framebuffer that is never released.
+
+    moderngl rebinds the current framebuffer after creating a new one, so a
+    framebuffer about to be released must not stay bound; framebuffer 0 is no
+    refuge on a surfaceless EGL context (it has no draw buffer to select)."""
+    if id(ctx) not in _parking:
+        tex = ctx.texture((1, 1), 4)
+        _parking[id(ctx)] = (tex, ctx.framebuffer(color_attachments=[tex]))
+    _parking[id(ctx)][1].use()
 
 
 def limits(ctx) -> dict:
@@ -99,7 +112,6 @@ def _float_blending_works(ctx) -> bool:
                       "gl_Position=vec4(p,0,1);}",
         fragment_shader="#version 430 core\nout vec4 c; void main(){c=vec4(0.5, 1e5, -3.0, 0.125);}")
     vao = ctx.vertex_array(prog, [])
-    previous = ctx.detect_framebuffer(0)  # rebinding a released framebuffer later is a GL error
     try:
         fbo.use()
         fbo.clear(0.25, 0.25, 0.25, 0.25)
@@ -112,6 +124,6 @@ def _float_blending_works(ctx) -> bool:
         got = np.frombuffer(tex.read(), dtype=np.float32)[:4]
         return bool(np.allclose(got, [1.25, 2e5 + 0.25, -5.75, 0.5]))
     finally:
-        previous.use()
+        park_framebuffer(ctx)
         for obj in (vao, prog, fbo, tex):
             obj.release()

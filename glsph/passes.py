@@ -12,6 +12,7 @@ import moderngl
 import numpy as np
 
 from .atlas import ATTACHMENTS, SliceAtlas
+from .context import park_framebuffer
 from .kernels import kernel_constants
 from .obstacles import MAX_OBSTACLES
 from .shaders import build_program
@@ -122,9 +123,7 @@ class Pipeline:
         return d
 
     def release(self):
-        # moderngl rebinds the current framebuffer after creating one: never
-        # leave a framebuffer that is about to be deleted bound
-        self.ctx.detect_framebuffer(0).use()
+        park_framebuffer(self.ctx)
         for atlas in (self.density_atlas, self.force_atlas, self.color_atlas, self.visc_atlas):
             if atlas is not None:
                 atlas.release()

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from . import passes
-from .context import get_context
+from .context import get_context, park_framebuffer
 from .errors import ParameterError
 from .obstacles import MAX_OBSTACLES, Annulus
 from .params import Params
@@ -67,6 +67,8 @@ class Simulation:
 
         self.ctx = ctx or get_context()
         self._check_limits()
+        # creating a framebuffer rebinds the bound one: make sure that one is alive
+        park_framebuffer(self.ctx)
         sets = 3 if params.integrator == "verlet" else 2
         self.state = ParticleState(self.ctx, count, sets)
         self.state.upload(positions, velocities, alive)
