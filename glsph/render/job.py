@@ -131,7 +131,8 @@ class RenderJob:
                              f"glsph {name} frame {index} t = {sim.time:.6f}")
             self.log.add(entry)
             last = index == s.frames - 1
-            if last or self.stop_requested or (index + 1) % s.checkpoint_every == 0:
+            stopping = self.stop_requested and not last   # read once: a signal may set it any time
+            if last or stopping or (index + 1) % s.checkpoint_every == 0:
                 sim.save_checkpoint(self.out / CHECKPOINT_NAME)
                 self.log.checkpoint = self._checkpoint_entry(sim, index)
             self.log.write()
@@ -142,7 +143,7 @@ class RenderJob:
             self.timing["steps"] += steps
             if progress is not None:
                 progress.frame(index, steps, t1 - t0)
-            if self.stop_requested and not last:
+            if stopping:
                 return False
         return True
 
