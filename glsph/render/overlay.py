@@ -7,6 +7,8 @@ fonts both work.
 """
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
@@ -15,6 +17,7 @@ from .colormap import lookup
 INK = (20, 20, 20)
 
 
+@cache
 def _font():
     return ImageFont.load_default()
 

@@ -122,5 +122,5 @@ class Renderer:
         for part in (self.particles, self.surface, self.scenery):
             if part is not None:
                 part.release()
-        for obj in (self.fbo, self._color, self._depth):
+        for obj in (self.fbo, self._color, self._depth, *self._cache.values()):
             obj.release()
