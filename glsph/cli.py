@@ -105,7 +105,7 @@ def add_render_parser(subparsers):
     from .render.colormap import QUANTITIES
     p = subparsers.add_parser(
         "render", help="simulate a scene and write a PNG sequence, a GIF and frames.json",
-        description="Simulate SCENE and write DIR/frame_NNNNN.png, DIR/animation.gif and DIR/frames.json "
+        description="Simulate SCENE and write DIR/frame_NNNNN.png, DIR/SCENE.gif and DIR/frames.json "
                     "(parameters, simulated time of each frame). A checkpoint is kept in DIR so that "
                     "--resume can continue an interrupted run with identical frames.")
     p.add_argument("scene", nargs="?", metavar="SCENE",
@@ -133,7 +133,7 @@ def add_render_parser(subparsers):
                    help=f"checkpoint every N frames (default {DEFAULT_CHECKPOINT_EVERY}; also at the end and on Ctrl-C)")
     p.add_argument("--resume", action="store_true", help="continue from DIR's checkpoint; --frames may grow")
     p.add_argument("--gif", action=argparse.BooleanOptionalAction, default=True,
-                   help="write DIR/animation.gif at the end (default on)")
+                   help="write the animated DIR/SCENE.gif (e.g. cup.gif) at the end (default on)")
     return p
 
 
@@ -218,10 +218,9 @@ def run_render(args) -> int:
               f"  glsph render {scene} --out {args.out} --resume", file=sys.stderr)
         job.release()
         return 130
-    if args.gif:
-        job.write_gif()
+    gif = job.write_gif().name if args.gif else None
     job.release()
-    print(f"wrote {s.frames} frames to {args.out}" + (" (animation.gif, frames.json)" if args.gif else " (frames.json)"))
+    print(f"wrote {s.frames} frames to {args.out} ({gif + ', ' if gif else ''}frames.json)")
     return 0
 
 

@@ -71,7 +71,7 @@ def test_render_writes_valid_frames_that_show_the_liquid(tmp_path, empty_scene):
         assert frame.shape == (72, 96, 3)
         changed = (np.abs(frame.astype(int) - empty.astype(int)).max(axis=2) > 24).mean()
         assert changed > 0.05, f"frame {i}: only {changed:.1%} of the pixels show liquid"
-    with Image.open(out / "animation.gif") as gif:
+    with Image.open(out / "tank.gif") as gif:
         assert gif.n_frames == 3 and gif.size == (96, 72)
     assert not list(out.glob("*.tmp")) and not list(out.glob(".*"))
 

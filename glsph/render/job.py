@@ -11,6 +11,7 @@ between writing the checkpoint and frames.json cannot misplace it.
 """
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -22,7 +23,6 @@ from .progress import Progress
 from .renderer import Renderer
 
 CHECKPOINT_NAME = "checkpoint.npz"
-GIF_NAME = "animation.gif"
 MAX_GIF_FPS = 50.0                  # GIF delays are in 1/100 s; browsers slow down anything faster
 
 
@@ -147,10 +147,17 @@ class RenderJob:
                 return False
         return True
 
-    def write_gif(self):
+    @property
+    def gif_name(self) -> str:
+        """SCENE.gif (cup.gif), the name reduced to characters every file system takes."""
+        return (re.sub(r"[^A-Za-z0-9_.-]+", "_", self.log.header["scene"]).strip("._") or "animation") + ".gif"
+
+    def write_gif(self) -> Path:
         dt = self.settings.steps_per_frame * self.sim.params.dt
         paths = [self.out / frames.FRAME_PATTERN.format(i) for i in range(self.settings.frames)]
-        frames.write_gif(self.out / GIF_NAME, paths, fps=min(MAX_GIF_FPS, 1.0 / dt))
+        path = self.out / self.gif_name
+        frames.write_gif(path, paths, fps=min(MAX_GIF_FPS, 1.0 / dt))
+        return path
 
     def release(self):
         self.renderer.release()
