@@ -1,5 +1,7 @@
 """The renderer on synthetic state textures, and the files glsph writes.
 
+`ctx` is the session's shared context (tests/conftest.py).
+
 Everything here runs without a Simulation: particle state textures are made
 with the layout of CONVENTIONS.md (RGBA32F, particle p at texel (p % W, p // W),
 position.w = alive, velocity.w = density), so the renderer is checked on its own.
@@ -13,7 +15,6 @@ import numpy as np
 import pytest
 
 from glsph import export, frames
-from glsph.context import get_context
 from glsph.obstacles import Annulus, cup
 from glsph.params import Params
 from glsph.render import Camera, Renderer
@@ -24,11 +25,6 @@ from glsph.render.scenery import annulus_triangles
 PARAMS = Params(mass=1e-3)
 CAMERA = Camera(eye=(0.5, 0.5, 2.5), target=(0.5, 0.5, 0.5), fov=40.0)
 SIZE = (96, 72)
-
-
-@pytest.fixture(scope="module")
-def ctx():
-    return get_context()
 
 
 def state_textures(ctx, position, speed=None, alive=None, density=None):
