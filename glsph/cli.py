@@ -166,14 +166,14 @@ def _resumed_job(args):
     if args.set:
         raise ParameterError("--set cannot be combined with --resume: the checkpoint fixes the parameters")
     job = RenderJob.resume(args.out, args.frames)
-    stored = job.settings
-    if args.scene is not None and args.scene not in (job.log.header["source"], job.log.header["scene"]):
-        raise ParameterError(f"--resume: {args.out} holds a render of {job.log.header['source']!r}, not {args.scene!r}")
+    stored, header = job.settings, job.log.header
     mismatched = [name for name in RENDER_OPTIONS[1:]
                   if getattr(args, name) is not None and getattr(args, name) != getattr(stored, name)]
-    camera = _camera(args, stored.camera)
-    if camera != stored.camera:
+    if _camera(args, stored.camera) != stored.camera:
         mismatched.append("camera")
+    if args.scene is not None and args.scene not in (header["source"], header["scene"]):
+        job.release()
+        raise ParameterError(f"--resume: {args.out} holds a render of {header['source']!r}, not {args.scene!r}")
     if mismatched:
         job.release()
         flags = ", ".join("--" + name.replace("_", "-") for name in mismatched)
@@ -214,7 +214,7 @@ def run_render(args) -> int:
               file=sys.stderr)
     if not completed:
         scene = args.scene or job.log.header["source"]
-        print(f"glsph: stopped after frame {job.last_frame + 1} of {s.frames} (checkpoint saved); continue with:\n"
+        print(f"glsph: stopped after {job.last_frame + 1} of {s.frames} frames (checkpoint saved); continue with:\n"
               f"  glsph render {scene} --out {args.out} --resume", file=sys.stderr)
         job.release()
         return 130
