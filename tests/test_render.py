@@ -44,7 +44,7 @@ def state_textures(ctx, position, speed=None, alive=None, density=None):
 
 def render(ctx, state, style="particles", obstacles=(), size=SIZE, camera=CAMERA, **kw):
     renderer = Renderer(ctx, size, PARAMS, obstacles, camera, style, **kw)
-    ctx.error                                   # framebuffer creation leaves a stale error on Mesa
+    assert ctx.error == "GL_NO_ERROR"
     image = renderer.render(*state)
     assert ctx.error == "GL_NO_ERROR"
     renderer.release()

@@ -17,6 +17,7 @@ import moderngl
 import numpy as np
 from PIL import Image
 
+from ..context import park_framebuffer
 from ..errors import ParameterError
 from . import overlay
 from .camera import Camera, gl_matrix
@@ -119,6 +120,7 @@ class Renderer:
             overlay.colorbar(image, box, self.color_range, QUANTITIES[self.color][1])
 
     def release(self):
+        park_framebuffer(self.ctx)      # our framebuffers must not stay bound once released
         for part in (self.particles, self.surface, self.scenery):
             if part is not None:
                 part.release()
