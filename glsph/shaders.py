@@ -131,7 +131,9 @@ def build_program(ctx, vertex: str, fragment: str, defines: dict | None = None, 
         prog = ctx.program(vertex_shader=sources["vertex"].text, fragment_shader=sources["fragment"].text)
     except moderngl.Error as exc:
         message = str(exc)
-        stage = "fragment" if "fragment" in message.lower() else "vertex"
+        # moderngl heads the log with the failing stage's name ("vertex_shader");
+        # the driver's own text may mention the other stage, so do not search it
+        stage = "vertex" if "vertex_shader" in message else "fragment"
         if "link" in message.lower() and "compile" not in message.lower():
             raise ShaderError(f"linking {vertex} + {fragment} failed: {message.strip()}") from None
         detail = explain(message, {stage: sources[stage]})

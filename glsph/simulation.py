@@ -172,6 +172,7 @@ class Simulation:
         try:
             with os.fdopen(fd, "wb") as f:
                 np.savez(f, **self.checkpoint())
+            os.chmod(tmp, 0o644)  # mkstemp makes it private; a checkpoint is an ordinary output file
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
