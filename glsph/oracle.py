@@ -158,6 +158,14 @@ def _corner_offsets(points, idx, params):
     return rvec, np.einsum("ij,ij->i", rvec, rvec)
 
 
+def _own_splat(points, params):
+    """What the self correction needs of each particle's own splat: the kernel
+    constants, its 8 corner cells and weights, and r_vec, r2 to those cells."""
+    idx, w = _corners(points, params)
+    rvec, r2 = _corner_offsets(points, idx, params)
+    return kernel_constants(params.h), idx, w, rvec, r2
+
+
 def _gather(field, idx):
     return field[idx[..., 2], idx[..., 1], idx[..., 0]]
 
@@ -240,9 +248,7 @@ def particle_density(D, positions, params):
     x = _xyz(positions)
     rho = sample(D, x, params)
     if params.self_correction:
-        kc = kernel_constants(params.h)
-        idx, w = _corners(x, params)
-        _, r2 = _corner_offsets(x, idx, params)
+        kc, _, w, _, r2 = _own_splat(x, params)
         own = (w * _w_poly6(kc, r2).reshape(w.shape)).sum(axis=1)
         rho = rho + params.mass * (kc.poly6 * params.h ** 6 - own)
     return rho
@@ -307,9 +313,7 @@ def particle_color(C, D, positions, rho, params):
     x = _xyz(positions)
     cs = sample(C, x, params)
     if params.self_correction:
-        kc = kernel_constants(params.h)
-        idx, w = _corners(x, params)
-        rvec, r2 = _corner_offsets(x, idx, params)
+        kc, _, w, rvec, r2 = _own_splat(x, params)
         mr = params.mass / np.asarray(rho, dtype=np.float64)
         grad = (w[..., None] * _grad_poly6(kc, rvec, r2).reshape(w.shape + (3,))).sum(axis=1)
         lapl = (w * _lapl_poly6(kc, r2).reshape(w.shape)).sum(axis=1)
@@ -327,9 +331,7 @@ def particle_forces(parts, D, positions, velocities, rho, params):
     fs = sample(parts, x, params)                 # (N, 7)
     fp = fs[:, 0:3].copy()
     if params.self_correction:
-        kc = kernel_constants(params.h)
-        idx, w = _corners(x, params)
-        rvec, r2 = _corner_offsets(x, idx, params)
+        kc, idx, w, rvec, r2 = _own_splat(x, params)
         p_cell = _pressure(_gather(np.asarray(D, dtype=np.float64), idx), params)   # (N, 8), raw
         p_i = _pressure(rho, params)
         coef = -params.mass * (p_cell + p_i[:, None]) / (2 * rho[:, None])

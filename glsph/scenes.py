@@ -64,7 +64,7 @@ class Scene:
     def to_toml(self) -> str:
         """The scene as a TOML file that loads back to the same scene."""
         spec = copy.deepcopy(self.spec)
-        spec["params"] = {k: v for k, v in self.params.to_dict().items()}
+        spec["params"] = self.params.to_dict()
         return _dump_toml(spec)
 
 

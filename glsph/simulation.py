@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from . import passes
+from .atlas import TileLayout
 from .context import get_context, park_framebuffer
 from .errors import ParameterError
 from .obstacles import MAX_OBSTACLES, Annulus
@@ -90,7 +91,6 @@ class Simulation:
             raise ParameterError(
                 f"h = {p.h:g} needs point sprites of {p.point_size:.1f} px (2h/dx + 1) but this context "
                 f"allows at most {hi:g} px: h must be at most {(hi - 1) * p.dx / 2:g} at dx = {p.dx:g}")
-        from .atlas import TileLayout
         size = TileLayout(p.grid).size
         limit = info.get("GL_MAX_TEXTURE_SIZE", 16384)
         if max(size) > limit:
@@ -194,11 +194,9 @@ class Simulation:
             emit = data["emit_time"] if "emit_time" in data else None
             sim = cls(params, pos[:, :3], vel[:, :3], pos[:, 3] > 0.5, obstacles, emit, scene=scene)
             # exact bits back, density in velocity.w included
-            sim.state.current.position.write(sim.state._texels(pos))
-            sim.state.current.velocity.write(sim.state._texels(vel))
+            sim.state.upload_rows(pos, vel)
             if "prev_position" in data:
-                prev = data["prev_position"]
-                sim.state.previous.position.write(sim.state._texels(prev))
+                sim.state.upload_rows(data["prev_position"], which=sim.state.previous)
             sim.time = float(data["time"])
             sim.steps_done = int(data["steps_done"])
         return sim

@@ -9,17 +9,23 @@ from __future__ import annotations
 
 import math
 
+import moderngl
 import numpy as np
 
 from .errors import ParameterError
 
 
+def _state_texture(ctx, size, components):
+    """A float32 texture read only by texelFetch: never filtered."""
+    tex = ctx.texture(size, components, dtype="f4")
+    tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    return tex
+
+
 class StateSet:
     def __init__(self, ctx, size):
-        self.position = ctx.texture(size, 4, dtype="f4")
-        self.velocity = ctx.texture(size, 4, dtype="f4")
-        for tex in (self.position, self.velocity):
-            tex.filter = (0x2600, 0x2600)  # GL_NEAREST: state is fetched, never filtered
+        self.position = _state_texture(ctx, size, 4)
+        self.velocity = _state_texture(ctx, size, 4)
         self.fbo = ctx.framebuffer(color_attachments=[self.position, self.velocity])
 
     def release(self):
@@ -67,17 +73,22 @@ class ParticleState:
 
     def upload(self, position: np.ndarray, velocity: np.ndarray, alive: np.ndarray,
                density: np.ndarray | None = None, which: StateSet | None = None):
-        target = which or self.current
         pos4 = np.column_stack([position, alive.astype(np.float32)]).astype(np.float32)
         dens = np.zeros(self.count, np.float32) if density is None else density
         vel4 = np.column_stack([velocity, np.where(alive, dens, 0.0)]).astype(np.float32)
-        target.position.write(self._texels(pos4))
-        target.velocity.write(self._texels(vel4))
+        self.upload_rows(pos4, vel4, which)
+
+    def upload_rows(self, position4: np.ndarray, velocity4: np.ndarray | None = None,
+                    which: StateSet | None = None):
+        """Raw (count, 4) rows, as download() returns them: bit-exact round trips."""
+        target = which or self.current
+        target.position.write(self._texels(position4))
+        if velocity4 is not None:
+            target.velocity.write(self._texels(velocity4))
 
     def upload_emit_times(self, emit_times: np.ndarray):
         if self.emit_time is None:
-            self.emit_time = self.ctx.texture((self.width, self.height), 1, dtype="f4")
-            self.emit_time.filter = (0x2600, 0x2600)
+            self.emit_time = _state_texture(self.ctx, (self.width, self.height), 1)
         block = np.full(self.capacity, np.inf, dtype=np.float32)
         block[:self.count] = emit_times
         self.emit_time.write(block.tobytes())
