@@ -13,6 +13,7 @@ import numpy as np
 
 from .atlas import ATTACHMENTS, SliceAtlas
 from .context import park_framebuffer
+from .errors import GlsphError
 from .kernels import kernel_constants
 from .obstacles import MAX_OBSTACLES
 from .shaders import build_program
@@ -40,8 +41,9 @@ def set_uniforms(program, values: dict):
 
 
 class Pipeline:
-    def __init__(self, ctx, params, state, obstacles=(), has_emitter=False):
+    def __init__(self, ctx, params, state, obstacles=(), has_emitter=False, debug=False):
         self.ctx = ctx
+        self.debug = debug          # check the GL error after every pass, naming it
         self.params = params
         self.state = state
         self.obstacles = tuple(obstacles)
@@ -158,6 +160,13 @@ class Pipeline:
 
     # ---- drawing ----
 
+    def check(self, name: str):
+        """In debug mode: a pending GL error fails here, naming the pass."""
+        if self.debug:
+            error = self.ctx.error
+            if error != "GL_NO_ERROR":
+                raise GlsphError(f"{error} after the {name} pass (GLSPH_DEBUG)")
+
     def splat(self, program, atlas):
         """One draw of all particles per slice group, additively into four slices."""
         ctx, layout = self.ctx, self.layout
@@ -181,14 +190,16 @@ class Pipeline:
         ctx.disable_direct(GL_CLIP_DISTANCE0 + 1)
         ctx.disable(moderngl.BLEND)
         ctx.scissor = None
+        self.check(f"{atlas.name} splat")
 
-    def full_screen(self, program, fbo):
+    def full_screen(self, program, fbo, name: str):
         """One fragment per particle texel."""
         fbo.use()
         self.ctx.disable(moderngl.BLEND)
         self.ctx.scissor = None
         self.ctx.viewport = (0, 0, self.state.width, self.state.height)
         self.vao(program).render(moderngl.TRIANGLES, vertices=3)
+        self.check(name)
 
 
 # ---- the passes: numpy twins of the same names live in glsph/oracle.py ----
@@ -232,7 +243,7 @@ def integrate(pipe: Pipeline, time_after: float):
     program = pipe.program("fullscreen.vert", "integrate.frag", **pipe.integrate_defines())
     if "u_time_after" in program:
         program["u_time_after"].value = time_after
-    pipe.full_screen(program, target.fbo)
+    pipe.full_screen(program, target.fbo, "integrate")
     state.advance()
 
 
@@ -251,7 +262,7 @@ def evaluate(pipe: Pipeline) -> dict:
     textures, fbo = pipe.eval_targets
     pipe.bind_state(state.current)
     pipe.bind_fields()
-    pipe.full_screen(pipe.program("fullscreen.vert", "integrate.frag", **pipe.integrate_defines(True)), fbo)
+    pipe.full_screen(pipe.program("fullscreen.vert", "integrate.frag", **pipe.integrate_defines(True)), fbo, "evaluate")
     rows = [np.frombuffer(t.read(), dtype=np.float32).reshape(-1, 4)[:state.count] for t in textures]
     return {
         "density": rows[0][:, 3].copy(),

@@ -40,7 +40,7 @@ def _particle_array(name, value, count=None, columns=3):
 
 class Simulation:
     def __init__(self, params: Params, positions, velocities=None, alive=None, obstacles=(),
-                 emit_times=None, scene=None, ctx=None):
+                 emit_times=None, scene=None, ctx=None, debug=None):
         if not isinstance(params, Params):
             raise ParameterError(f"params must be a glsph.Params, got {type(params).__name__}")
         self.params = params
@@ -78,8 +78,10 @@ class Simulation:
             self.state.upload(positions, velocities, np.zeros(count, bool), which=self.state.previous)
         if emit_times is not None:
             self.state.upload_emit_times(emit_times)
+        if debug is None:
+            debug = os.environ.get("GLSPH_DEBUG", "") not in ("", "0")
         self.pipeline = passes.Pipeline(self.ctx, params, self.state, self.obstacles,
-                                        has_emitter=emit_times is not None)
+                                        has_emitter=emit_times is not None, debug=debug)
         self.time = 0.0
         self.steps_done = 0
         self._emit_times = emit_times
@@ -100,11 +102,11 @@ class Simulation:
     # ---- construction from scenes and checkpoints ----
 
     @classmethod
-    def from_scene(cls, name_or_path, **overrides):
+    def from_scene(cls, name_or_path, debug=None, **overrides):
         from .scenes import load_scene
         scene = load_scene(name_or_path, **overrides)
         return cls(scene.params, scene.position, scene.velocity, scene.alive, scene.obstacles,
-                   scene.emit_time, scene=scene)
+                   scene.emit_time, scene=scene, debug=debug)
 
     @property
     def count(self) -> int:

@@ -43,3 +43,15 @@ def test_all_pipeline_variants_compile(ctx):
         sim.step(1)
         sim.evaluate()
         sim.release()
+
+
+def test_debug_mode_names_the_pass(ctx):
+    import numpy as np
+    import glsph
+    from tests.helpers import cloud_params
+    sim = glsph.Simulation(cloud_params(n=16), np.full((3, 3), 0.5), debug=True)
+    sim.step(1)                       # clean: no error
+    ctx.viewport = (0, 0, -1, -1)     # plant a GL error (negative viewport: GL_INVALID_VALUE)
+    with pytest.raises(glsph.GlsphError, match="GL_INVALID_VALUE after the density splat pass"):
+        sim.step(1)
+    assert ctx.error == "GL_NO_ERROR"
