@@ -150,6 +150,11 @@ class Simulation:
                 "color": pipe.color_atlas.read() if pipe.color_atlas is not None else None,
                 "force": pipe.force_atlas.read()}
 
+    def dump(self, directory, **options):
+        """Write every intermediate texture of a step for debugging (glsph.dump)."""
+        from .dump import dump
+        return dump(self, directory, **options)
+
     # ---- checkpoints ----
 
     def checkpoint(self) -> dict:
