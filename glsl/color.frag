@@ -18,7 +18,7 @@ vec4 color_term(SplatCells s, int a) {
 
 void main() {
     SplatCells s = splat_cells();
-    if (s.r2xy >= u_h2)
+    if (outside_reach(s))
         discard;
     out_slice0 = color_term(s, 0);
     out_slice1 = color_term(s, 1);

@@ -1,19 +1,41 @@
 #version 430 core
-// Density pass: D(x_c) += m W_poly6(|x_c - P_j|) for the group's four slices.
+// Density pass: D(x_c) += m W_poly6(|x_c - P_j|).
+// Unpacked: the group's four slices, one per attachment (R float).
+// PACKED_DENSITY: sixteen slices, four per attachment in its four channels.
 #include "common.glsl"
 #include "splat_fragment.glsl"
 
+#if defined(PACKED_DENSITY)
+layout(location = 0) out vec4 out_slice0;
+layout(location = 1) out vec4 out_slice1;
+layout(location = 2) out vec4 out_slice2;
+layout(location = 3) out vec4 out_slice3;
+
+vec4 four_slices(SplatCells s, int first) {
+    vec4 dz = vec4(slice_dz(first), slice_dz(first + 1), slice_dz(first + 2), slice_dz(first + 3));
+    vec4 d = max(vec4(u_h2 - s.r2xy) - dz * dz, 0.0);
+    return (u_mass * u_poly6) * d * d * d;
+}
+#else
 layout(location = 0) out float out_slice0;
 layout(location = 1) out float out_slice1;
 layout(location = 2) out float out_slice2;
 layout(location = 3) out float out_slice3;
+#endif
 
 void main() {
     SplatCells s = splat_cells();
-    if (s.r2xy >= u_h2)
-        discard;  // adds zero to all four slices: skip the blend
+    if (outside_reach(s))
+        discard;  // adds zero to every slice: skip the blend
+#if defined(PACKED_DENSITY)
+    out_slice0 = four_slices(s, 0);
+    out_slice1 = four_slices(s, 4);
+    out_slice2 = four_slices(s, 8);
+    out_slice3 = four_slices(s, 12);
+#else
     out_slice0 = u_mass * w_poly6(s.r2xy + s.rz[0] * s.rz[0]);
     out_slice1 = u_mass * w_poly6(s.r2xy + s.rz[1] * s.rz[1]);
     out_slice2 = u_mass * w_poly6(s.r2xy + s.rz[2] * s.rz[2]);
     out_slice3 = u_mass * w_poly6(s.r2xy + s.rz[3] * s.rz[3]);
+#endif
 }

@@ -6,14 +6,80 @@ uniform sampler2D u_density1;
 uniform sampler2D u_density2;
 uniform sampler2D u_density3;
 
+#if defined(PACKED_DENSITY)
+// Packed layout: slice k is channel k % 4 of attachment (k / 4) % 4, tile k / 16.
+uniform int u_density_tile_cols;
+uniform vec2 u_density_atlas_size;
+
+ivec2 density_tile_origin(int tile) {
+    return ivec2(tile % u_density_tile_cols, tile / u_density_tile_cols) * u_grid.xy;
+}
+
+float density_at_cell(ivec3 cell) {
+    ivec2 texel = density_tile_origin(cell.z >> 4) + cell.xy;
+    int a = (cell.z >> 2) & 3;
+    vec4 four;
+    if (a == 0) four = texelFetch(u_density0, texel, 0);
+    else if (a == 1) four = texelFetch(u_density1, texel, 0);
+    else if (a == 2) four = texelFetch(u_density2, texel, 0);
+    else four = texelFetch(u_density3, texel, 0);
+    return four[cell.z & 3];
+}
+
+// The densities of slices 4g .. 4g+3 at one (x, y): one fetch when packed,
+// since those four slices are the four channels of one texel.
+vec4 density_group(ivec2 cell_xy, int group) {
+    ivec2 texel = density_tile_origin(group >> 2) + cell_xy;
+    int a = group & 3;
+    if (a == 0) return texelFetch(u_density0, texel, 0);
+    if (a == 1) return texelFetch(u_density1, texel, 0);
+    if (a == 2) return texelFetch(u_density2, texel, 0);
+    return texelFetch(u_density3, texel, 0);
+}
+
+float density_slice_hw(int k, vec2 xy) {
+    vec2 texel = vec2(density_tile_origin(k >> 4)) + clamp(xy / u_dx, vec2(0.5), vec2(u_grid.xy) - 0.5);
+    vec2 uv = texel / u_density_atlas_size;
+    int a = (k >> 2) & 3;
+    vec4 four;
+    if (a == 0) four = textureLod(u_density0, uv, 0.0);
+    else if (a == 1) four = textureLod(u_density1, uv, 0.0);
+    else if (a == 2) four = textureLod(u_density2, uv, 0.0);
+    else four = textureLod(u_density3, uv, 0.0);
+    return four[k & 3];
+}
+
+float sample_density(vec3 p) {
+    Trilinear t = trilinear_at(p);
+#if defined(SAMPLING_HARDWARE)
+    return mix(density_slice_hw(t.i0.z, p.xy), density_slice_hw(t.i1.z, p.xy), t.f.z);
+#else
+    float s = 0.0;
+    for (int c = 0; c < 8; ++c)
+        s += corner_weight(t, c) * density_at_cell(corner_cell(t, c));
+    return s;
+#endif
+}
+#else
 float density_at_cell(ivec3 cell) {
     return atlas_fetch(u_density0, u_density1, u_density2, u_density3, cell).r;
 }
 
+vec4 density_group(ivec2 cell_xy, int group) {
+    ivec2 texel = tile_origin(group) + cell_xy;
+    return vec4(texelFetch(u_density0, texel, 0).r, texelFetch(u_density1, texel, 0).r,
+                texelFetch(u_density2, texel, 0).r, texelFetch(u_density3, texel, 0).r);
+}
+
+float sample_density(vec3 p) {
+    return sample_field(u_density0, u_density1, u_density2, u_density3, p).r;
+}
+#endif
+
 // rho_i = S_D(P_i); with SELF_CORRECTION the interpolated own splat is
 // replaced by its exact value m W(0) (DESIGN.md section 2).
 float particle_density(vec3 p) {
-    float rho = sample_field(u_density0, u_density1, u_density2, u_density3, p).r;
+    float rho = sample_density(p);
 #if defined(SELF_CORRECTION)
     Trilinear t = trilinear_at(p);
     float own = 0.0;

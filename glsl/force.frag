@@ -1,16 +1,11 @@
 #version 430 core
 // Force pass: F(x_c).xyz += -m (p(x_c) + p_j)/(2 rho_j) grad W_spiky + mu m v_j/rho_j lapl W_visc,
 //             F(x_c).w   += m/rho_j lapl W_visc.
-// p(x_c) comes from the density field at this very texel: slice 4g+a of the
-// density atlas is attachment a at the same pixel as the force slice.
+// p(x_c) is the density field's value at the fragment's own cells.
 // FORCE_PRESSURE_ONLY / FORCE_VISCOSITY_ONLY split xyz for sim.evaluate().
 #include "common.glsl"
 #include "splat_fragment.glsl"
-
-uniform sampler2D u_density0;
-uniform sampler2D u_density1;
-uniform sampler2D u_density2;
-uniform sampler2D u_density3;
+#include "density_field.glsl"
 
 flat in float v_mass_over_rho;
 flat in float v_pressure;
@@ -37,10 +32,11 @@ vec4 force_term(SplatCells s, int a, float cell_density) {
 
 void main() {
     SplatCells s = splat_cells();
-    if (s.r2xy >= u_h2)
+    if (outside_reach(s))
         discard;
-    out_slice0 = force_term(s, 0, texelFetch(u_density0, s.pixel, 0).r);
-    out_slice1 = force_term(s, 1, texelFetch(u_density1, s.pixel, 0).r);
-    out_slice2 = force_term(s, 2, texelFetch(u_density2, s.pixel, 0).r);
-    out_slice3 = force_term(s, 3, texelFetch(u_density3, s.pixel, 0).r);
+    vec4 cell_density = density_group(s.cell_xy, u_group);
+    out_slice0 = force_term(s, 0, cell_density.x);
+    out_slice1 = force_term(s, 1, cell_density.y);
+    out_slice2 = force_term(s, 2, cell_density.z);
+    out_slice3 = force_term(s, 3, cell_density.w);
 }

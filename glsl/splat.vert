@@ -8,9 +8,10 @@
 #include "density_field.glsl"
 #endif
 
-uniform int u_group;          // slice group g: slices 4g .. 4g+3
-uniform vec3 u_domain;        // (Lx, Ly, Lz)
-uniform float u_point_size;   // 2h/dx + 1 guard pixel
+uniform int u_group;              // slice group g: slices S g .. S g + S - 1
+uniform int u_slices_per_group;   // S: 4, or 16 for the packed density field
+uniform vec3 u_domain;            // (Lx, Ly, Lz)
+uniform float u_point_size;       // 2h/dx + 1 guard pixel
 
 out gl_PerVertex {
     vec4 gl_Position;
@@ -19,6 +20,7 @@ out gl_PerVertex {
 };
 
 flat out vec3 v_center;       // P_j
+flat out float v_reach2;      // squared radius of the kernel's cut with the group's nearest slice
 #if !defined(PASS_DENSITY)
 flat out float v_mass_over_rho;   // m / rho_j
 flat out float v_pressure;        // p_j
@@ -30,8 +32,8 @@ void main() {
     vec4 position = texelFetch(u_position, texel, 0);
     v_center = position.xyz;
 
-    float z_first = (float(4 * u_group) + 0.5) * u_dx;
-    float z_last = (float(4 * u_group) + 3.5) * u_dx;
+    float z_first = (float(u_slices_per_group * u_group) + 0.5) * u_dx;
+    float z_last = (float(u_slices_per_group * (u_group + 1)) - 0.5) * u_dx;
     gl_ClipDistance[0] = is_alive(position) ? (position.z + u_h) - z_first : -1.0;
     gl_ClipDistance[1] = z_last - (position.z - u_h);
 
@@ -39,7 +41,17 @@ void main() {
     // centre is kept on the domain even if rounding pushes it a hair outside.
     vec2 ndc = clamp(position.xy / u_domain.xy * 2.0 - 1.0, -1.0, 1.0);
     gl_Position = vec4(ndc, 0.0, 1.0);
+#if defined(SIZED_SPRITES)
+    // The particle reaches the group only through the circle where its kernel
+    // sphere cuts the nearest slice: a sprite of that circle covers every cell
+    // with a non-zero term (plus the guard pixel against rounding).
+    float dz = max(max(z_first - position.z, position.z - z_last), 0.0);
+    v_reach2 = max(u_h2 - dz * dz, 0.0);
+    gl_PointSize = 2.0 * sqrt(v_reach2) / u_dx + 1.0;
+#else
+    v_reach2 = u_h2;
     gl_PointSize = u_point_size;
+#endif
 
 #if !defined(PASS_DENSITY)
     float rho = particle_density(position.xyz);

@@ -49,6 +49,9 @@ class Params:
     self_correction: bool = False       # remove the particle's own interpolated splat (DESIGN.md 2)
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
     precision: str = "float32"          # attachment format of the fields
+    # speed-ups that leave the result unchanged (up to float32 rounding); off = the paper's scheme
+    packed_density: bool = True         # four density slices per texel: 16 slices per draw
+    sized_sprites: bool = True          # sprite = the kernel's cut with the group's nearest slice
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
@@ -98,7 +101,7 @@ class Params:
                               ("precision", PRECISIONS)):
             if getattr(self, name) not in allowed:
                 raise ParameterError(f"{name} = {getattr(self, name)!r} must be one of {allowed}")
-        for name in ("self_correction", "clamp_pressure"):
+        for name in ("self_correction", "clamp_pressure", "packed_density", "sized_sprites"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
 

@@ -52,12 +52,13 @@ class Pipeline:
         dtype = "f2" if params.precision == "float16" else "f4"
         linear = params.sampling == "hardware"
         grid = params.grid
-        self.density_atlas = SliceAtlas(ctx, grid, 1, dtype, linear, "density")
+        self.density_atlas = SliceAtlas(ctx, grid, 1, dtype, linear, "density",
+                                        pack=4 if params.packed_density else 1)
         self.force_atlas = SliceAtlas(ctx, grid, 4, dtype, linear, "force")
         self.color_atlas = SliceAtlas(ctx, grid, 4, dtype, linear, "color") if self.has_surface_tension else None
         self.visc_atlas = None      # only evaluate() needs the viscosity part on its own
         self.eval_targets = None
-        self.layout = self.density_atlas.layout
+        self.layout = self.force_atlas.layout
         self.vao_cache = {}
         self.constants = self._constants()
 
@@ -75,6 +76,10 @@ class Pipeline:
             d["SELF_CORRECTION"] = True
         if self.params.clamp_pressure:
             d["CLAMP_PRESSURE"] = True
+        if self.params.packed_density:
+            d["PACKED_DENSITY"] = True
+        if self.params.sized_sprites:
+            d["SIZED_SPRITES"] = True
         return d
 
     def _constants(self) -> dict:
@@ -87,6 +92,8 @@ class Pipeline:
             "u_surface_threshold": p.surface_threshold, "u_gravity": p.gravity,
             "u_dx": p.dx, "u_grid": p.grid, "u_tile_cols": self.layout.cols,
             "u_atlas_size": tuple(float(s) for s in self.layout.size),
+            "u_density_tile_cols": self.density_atlas.layout.cols,
+            "u_density_atlas_size": tuple(float(s) for s in self.density_atlas.layout.size),
             "u_domain": p.domain, "u_point_size": p.point_size, "u_state_width": self.state.width,
             "u_dt": p.dt, "u_restitution": p.restitution, **SAMPLER_UNITS,
         }
@@ -169,7 +176,7 @@ class Pipeline:
 
     def splat(self, program, atlas):
         """One draw of all particles per slice group, additively into four slices."""
-        ctx, layout = self.ctx, self.layout
+        ctx, layout = self.ctx, atlas.layout
         atlas.clear()
         atlas.fbo.use()
         ctx.enable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
@@ -178,6 +185,7 @@ class Pipeline:
         ctx.enable_direct(GL_CLIP_DISTANCE0)
         ctx.enable_direct(GL_CLIP_DISTANCE0 + 1)
         vao = self.vao(program)
+        program["u_slices_per_group"].value = layout.slices_per_tile
         for group in range(layout.tiles):
             x0, y0 = layout.tile_origin(group)
             box = (x0, y0, layout.nx, layout.ny)

@@ -1,0 +1,183 @@
+"""The CPU baseline: Müller's SPH step in plain numpy, float64, with a cell list.
+
+This is what a user would write without a GPU pipeline, made as fast as plain
+numpy allows, so that `glsph bench` can report glsph's speed as a ratio to it
+on the same particle states. It computes exactly the direct sums of
+`glsph.oracle.evaluate` (DESIGN.md section 1, same keys, same conventions:
+self pair included, pairs at r >= h skipped, grad W_spiky(0) = 0,
+`clamp_pressure` honoured) but finds the neighbours with a cell list instead
+of looking at all N^2 pairs:
+
+- cells of edge h; particles sorted by cell key (x major, z minor), so the
+  three cells (cx + a, cy + b, cz - 1 .. cz + 1) are one contiguous run of the
+  sorted array: a particle's 27 neighbour cells are 9 runs;
+- each pair is visited once (i < j in sorted order): the particle's own run
+  from i + 1, and the 4 runs with (a, b) in {(0, 1), (1, -1), (1, 0), (1, 1)};
+  both ends are accumulated with np.bincount;
+- the candidate pairs are expanded with np.repeat in chunks of particles
+  (bounded memory), filtered by r < h, and kept for the force sweep when they
+  fit in memory (otherwise regenerated).
+
+`step` adds symplectic Euler or Verlet, emission and collisions by calling
+`glsph.oracle.integrate`, so a baseline step is the same step as the GPU's,
+with exact neighbour sums and the neighbour search redone every step.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import oracle
+from .kernels import kernel_constants
+
+CANDIDATE_BUDGET = 4_000_000     # candidate pairs expanded at once (~200 MB of temporaries)
+KEEP_BUDGET = 30_000_000
+SPLIT = 2         # pairs kept between the density and the force sweep (~1.2 GB)
+
+# neighbour runs after a particle's own: (a, b) offsets in (cx, cy); cz - 1 .. cz + 1 each
+_HALF_SHELL = ((0, 1), (1, -1), (1, 0), (1, 1))
+
+
+class CellList:
+    """Particles sorted by cell; `chunks()` yields the pairs i < j with r < h."""
+
+    def __init__(self, x, h, split=SPLIT):
+        x = np.asarray(x, dtype=np.float64)
+        k = split
+        cell = np.floor(x * (k / h)).astype(np.int64)
+        cell -= cell.min(axis=0) - k          # k empty layers of cells around: no bounds checks
+        dims = cell.max(axis=0) + k + 1
+        key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
+        self.order = np.argsort(key, kind="stable")
+        self.x = x[self.order]
+        self.h = h
+        key = key[self.order]
+        start = np.zeros(int(np.prod(dims)) + 1, dtype=np.int64)
+        np.cumsum(np.bincount(key, minlength=int(np.prod(dims))), out=start[1:])
+        n = len(x)
+        lo = [np.arange(1, n + 1)]                # own run: after i, to the end of cell cz + k
+        hi = [start[key + k + 1]]
+        for a in range(0, k + 1):
+            for b in range(-k, k + 1):
+                if a == 0 and b <= 0:
+                    continue
+                base = key + (a * dims[1] + b) * dims[2]
+                lo.append(start[base - k])
+                hi.append(start[base + k + 1])
+        self.lo = np.stack(lo, axis=1)            # (n, runs)
+        self.hi = np.maximum(np.stack(hi, axis=1), self.lo)
+        self.count = self.hi - self.lo
+        self.total = int(self.count.sum())        # candidate pairs
+
+    def chunks(self):
+        """(i, j, r_vec = x_i - x_j, r2) per chunk of particles, sorted indices, r < h."""
+        per = self.count.sum(axis=1)
+        ends = np.searchsorted(np.cumsum(per), np.arange(1, self.total // CANDIDATE_BUDGET + 2)
+                               * CANDIDATE_BUDGET, side="right")
+        edges = np.unique(np.concatenate([[0], np.minimum(ends, len(per)), [len(per)]]))
+        h2 = self.h * self.h
+        for s, e in zip(edges[:-1], edges[1:]):
+            cnt = self.count[s:e].reshape(-1)
+            if not cnt.sum():
+                continue
+            owner = np.repeat(np.repeat(np.arange(s, e), self.lo.shape[1]), cnt)
+            first = np.cumsum(cnt) - cnt
+            j = np.repeat(self.lo[s:e].reshape(-1) - first, cnt) + np.arange(int(cnt.sum()))
+            d = self.x[owner] - self.x[j]
+            r2 = np.einsum("ij,ij->i", d, d)
+            keep = r2 < h2
+            yield owner[keep], j[keep], d[keep], r2[keep]
+
+
+def _pressure(rho, params):
+    p = params.gas_constant * (rho - params.rest_density)
+    return np.maximum(p, 0.0) if params.clamp_pressure else p
+
+
+def _both(i, j, wi, wj, n):
+    """Per-particle sums: wi added to particle i, wj to particle j, for every pair."""
+    return np.bincount(i, weights=wi, minlength=n) + np.bincount(j, weights=wj, minlength=n)
+
+
+def evaluate(positions, velocities, params, alive=None):
+    """Müller 2003 with a cell list; the same terms and keys as `glsph.oracle.evaluate`."""
+    alive = oracle._alive(alive, positions)
+    x_all = np.asarray(positions, dtype=np.float64)[:, :3]
+    v_all = np.asarray(velocities, dtype=np.float64)[:, :3]
+    x, v = x_all[alive], v_all[alive]
+    n, m, h = len(x), params.mass, params.h
+    kc = kernel_constants(h)
+    h2 = h * h
+    cells = CellList(x, h)
+    v = v[cells.order]
+    kept = [] if cells.total <= KEEP_BUDGET else None
+
+    rho = np.full(n, m * kc.poly6 * h2 ** 3)                 # self term W_poly6(0)
+    for i, j, d, r2 in cells.chunks():
+        w = m * kc.poly6 * (h2 - r2) ** 3
+        rho += _both(i, j, w, w, n)
+        if kept is not None:
+            kept.append((i, j, d, r2))
+    p = _pressure(rho, params)
+    inv = 1.0 / rho
+
+    fp, fv, cn = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    surface = params.surface_tension > 0
+    cl = m * inv * kc.poly6_lapl * h2 * 3 * h2 if surface else None   # self term lapl W_poly6(0)
+    for i, j, d, r2 in (kept if kept is not None else cells.chunks()):
+        r = np.sqrt(r2)
+        ri, rj = inv[i], inv[j]
+        # pressure: A = -m (p_i + p_j)/2 grad W_spiky(r_ij); i gets A/rho_j, j gets -A/rho_i
+        s = np.divide(-m * 0.5 * (p[i] + p[j]) * kc.spiky_grad * (h - r) ** 2, r,
+                      out=np.zeros_like(r), where=r > 0)
+        lv = params.viscosity * m * kc.visc_lapl * (h - r)
+        dv = v[j] - v[i]
+        for a in range(3):
+            A = s * d[:, a]
+            fp[:, a] += _both(i, j, A * rj, -A * ri, n)
+            fv[:, a] += _both(i, j, lv * rj * dv[:, a], -lv * ri * dv[:, a], n)
+        if surface:
+            q = h2 - r2
+            g = m * kc.poly6_grad * q * q
+            for a in range(3):
+                G = g * d[:, a]
+                cn[:, a] += _both(i, j, G * rj, -G * ri, n)
+            lc = m * kc.poly6_lapl * q * (3 * h2 - 7 * r2)
+            cl += _both(i, j, lc * rj, lc * ri, n)
+
+    fs = np.zeros((n, 3))
+    if surface:
+        norm = np.linalg.norm(cn, axis=1)
+        on = norm > params.surface_threshold
+        fs[on] = -params.surface_tension * cl[on, None] * cn[on] / norm[on, None]
+    acc = (fp + fv + fs) * inv[:, None] + np.asarray(params.gravity)
+    back = np.empty(n, dtype=np.int64)
+    back[cells.order] = np.arange(n)
+    out = {}
+    for key, val in (("density", rho), ("pressure_force", fp), ("viscosity_force", fv),
+                     ("surface_force", fs), ("acceleration", acc)):
+        full = np.zeros((len(alive),) + val.shape[1:])
+        full[alive] = val[back]
+        out[key] = full
+    return out
+
+
+def neighbour_counts(positions, h, alive=None):
+    """Neighbours within r < h of each alive particle (itself not counted)."""
+    alive = oracle._alive(alive, positions)
+    x = np.asarray(positions, dtype=np.float64)[alive, :3]
+    cells = CellList(x, h)
+    count = np.zeros(len(x), dtype=np.int64)
+    for i, j, _, _ in cells.chunks():
+        count += np.bincount(i, minlength=len(x)) + np.bincount(j, minlength=len(x))
+    return count
+
+
+def step(positions, velocities, alive, params, obstacles=(), prev_positions=None, time=0.0,
+         emit_times=None):
+    """One step: cell-list forces, then `glsph.oracle.integrate` (same integrator, emission,
+    collisions). Returns dict(position, velocity, alive, density) like `oracle.step`."""
+    alive = oracle._alive(alive, positions)
+    ev = evaluate(positions, velocities, params, alive=alive)
+    x, v, new_alive = oracle.integrate(positions, velocities, alive, ev["acceleration"], params,
+                                       obstacles, prev_positions, time, emit_times)
+    return dict(position=x, velocity=v, alive=new_alive, density=ev["density"])
