@@ -8,15 +8,20 @@ self pair included, pairs at r >= h skipped, grad W_spiky(0) = 0,
 `clamp_pressure` honoured) but finds the neighbours with a cell list instead
 of looking at all N^2 pairs:
 
-- cells of edge h; particles sorted by cell key (x major, z minor), so the
-  three cells (cx + a, cy + b, cz - 1 .. cz + 1) are one contiguous run of the
-  sorted array: a particle's 27 neighbour cells are 9 runs;
+- cells of edge h/2; particles sorted by cell key (x major, z minor), so the
+  five cells (cx + a, cy + b, cz - 2 .. cz + 2) are one contiguous run of the
+  sorted array: the 125 cells that can hold a neighbour are 25 runs;
 - each pair is visited once (i < j in sorted order): the particle's own run
-  from i + 1, and the 4 runs with (a, b) in {(0, 1), (1, -1), (1, 0), (1, 1)};
-  both ends are accumulated with np.bincount;
+  from i + 1, and the 12 runs with (a, b) after (0, 0) in (a, b) order; both
+  ends of a pair are accumulated with np.bincount;
 - the candidate pairs are expanded with np.repeat in chunks of particles
-  (bounded memory), filtered by r < h, and kept for the force sweep when they
-  fit in memory (otherwise regenerated).
+  (bounded memory), coordinates gathered per axis (1-D takes are several times
+  faster than rows of an (N, 3) array), filtered by r < h, and kept for the
+  force sweep when they fit in memory (otherwise regenerated).
+
+On the 2 cores here it is 2 to 5 times faster than the numpy + cKDTree
+column of issue 4's table (docs/bench.md has both); cells of edge h (27 cells,
+5 runs) or h/3 were within the noise of h/2.
 
 `step` adds symplectic Euler or Verlet, emission and collisions by calling
 `glsph.oracle.integrate`, so a baseline step is the same step as the GPU's,
@@ -30,25 +35,26 @@ from . import oracle
 from .kernels import kernel_constants
 
 CANDIDATE_BUDGET = 4_000_000     # candidate pairs expanded at once (~200 MB of temporaries)
-KEEP_BUDGET = 30_000_000
-SPLIT = 2         # pairs kept between the density and the force sweep (~1.2 GB)
-
-# neighbour runs after a particle's own: (a, b) offsets in (cx, cy); cz - 1 .. cz + 1 each
-_HALF_SHELL = ((0, 1), (1, -1), (1, 0), (1, 1))
+KEEP_BUDGET = 30_000_000         # pairs kept between the density and the force sweep (~1.4 GB)
+SPLIT = 2                        # cells of edge h / SPLIT
 
 
 class CellList:
-    """Particles sorted by cell; `chunks()` yields the pairs i < j with r < h."""
+    """Particles sorted by cell; `chunks()` yields the pairs i < j with r < h.
 
-    def __init__(self, x, h, split=SPLIT):
+    With cells of edge h/k, a neighbour of a particle in cell (cx, cy, cz) lies in
+    cells cx - k .. cx + k (and so on), and (cx + a, cy + b, cz - k .. cz + k) is one
+    run [lo, hi) of the sorted particles."""
+
+    def __init__(self, x, h, split=None):
         x = np.asarray(x, dtype=np.float64)
-        k = split
+        k = split or SPLIT
         cell = np.floor(x * (k / h)).astype(np.int64)
         cell -= cell.min(axis=0) - k          # k empty layers of cells around: no bounds checks
         dims = cell.max(axis=0) + k + 1
         key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
         self.order = np.argsort(key, kind="stable")
-        self.x = x[self.order]
+        self.xs = [np.ascontiguousarray(x[self.order, a]) for a in range(3)]
         self.h = h
         key = key[self.order]
         start = np.zeros(int(np.prod(dims)) + 1, dtype=np.int64)
@@ -69,23 +75,40 @@ class CellList:
         self.total = int(self.count.sum())        # candidate pairs
 
     def chunks(self):
-        """(i, j, r_vec = x_i - x_j, r2) per chunk of particles, sorted indices, r < h."""
+        """(i, j, d, r2) per chunk of particles, in sorted indices, for the pairs i < j with
+        r < h: d = (dx, dy, dz) of x_i - x_j as three arrays, r2 = |x_i - x_j|^2."""
         per = self.count.sum(axis=1)
-        ends = np.searchsorted(np.cumsum(per), np.arange(1, self.total // CANDIDATE_BUDGET + 2)
-                               * CANDIDATE_BUDGET, side="right")
-        edges = np.unique(np.concatenate([[0], np.minimum(ends, len(per)), [len(per)]]))
+        cum = np.cumsum(per)
+        edges = [0]
+        while edges[-1] < len(per):   # chunks of about CANDIDATE_BUDGET candidates, at least one particle
+            done = cum[edges[-1] - 1] if edges[-1] else 0
+            edges.append(max(int(np.searchsorted(cum, done + CANDIDATE_BUDGET, side="right")), edges[-1] + 1))
         h2 = self.h * self.h
         for s, e in zip(edges[:-1], edges[1:]):
             cnt = self.count[s:e].reshape(-1)
-            if not cnt.sum():
+            total = int(cnt.sum())
+            if not total:
                 continue
-            owner = np.repeat(np.repeat(np.arange(s, e), self.lo.shape[1]), cnt)
             first = np.cumsum(cnt) - cnt
-            j = np.repeat(self.lo[s:e].reshape(-1) - first, cnt) + np.arange(int(cnt.sum()))
-            d = self.x[owner] - self.x[j]
-            r2 = np.einsum("ij,ij->i", d, d)
-            keep = r2 < h2
-            yield owner[keep], j[keep], d[keep], r2[keep]
+            j = np.repeat(self.lo[s:e].reshape(-1) - first, cnt) + np.arange(total)
+            r2 = np.zeros(total)
+            d = []
+            for a in range(3):            # 1-D gathers: several times faster than x[j] of (n, 3)
+                da = np.repeat(self.xs[a][s:e], per[s:e]) - self.xs[a].take(j)
+                r2 += da * da
+                d.append(da)
+            keep = np.flatnonzero(r2 < h2)
+            i = np.repeat(np.arange(s, e), per[s:e]).take(keep)
+            yield i, j.take(keep), [da.take(keep) for da in d], r2.take(keep)
+
+
+def _alive(alive, positions):
+    """The alive mask; None means position.w > 0.5 for (N, 4) input, else all alive."""
+    positions = np.asarray(positions)
+    if alive is None:
+        return positions[:, 3] > 0.5 if positions.shape[1] == 4 else np.ones(len(positions), bool)
+    alive = np.asarray(alive)
+    return alive if alive.dtype == bool else alive > 0.5
 
 
 def _pressure(rho, params):
@@ -100,7 +123,7 @@ def _both(i, j, wi, wj, n):
 
 def evaluate(positions, velocities, params, alive=None):
     """Müller 2003 with a cell list; the same terms and keys as `glsph.oracle.evaluate`."""
-    alive = oracle._alive(alive, positions)
+    alive = _alive(alive, positions)
     x_all = np.asarray(positions, dtype=np.float64)[:, :3]
     v_all = np.asarray(velocities, dtype=np.float64)[:, :3]
     x, v = x_all[alive], v_all[alive]
@@ -108,7 +131,7 @@ def evaluate(positions, velocities, params, alive=None):
     kc = kernel_constants(h)
     h2 = h * h
     cells = CellList(x, h)
-    v = v[cells.order]
+    vs = [np.ascontiguousarray(v[cells.order, a]) for a in range(3)]
     kept = [] if cells.total <= KEEP_BUDGET else None
 
     rho = np.full(n, m * kc.poly6 * h2 ** 3)                 # self term W_poly6(0)
@@ -125,21 +148,21 @@ def evaluate(positions, velocities, params, alive=None):
     cl = m * inv * kc.poly6_lapl * h2 * 3 * h2 if surface else None   # self term lapl W_poly6(0)
     for i, j, d, r2 in (kept if kept is not None else cells.chunks()):
         r = np.sqrt(r2)
-        ri, rj = inv[i], inv[j]
+        ri, rj = inv.take(i), inv.take(j)
         # pressure: A = -m (p_i + p_j)/2 grad W_spiky(r_ij); i gets A/rho_j, j gets -A/rho_i
-        s = np.divide(-m * 0.5 * (p[i] + p[j]) * kc.spiky_grad * (h - r) ** 2, r,
+        s = np.divide(-m * 0.5 * (p.take(i) + p.take(j)) * kc.spiky_grad * (h - r) ** 2, r,
                       out=np.zeros_like(r), where=r > 0)
         lv = params.viscosity * m * kc.visc_lapl * (h - r)
-        dv = v[j] - v[i]
         for a in range(3):
-            A = s * d[:, a]
+            A = s * d[a]
             fp[:, a] += _both(i, j, A * rj, -A * ri, n)
-            fv[:, a] += _both(i, j, lv * rj * dv[:, a], -lv * ri * dv[:, a], n)
+            dv = lv * (vs[a].take(j) - vs[a].take(i))
+            fv[:, a] += _both(i, j, dv * rj, -dv * ri, n)
         if surface:
             q = h2 - r2
             g = m * kc.poly6_grad * q * q
             for a in range(3):
-                G = g * d[:, a]
+                G = g * d[a]
                 cn[:, a] += _both(i, j, G * rj, -G * ri, n)
             lc = m * kc.poly6_lapl * q * (3 * h2 - 7 * r2)
             cl += _both(i, j, lc * rj, lc * ri, n)
@@ -163,20 +186,22 @@ def evaluate(positions, velocities, params, alive=None):
 
 def neighbour_counts(positions, h, alive=None):
     """Neighbours within r < h of each alive particle (itself not counted)."""
-    alive = oracle._alive(alive, positions)
+    alive = _alive(alive, positions)
     x = np.asarray(positions, dtype=np.float64)[alive, :3]
     cells = CellList(x, h)
     count = np.zeros(len(x), dtype=np.int64)
     for i, j, _, _ in cells.chunks():
         count += np.bincount(i, minlength=len(x)) + np.bincount(j, minlength=len(x))
-    return count
+    out = np.empty_like(count)
+    out[cells.order] = count                      # back from cell order to particle order
+    return out
 
 
 def step(positions, velocities, alive, params, obstacles=(), prev_positions=None, time=0.0,
          emit_times=None):
     """One step: cell-list forces, then `glsph.oracle.integrate` (same integrator, emission,
     collisions). Returns dict(position, velocity, alive, density) like `oracle.step`."""
-    alive = oracle._alive(alive, positions)
+    alive = _alive(alive, positions)
     ev = evaluate(positions, velocities, params, alive=alive)
     x, v, new_alive = oracle.integrate(positions, velocities, alive, ev["acceleration"], params,
                                        obstacles, prev_positions, time, emit_times)
