@@ -61,7 +61,11 @@ Forces particle_forces(vec3 p, vec3 v) {
 #endif
 #endif
     f.pressure = F.xyz;
+#if defined(HAS_VISCOSITY)
     f.viscosity = -u_viscosity * v * F.w;
+#else
+    f.viscosity = vec3(0.0);
+#endif
 #if defined(FORCE_SPLIT)
     f.viscosity += sample_field(u_visc0, u_visc1, u_visc2, u_visc3, p).xyz;
 #endif

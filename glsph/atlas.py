@@ -125,3 +125,22 @@ class SliceAtlas:
         self.fbo.release()
         for tex in self.textures:
             tex.release()
+
+
+class FusedAtlases:
+    """Several atlases of one layout bound as one framebuffer (up to eight
+    attachments), so one splat draw writes all of them."""
+
+    def __init__(self, ctx, atlases, name):
+        self.ctx = ctx
+        self.atlases = list(atlases)
+        self.layout = self.atlases[0].layout
+        self.name = name
+        self.fbo = ctx.framebuffer(color_attachments=[t for a in self.atlases for t in a.textures])
+
+    def clear(self):
+        self.ctx.scissor = None
+        self.fbo.clear(0.0, 0.0, 0.0, 0.0)
+
+    def release(self):
+        self.fbo.release()

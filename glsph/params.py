@@ -52,6 +52,8 @@ class Params:
     # speed-ups that leave the result unchanged (up to float32 rounding); off = the paper's scheme
     packed_density: bool = True         # four density slices per texel: 16 slices per draw
     sized_sprites: bool = True          # sprite = the kernel's cut with the group's nearest slice
+    cull_empty_slabs: bool = True       # later passes skip slice groups the density pass left empty
+    fuse_color_force: bool = True       # with surface tension: one draw writes colour and force (8 MRT)
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
@@ -101,7 +103,8 @@ class Params:
                               ("precision", PRECISIONS)):
             if getattr(self, name) not in allowed:
                 raise ParameterError(f"{name} = {getattr(self, name)!r} must be one of {allowed}")
-        for name in ("self_correction", "clamp_pressure", "packed_density", "sized_sprites"):
+        for name in ("self_correction", "clamp_pressure", "packed_density", "sized_sprites",
+                     "cull_empty_slabs", "fuse_color_force"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
 

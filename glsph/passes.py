@@ -11,7 +11,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from .atlas import ATTACHMENTS, SliceAtlas
+from .atlas import ATTACHMENTS, FusedAtlases, SliceAtlas
 from .context import park_framebuffer
 from .errors import GlsphError
 from .kernels import kernel_constants
@@ -57,9 +57,13 @@ class Pipeline:
         self.force_atlas = SliceAtlas(ctx, grid, 4, dtype, linear, "force")
         self.color_atlas = SliceAtlas(ctx, grid, 4, dtype, linear, "color") if self.has_surface_tension else None
         self.visc_atlas = None      # only evaluate() needs the viscosity part on its own
+        self.fused = (FusedAtlases(ctx, [self.color_atlas, self.force_atlas], "color+force")
+                      if self.color_atlas is not None and params.fuse_color_force
+                      and (ctx.info.get("GL_MAX_DRAW_BUFFERS") or 0) >= 8 else None)
         self.eval_targets = None
         self.layout = self.force_atlas.layout
         self.vao_cache = {}
+        self._slab_queries = None
         self.constants = self._constants()
 
     # ---- variants and constants ----
@@ -80,6 +84,8 @@ class Pipeline:
             d["PACKED_DENSITY"] = True
         if self.params.sized_sprites:
             d["SIZED_SPRITES"] = True
+        if self.params.viscosity > 0.0:
+            d["HAS_VISCOSITY"] = True
         return d
 
     def _constants(self) -> dict:
@@ -133,13 +139,14 @@ class Pipeline:
 
     def release(self):
         park_framebuffer(self.ctx)
-        for atlas in (self.density_atlas, self.force_atlas, self.color_atlas, self.visc_atlas):
+        for atlas in (self.fused, self.density_atlas, self.force_atlas, self.color_atlas, self.visc_atlas):
             if atlas is not None:
                 atlas.release()
         if self.eval_targets is not None:
             self.eval_targets[1].release()
             for tex in self.eval_targets[0]:
                 tex.release()
+        self._slab_queries = None   # moderngl queries have no release; they go with the context
         for vao in self.vao_cache.values():
             vao.release()
         for prog in self.cache.values():
@@ -174,8 +181,19 @@ class Pipeline:
             if error != "GL_NO_ERROR":
                 raise GlsphError(f"{error} after the {name} pass (GLSPH_DEBUG)")
 
-    def splat(self, program, atlas):
-        """One draw of all particles per slice group, additively into four slices."""
+    def slab_queries(self):
+        """One samples-passed query per density draw, made once (cull_empty_slabs)."""
+        if self._slab_queries is None:
+            self._slab_queries = [self.ctx.query(samples=True) for _ in range(self.density_atlas.layout.tiles)]
+        return self._slab_queries
+
+    def splat(self, program, atlas, slabs: str | None = None):
+        """One draw of all particles per slice group, additively into its slices.
+
+        slabs="record": each draw counts its fragments in an occlusion query;
+        slabs="skip": a group is drawn only if the recorded draw that covered its
+        slices produced a fragment (conditional rendering: the GPU decides, no
+        round trip to the CPU)."""
         ctx, layout = self.ctx, atlas.layout
         atlas.clear()
         atlas.fbo.use()
@@ -193,7 +211,15 @@ class Pipeline:
             ctx.scissor = box   # guard: wide points may make fragments outside the viewport
             program["u_group"].value = group
             program["u_tile_origin"].value = (x0, y0)
-            vao.render(moderngl.POINTS, vertices=self.state.count)
+            if slabs == "record":
+                with self.slab_queries()[group]:
+                    vao.render(moderngl.POINTS, vertices=self.state.count)
+            elif slabs == "skip":
+                covering = group * layout.slices_per_tile // self.density_atlas.layout.slices_per_tile
+                with self.slab_queries()[covering].crender:
+                    vao.render(moderngl.POINTS, vertices=self.state.count)
+            else:
+                vao.render(moderngl.POINTS, vertices=self.state.count)
         ctx.disable_direct(GL_CLIP_DISTANCE0)
         ctx.disable_direct(GL_CLIP_DISTANCE0 + 1)
         ctx.disable(moderngl.BLEND)
@@ -212,22 +238,27 @@ class Pipeline:
 
 # ---- the passes: numpy twins of the same names live in glsph/oracle.py ----
 
+def _slabs(pipe: Pipeline, record=False):
+    if not pipe.params.cull_empty_slabs:
+        return None
+    return "record" if record else "skip"
+
+
 def density(pipe: Pipeline):
     pipe.bind_state(pipe.state.current)
-    pipe.splat(pipe.program("splat.vert", "density.frag", PASS_DENSITY=True), pipe.density_atlas)
+    pipe.splat(pipe.program("splat.vert", "density.frag", PASS_DENSITY=True), pipe.density_atlas,
+               _slabs(pipe, record=True))
 
 
 def color(pipe: Pipeline):
     pipe.bind_state(pipe.state.current)
     pipe.density_atlas.bind(UNIT_DENSITY)
-    pipe.splat(pipe.program("splat.vert", "color.frag", PASS_COLOR=True), pipe.color_atlas)
+    pipe.splat(pipe.program("splat.vert", "color.frag", PASS_COLOR=True), pipe.color_atlas, _slabs(pipe))
 
 
 def force(pipe: Pipeline, part: str = "all"):
     """part: "all" (the step), or "pressure" / "viscosity" for evaluate()."""
     defines = {"PASS_FORCE": True}
-    if pipe.params.viscosity > 0.0:
-        defines["HAS_VISCOSITY"] = True
     target = pipe.force_atlas
     if part == "pressure":
         defines["FORCE_PRESSURE_ONLY"] = True
@@ -239,7 +270,26 @@ def force(pipe: Pipeline, part: str = "all"):
         target = pipe.visc_atlas
     pipe.bind_state(pipe.state.current)
     pipe.density_atlas.bind(UNIT_DENSITY)
-    pipe.splat(pipe.program("splat.vert", "force.frag", **defines), target)
+    pipe.splat(pipe.program("splat.vert", "force.frag", **defines), target, _slabs(pipe))
+
+
+def color_force(pipe: Pipeline):
+    """The colour and force passes in one draw per group, eight attachments."""
+    pipe.bind_state(pipe.state.current)
+    pipe.density_atlas.bind(UNIT_DENSITY)
+    program = pipe.program("splat.vert", "color_force.frag", PASS_COLOR=True, PASS_FORCE=True)
+    pipe.splat(program, pipe.fused, _slabs(pipe))
+
+
+def fields(pipe: Pipeline):
+    """The field passes of one step, as the scene needs them."""
+    density(pipe)
+    if pipe.fused is not None:
+        color_force(pipe)
+        return
+    if pipe.has_surface_tension:
+        color(pipe)
+    force(pipe)
 
 
 def integrate(pipe: Pipeline, time_after: float):

@@ -102,7 +102,19 @@ def _tank_spec() -> dict:
     }
 
 
-SCENES = {"cup": _cup_spec, "tank": _tank_spec}
+def _spray_spec() -> dict:
+    return {
+        "name": "spray",
+        "description": "a thin jet shot sideways across an empty box: sparse, few slice groups occupied",
+        "params": {"n": 32, "h": 0.1, "mass": 0.02 ** 3, "rest_density": 1.0, "clamp_pressure": True,
+                   "gas_constant": 400.0, "viscosity": 0.01, "dt": 0.001},
+        "emitter": {"center": [0.08, 0.35, 0.5], "radius": 0.03, "velocity": [3.0, 2.0, 0.0],
+                    "spacing": 0.02, "count": 2400, "jitter": 0.05},
+        "camera": {"eye": [0.5, 0.6, 2.3], "target": [0.5, 0.4, 0.5], "fov": 40.0},
+    }
+
+
+SCENES = {"cup": _cup_spec, "tank": _tank_spec, "spray": _spray_spec}
 
 
 def describe() -> dict:

@@ -119,10 +119,7 @@ class Simulation:
             raise ParameterError(f"steps = {steps} must be >= 0")
         pipe = self.pipeline
         for _ in range(steps):
-            passes.density(pipe)
-            if pipe.has_surface_tension:
-                passes.color(pipe)
-            passes.force(pipe)
+            passes.fields(pipe)
             passes.integrate(pipe, self.time + self.params.dt)
             self.steps_done += 1
             self.time = self.steps_done * self.params.dt   # no drift from summing dt
@@ -142,10 +139,7 @@ class Simulation:
         """The density, colour (None without surface tension) and force fields of the
         current state, as (nz, ny, nx[, 4]) arrays indexed [z, y, x]."""
         pipe = self.pipeline
-        passes.density(pipe)
-        if pipe.has_surface_tension:
-            passes.color(pipe)
-        passes.force(pipe)
+        passes.fields(pipe)
         return {"density": pipe.density_atlas.read(),
                 "color": pipe.color_atlas.read() if pipe.color_atlas is not None else None,
                 "force": pipe.force_atlas.read()}

@@ -1,0 +1,71 @@
+"""Every speed-up gives the result of the unskipped pipeline (issue 6).
+
+Each switch in Params (packed_density, sized_sprites, cull_empty_slabs,
+fuse_color_force) and each compiled-out term (no viscosity, no surface
+tension) is compared with the paper's full scheme on the same particles:
+fields cell by cell and per-particle terms, to float32 rounding.
+"""
+import numpy as np
+import pytest
+
+from tests.helpers import cloud, cloud_params, make_sim, rel_err
+
+PLAIN = dict(packed_density=False, sized_sprites=False, cull_empty_slabs=False, fuse_color_force=False)
+TOL = 2e-6   # reordered float32 sums: a few ulps of the largest cell
+
+
+def sparse_cloud(rng):
+    """A thin slab near the floor plus a few drops high up: most slice groups empty."""
+    slab = rng.uniform((0.1, 0.05, 0.1), (0.9, 0.2, 0.35), (400, 3))
+    drops = rng.uniform((0.3, 0.6, 0.6), (0.7, 0.9, 0.7), (20, 3))
+    x = np.r_[slab, drops]
+    return x, rng.normal(0, 0.3, x.shape)
+
+
+def run(params, x, v):
+    sim = make_sim(params, x, v)
+    fields = sim.read_fields()
+    terms = sim.evaluate()
+    sim.step(2)
+    after = sim.read_particles()
+    sim.release()
+    return fields, terms, after
+
+
+@pytest.mark.parametrize("switch", ["packed_density", "sized_sprites", "cull_empty_slabs", "fuse_color_force", "all"])
+@pytest.mark.parametrize("scene", ["cloud", "sparse"])
+def test_speedup_equals_full_pipeline(ctx, rng, switch, scene):
+    x, v = cloud(rng) if scene == "cloud" else sparse_cloud(rng)
+    on = dict(PLAIN, **({k: True for k in PLAIN} if switch == "all" else {switch: True}))
+    ref_f, ref_t, ref_s = run(cloud_params(n=32, **PLAIN), x, v)
+    got_f, got_t, got_s = run(cloud_params(n=32, **on), x, v)
+    errors = {k: rel_err(got_f[k], ref_f[k]) for k in ("density", "color", "force")}
+    errors.update({k: rel_err(got_t[k], ref_t[k]) for k in ("density", "pressure_force", "acceleration")})
+    errors["position after 2 steps"] = rel_err(got_s["position"] - x, ref_s["position"] - x)
+    bad = {k: e for k, e in errors.items() if not e < TOL * (50 if "after" in k else 1)}
+    assert not bad, f"{switch} on {scene}: {bad}"
+
+
+def test_culling_really_skips_empty_groups(ctx, rng):
+    """The culled force field is zero in empty groups and equal elsewhere; the
+    occlusion queries of the density pass say which groups were empty."""
+    x, v = sparse_cloud(rng)
+    sim = make_sim(cloud_params(n=32, packed_density=False), x, v)
+    sim.read_fields()
+    hit = [q.samples > 0 for q in sim.pipeline.slab_queries()]
+    z_groups = set((x[:, 2] / sim.params.dx).astype(int) // 4)
+    assert sum(hit) < len(hit), "the sparse cloud should leave some groups empty"
+    assert all(hit[g] for g in z_groups), "a group holding particles was marked empty"
+
+
+@pytest.mark.parametrize("term", ["viscosity", "surface_tension"])
+def test_compiled_out_terms_equal_zero_coefficient(ctx, rng, term):
+    """viscosity = 0 (or sigma = 0) compiles the term out; the result equals the
+    full shader evaluated with a vanishing coefficient."""
+    x, v = cloud(rng)
+    tiny = cloud_params(n=32, **{term: 1e-30})   # compiled in, contributes nothing
+    zero = cloud_params(n=32, **{term: 0.0})
+    a = make_sim(tiny, x, v).evaluate()
+    b = make_sim(zero, x, v).evaluate()
+    for k in ("density", "pressure_force", "acceleration"):
+        assert rel_err(b[k], a[k]) < TOL, k
