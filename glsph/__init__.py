@@ -6,9 +6,11 @@ particles are coupled without neighbour search or sorting, by splatting each
 particle's contribution as point sprites into a 3D grid held as slices in four
 render targets, then sampling that grid back at the particles.
 """
-from .errors import ContextError, GlsphError, ParameterError, ShaderError
+from .errors import ContextError, GlsphError, GlsphWarning, ParameterError, ShaderError
+from .health import HealthError
 from .params import Params
 from .simulation import Simulation
 
-__all__ = ["Simulation", "Params", "GlsphError", "ParameterError", "ContextError", "ShaderError"]
+__all__ = ["Simulation", "Params", "GlsphError", "GlsphWarning", "ParameterError", "ContextError",
+           "ShaderError", "HealthError"]
 __version__ = "0.1.0"

@@ -19,12 +19,13 @@ import tomllib
 from pathlib import Path
 from typing import Callable, NamedTuple
 
+from . import dump
 from .errors import GlsphError, ParameterError
 
-# Default length of `glsph render`: frames 1/20 s of simulated time apart (25 steps at
-# the built-in scenes' dt = 0.002), so the GIF plays in real time at 20 fps, and 80 of
-# them: 4 s, which covers the cup's ~1.2 s pour, the fall into the cup and the sloshing
-# that follows. That is 1975 steps, a few minutes on llvmpipe at 32^3 (see the README).
+# Default length of `glsph render`: frames 1/20 s of simulated time apart (33 steps at
+# the cup's dt = 0.0015), so the GIF plays in real time at 20 fps, and 80 of them: 4 s,
+# which covers the cup's ~1.3 s pour, the fall into the cup and the sloshing that
+# follows. That is 2640 steps, a few minutes on llvmpipe at 32^3 (see the README).
 DEFAULT_FRAMES = 80
 DEFAULT_FRAME_INTERVAL = 0.05       # simulated seconds between frames
 DEFAULT_SIZE = (640, 480)
@@ -114,7 +115,7 @@ def add_render_parser(subparsers):
     p.add_argument("--frames", type=positive_int, metavar="N", help=f"frames to write (default {DEFAULT_FRAMES})")
     p.add_argument("--steps-per-frame", type=positive_int, metavar="K",
                    help=f"simulation steps between frames (default: {DEFAULT_FRAME_INTERVAL:g} s of simulated "
-                        "time, 25 steps at dt = 0.002)")
+                        "time, 33 steps at the cup's dt = 0.0015)")
     p.add_argument("--size", type=image_size, metavar="WxH",
                    help=f"image size in pixels (default {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]})")
     p.add_argument("--style", choices=STYLES, help="particles, the free surface, or both side by side "
@@ -260,6 +261,7 @@ COMMANDS = [
     Command(add_render_parser, run_render),
     Command(add_scenes_parser, run_scenes),
     Command(add_info_parser, run_info),
+    Command(dump.add_parser, dump.run),
 ]
 
 

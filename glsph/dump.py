@@ -446,7 +446,7 @@ def errors_markdown(header: str, fields: dict, integrate: dict | None) -> str:
            "| field | component | max abs error | max abs oracle | relative | worst cell (i, j, k) "
            "| texel (att, x, y, ch) | gpu | oracle |", "|---|---|---|---|---|---|---|---|---|"]
     for name, e in fields.items():
-        rows = [("all", e)] + list(e["components"].items())
+        rows = [("all", e)] + (list(e["components"].items()) if len(e["components"]) > 1 else [])
         for comp, r in rows:
             w = r["worst"]
             t = w["texel"]
@@ -469,8 +469,9 @@ def errors_markdown(header: str, fields: dict, integrate: dict | None) -> str:
                 "|---|---|---|---|---|---|"]
         for s in e["slices"]:
             w = s["worst"]
-            out.append(f"| {s['k']} | {_g(s['max_abs_error'])} | {_g(s['relative'])} | {tuple(w['cell'])} "
-                       f"{w['component']} | {_g(w['gpu'])} | {_g(w['oracle'])} |")
+            where = (f"{tuple(w['cell'])} {w['component']} | {_g(w['gpu'])} | {_g(w['oracle'])}"
+                     if s["max_abs_error"] != 0 else "- | - | -")
+            out.append(f"| {s['k']} | {_g(s['max_abs_error'])} | {_g(s['relative'])} | {where} |")
     return "\n".join(out) + "\n"
 
 
@@ -819,10 +820,10 @@ def run(args) -> int:
           f"{manifest['bytes'] / 1e6:.1f} MB in {manifest['timing_s']['total']:.2f} s "
           f"(after {args.step} steps in {stepping:.2f} s)")
     if args.oracle:
-        parts = [f"{name} {e['relative']:.2g}" for name, e in manifest["oracle"]["errors"].items()]
+        parts = [f"{name} {_g(e['relative'])}" for name, e in manifest["oracle"]["errors"].items()]
         integ = manifest["oracle"]["integrate"]
         if integ:
-            parts += [f"integrate {k} {integ[k]['relative']:.2g}" for k in ("position", "velocity")]
+            parts += [f"integrate {k} {_g(integ[k]['relative'])}" for k in ("position", "velocity")]
         print(f"relative errors against the oracle: {', '.join(parts)} (tables in {directory / 'errors.md'})")
     sys.stdout.flush()
     return 0

@@ -18,3 +18,7 @@ class ContextError(GlsphError, RuntimeError):
 
 class ShaderError(GlsphError, RuntimeError):
     """A GLSL compile or link failure, with the .glsl file and line it came from."""
+
+
+class GlsphWarning(UserWarning):
+    """Settings that run but are likely to misbehave (dt above the stability bound)."""

@@ -42,7 +42,8 @@ class Params:
     surface_tension: float = 0.0        # sigma; 0 drops the colour pass
     surface_threshold: float = 1.5      # eps: no surface force where |n| <= eps
     gravity: tuple = (0.0, -9.81, 0.0)
-    dt: float = 0.002
+    dt: float = 0.002                   # the step; with adaptive_dt its upper limit
+    adaptive_dt: bool = False           # dt from the CFL bound of GPU-measured maxima, every 10 steps
     restitution: float = 0.3            # normal velocity kept after a wall hit
     integrator: str = "symplectic_euler"
     sampling: str = "exact"             # exact: texelFetch of 8 cells; hardware: bilinear texture()
@@ -92,6 +93,8 @@ class Params:
                 raise ParameterError(f"{name} = {getattr(self, name)} must be >= 0")
         if not 0.0 <= self.restitution <= 1.0:
             raise ParameterError(f"restitution = {self.restitution} must lie in [0, 1]")
+        if self.adaptive_dt is True and self.integrator == "verlet":
+            raise ParameterError("adaptive_dt needs integrator = 'symplectic_euler' (Verlet assumes a constant dt)")
         if self.h < 2 * self.dx:
             raise ParameterError(
                 f"h = {self.h:g} is under two cells: allowed h >= 2 dx = {2 * self.dx:g} "
@@ -104,7 +107,7 @@ class Params:
             if getattr(self, name) not in allowed:
                 raise ParameterError(f"{name} = {getattr(self, name)!r} must be one of {allowed}")
         for name in ("self_correction", "clamp_pressure", "packed_density", "sized_sprites",
-                     "cull_empty_slabs", "fuse_color_force"):
+                     "cull_empty_slabs", "fuse_color_force", "adaptive_dt"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
 

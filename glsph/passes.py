@@ -117,6 +117,12 @@ class Pipeline:
             self.cache[key] = prog
         return self.cache[key]
 
+    def set_dt(self, dt: float):
+        """A new time step for the integrate pass (adaptive_dt)."""
+        self.constants["u_dt"] = dt
+        for prog in self.cache.values():
+            set_uniforms(prog, {"u_dt": dt})
+
     def vao(self, program):
         if id(program) not in self.vao_cache:
             self.vao_cache[id(program)] = self.ctx.vertex_array(program, [])

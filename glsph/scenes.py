@@ -82,7 +82,7 @@ def _cup_spec() -> dict:
         # is set to match (mass stays that of a lattice at density 1), and
         # negative pressure is cut so the jet does not clump by suction.
         "params": {"n": 32, "h": 0.2, "mass": 0.032 ** 3, "rest_density": 0.5, "clamp_pressure": True,
-                   "gas_constant": 400.0, "viscosity": 0.03, "dt": 0.002, "restitution": 0.2},
+                   "gas_constant": 400.0, "viscosity": 0.03, "dt": 0.0015, "restitution": 0.2},
         "emitter": {"center": [0.5, 0.85, 0.5], "radius": 0.1, "velocity": [0.0, -2.0, 0.0],
                     "spacing": 0.032, "count": 2400, "jitter": 0.05},
         "obstacle": [{"type": "cup", "center": [0.5, 0.5], "r_in": 0.26, "r_out": 0.32,
@@ -96,7 +96,7 @@ def _tank_spec() -> dict:
         "name": "tank",
         "description": "a box of water at rest under gravity, 2400 particles, 32^3 grid",
         "params": {"n": 32, "h": 0.2, "mass": 0.05 ** 3, "rest_density": 1.0, "clamp_pressure": True,
-                   "gas_constant": 400.0, "viscosity": 0.03, "dt": 0.002},
+                   "gas_constant": 400.0, "viscosity": 0.03, "dt": 0.0015},
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 0.3, 1.0], "spacing": 0.05, "jitter": 0.0}],
         "camera": {"eye": [0.5, 1.0, 2.3], "target": [0.5, 0.2, 0.5], "fov": 40.0},
     }
@@ -107,7 +107,7 @@ def _spray_spec() -> dict:
         "name": "spray",
         "description": "a thin jet shot sideways across an empty box: sparse, few slice groups occupied",
         "params": {"n": 32, "h": 0.1, "mass": 0.02 ** 3, "rest_density": 1.0, "clamp_pressure": True,
-                   "gas_constant": 400.0, "viscosity": 0.01, "dt": 0.001},
+                   "gas_constant": 400.0, "viscosity": 0.01, "dt": 0.0007},
         "emitter": {"center": [0.08, 0.35, 0.5], "radius": 0.03, "velocity": [3.0, 2.0, 0.0],
                     "spacing": 0.02, "count": 2400, "jitter": 0.05},
         "camera": {"eye": [0.5, 0.6, 2.3], "target": [0.5, 0.4, 0.5], "fov": 40.0},

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,11 @@ from .errors import ParameterError
 from .obstacles import MAX_OBSTACLES, Annulus
 from .params import Params
 from .state import ParticleState
+from . import timestep
+from .errors import GlsphWarning
+from .health import HealthCheck, HealthError, HealthReport, describe_failure
+
+ADAPT_EVERY = 10   # steps between dt updates with adaptive_dt
 
 CHECKPOINT_VERSION = 1
 
@@ -40,7 +46,8 @@ def _particle_array(name, value, count=None, columns=3):
 
 class Simulation:
     def __init__(self, params: Params, positions, velocities=None, alive=None, obstacles=(),
-                 emit_times=None, scene=None, ctx=None, debug=None):
+                 emit_times=None, scene=None, ctx=None, debug=None, health_every=100,
+                 max_density_ratio=100.0):
         if not isinstance(params, Params):
             raise ParameterError(f"params must be a glsph.Params, got {type(params).__name__}")
         self.params = params
@@ -84,7 +91,17 @@ class Simulation:
                                         has_emitter=emit_times is not None, debug=debug)
         self.time = 0.0
         self.steps_done = 0
+        self.dt = params.dt               # the current step; adaptive_dt lowers it as needed
         self._emit_times = emit_times
+        self.health_every = health_every  # steps between health checks; 0: never
+        self.max_density_ratio = max_density_ratio
+        self.last_health = None
+        self._health = None
+        self.dt_bound, self.dt_limits = timestep.scene_bound(params, velocities[alive] if alive.any() else velocities)
+        if params.dt > self.dt_bound and not params.adaptive_dt:
+            warnings.warn(f"dt = {params.dt:g} exceeds the stability bound {self.dt_bound:.3g} s "
+                          f"({', '.join(f'{k} {v:.3g}' for k, v in self.dt_limits.items())}); "
+                          "expect trouble, or set adaptive_dt", GlsphWarning, stacklevel=2)
 
     def _check_limits(self):
         p, info = self.params, self.ctx.info
@@ -120,9 +137,51 @@ class Simulation:
         pipe = self.pipeline
         for _ in range(steps):
             passes.fields(pipe)
-            passes.integrate(pipe, self.time + self.params.dt)
+            passes.integrate(pipe, self.time + self.dt)
             self.steps_done += 1
-            self.time = self.steps_done * self.params.dt   # no drift from summing dt
+            self.time += self.dt
+            if self.params.adaptive_dt and self.steps_done % ADAPT_EVERY == 0:
+                self._adapt_dt(self.check_health())
+            elif self.health_every and self.steps_done % self.health_every == 0:
+                self.check_health()
+
+    # ---- health and time step ----
+
+    def measure_health(self) -> HealthReport:
+        """The GPU reduction of the current state: a few floats read back."""
+        if self._health is None:
+            self._health = HealthCheck(self.ctx, self.state, self.params)
+        report = self._health.measure(self.steps_done, self.time, self.dt, has_previous=self.steps_done > 0)
+        self.last_health = report
+        return report
+
+    def check_health(self) -> HealthReport:
+        """Measure, and raise HealthError naming the step, particle and quantity if bad."""
+        report = self.measure_health()
+        if not report.ok:
+            pos, vel = self.state.download()
+            message = describe_failure(report, pos, vel, self.params.domain)
+        elif report.max_density_ratio > self.max_density_ratio:
+            message = (f"step {report.step} (t = {report.time:.6g} s): density ratio rho/rho_0 reached "
+                       f"{report.max_density_ratio:.3g}, over the limit {self.max_density_ratio:g}: "
+                       f"the liquid is collapsing (dt or gas_constant too large?)")
+        else:
+            return report
+        if self.pipeline.debug:
+            self._dump_failure(message)
+        raise HealthError(message, report)
+
+    def _dump_failure(self, message):
+        try:
+            from .dump import dump_on_failure
+        except ImportError:
+            return
+        dump_on_failure(self, os.environ.get("GLSPH_DUMP_DIR", "glsph-failure"), message)
+
+    def _adapt_dt(self, report: HealthReport):
+        dt, _ = timestep.bound(self.params, report.max_speed, report.max_accel)
+        self.dt = min(self.params.dt, dt)
+        self.pipeline.set_dt(self.dt)
 
     # ---- readback ----
 
@@ -155,7 +214,7 @@ class Simulation:
         """Everything needed to continue bit-identically."""
         pos, vel = self.state.download()
         data = {"version": CHECKPOINT_VERSION, "position": pos, "velocity": vel,
-                "time": self.time, "steps_done": self.steps_done,
+                "time": self.time, "steps_done": self.steps_done, "dt": self.dt,
                 "params": repr(self.params.to_dict()),
                 "scene": self.scene.to_toml() if self.scene is not None else "",
                 "obstacles": np.array([o.as_vec4s() for o in self.obstacles]).reshape(-1, 8)}
@@ -166,7 +225,9 @@ class Simulation:
         return data
 
     def save_checkpoint(self, path):
-        """Write a .npz whole or not at all (temp file + rename)."""
+        """Write a .npz whole or not at all (temp file + rename); a state that fails
+        the health check is never written, so the last checkpoint stays good."""
+        self.check_health()
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
@@ -199,10 +260,14 @@ class Simulation:
             if "prev_position" in data:
                 sim.state.upload_rows(data["prev_position"], which=sim.state.previous)
             sim.time = float(data["time"])
+            sim.dt = float(data["dt"])
+            sim.pipeline.set_dt(sim.dt)
             sim.steps_done = int(data["steps_done"])
         return sim
 
     def release(self):
         """Free the GPU objects now instead of at garbage collection."""
+        if self._health is not None:
+            self._health.release()
         self.pipeline.release()
         self.state.release()
