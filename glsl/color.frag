@@ -2,6 +2,10 @@
 // Colour pass: C(x_c) += m/rho_j (grad W_poly6, lapl W_poly6), four slices.
 #include "common.glsl"
 #include "splat_fragment.glsl"
+#if defined(MASK_CELLS)
+// Cells nobody reads fail the depth test against the mask before shading.
+layout(early_fragment_tests) in;
+#endif
 #include "color_terms.glsl"
 
 layout(location = 0) out vec4 out_slice0;

@@ -4,6 +4,10 @@
 // the vertex work, the rasterisation and the distances.
 #include "common.glsl"
 #include "splat_fragment.glsl"
+#if defined(MASK_CELLS)
+// Cells nobody reads fail the depth test against the mask before shading.
+layout(early_fragment_tests) in;
+#endif
 #include "density_field.glsl"
 #include "color_terms.glsl"
 #include "force_terms.glsl"

@@ -3,6 +3,10 @@
 // p(x_c) is the density field's value at the fragment's own cells.
 #include "common.glsl"
 #include "splat_fragment.glsl"
+#if defined(MASK_CELLS)
+// Cells nobody reads fail the depth test against the mask before shading.
+layout(early_fragment_tests) in;
+#endif
 #include "density_field.glsl"
 flat in float v_mass_over_rho;
 #include "force_terms.glsl"

@@ -86,7 +86,7 @@ class SliceAtlas:
     """Four float textures + the framebuffer that binds them as MRT attachments."""
 
     def __init__(self, ctx, grid, components: int, dtype: str = "f4", linear: bool = False,
-                 name: str = "field", pack: int = 1):
+                 name: str = "field", pack: int = 1, depth=None):
         import moderngl
         self.ctx = ctx
         self.name = name
@@ -98,7 +98,9 @@ class SliceAtlas:
         for tex in self.textures:
             tex.filter = (filt, filt)
             tex.repeat_x = tex.repeat_y = False
-        self.fbo = ctx.framebuffer(color_attachments=self.textures)
+        # an optional depth attachment is a read-only cell mask (Pipeline.mask_cells)
+        self.fbo = ctx.framebuffer(color_attachments=self.textures, depth_attachment=depth)
+        self.fbo.depth_mask = False
 
     def clear(self):
         self.ctx.scissor = None  # a clear obeys the scissor box: clear everything
@@ -131,12 +133,14 @@ class FusedAtlases:
     """Several atlases of one layout bound as one framebuffer (up to eight
     attachments), so one splat draw writes all of them."""
 
-    def __init__(self, ctx, atlases, name):
+    def __init__(self, ctx, atlases, name, depth=None):
         self.ctx = ctx
         self.atlases = list(atlases)
         self.layout = self.atlases[0].layout
         self.name = name
-        self.fbo = ctx.framebuffer(color_attachments=[t for a in self.atlases for t in a.textures])
+        self.fbo = ctx.framebuffer(color_attachments=[t for a in self.atlases for t in a.textures],
+                                   depth_attachment=depth)
+        self.fbo.depth_mask = False
 
     def clear(self):
         self.ctx.scissor = None

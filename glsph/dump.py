@@ -478,9 +478,14 @@ def errors_markdown(header: str, fields: dict, integrate: dict | None) -> str:
 # ---------------------------------------------------------------- the dump
 
 def plan(passes, has_surface_tension: bool) -> tuple[list, list]:
-    """(passes to run in step order, those added as prerequisites of the ones asked for)."""
+    """(passes that run, in step order; those of them not asked for).
+
+    The passes run as the step runs them: density alone, or the step's field passes
+    (density, [color], force: glsph.passes.fields, which may fuse colour and force
+    into one draw), or the whole step. So asking for force runs density, colour
+    (with surface tension) and force, and every pass that ran is dumped."""
     if passes is None:
-        asked = [p for p in PASSES if p != "color" or has_surface_tension]
+        asked = list(PASSES)
     else:
         asked = [p.strip() for p in passes.split(",")] if isinstance(passes, str) else list(passes)
         bad = [p for p in asked if p not in PASSES]
@@ -490,11 +495,39 @@ def plan(passes, has_surface_tension: bool) -> tuple[list, list]:
         if "color" in asked and not has_surface_tension:
             raise ParameterError("passes: color runs only with surface tension (surface_tension > 0 "
                                  "in the parameters); this simulation has none")
-    wanted = set(asked)
-    for p in list(asked):
-        wanted |= set(PREREQUISITES[p])
-    run = [p for p in PASSES if p in wanted and (p != "color" or has_surface_tension)]
+    last = max(PASSES.index(p) for p in asked)
+    if last >= PASSES.index("color"):      # colour and force run together (glsph.passes.fields)
+        last = max(last, PASSES.index("force"))
+    run = [p for p in PASSES[:last + 1] if p != "color" or has_surface_tension]
     return run, [p for p in run if p not in asked]
+
+
+def _run(sim, run):
+    """The passes as the core runs them; the field atlases are left holding the fields of
+    the state the passes started from (integrate writes only the next state set)."""
+    from . import passes as gpu
+    if "integrate" in run:
+        sim.step(1)
+    elif "force" in run:
+        fields = getattr(gpu, "fields", None)
+        if fields is not None:
+            fields(sim.pipeline)
+        else:
+            for name in run:
+                getattr(gpu, name)(sim.pipeline)
+    else:
+        gpu.density(sim.pipeline)
+
+
+def _programs(pipe) -> list:
+    """The shader programs the pipeline has built (vertex, fragment, #defines): which
+    .glsl files made the textures of this dump."""
+    out = []
+    for key in getattr(pipe, "cache", {}):
+        if isinstance(key, tuple) and len(key) == 3:
+            vertex, fragment, defines = key
+            out.append({"vertex": vertex, "fragment": fragment, "defines": {str(k): v for k, v in defines}})
+    return out
 
 
 def _atlas(pipe, name):
@@ -532,7 +565,6 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
     more step. oracle: also write glsph.oracle's fields, the differences and an
     error table. reason: a note for the manifest (the health check's). Returns the folder."""
     from . import __version__
-    from . import passes as gpu
     from .context import limits
     clock = time.perf_counter
     t_start = clock()
@@ -548,15 +580,19 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
     emit = _emit_times(state)
     failures = {}
 
+    t = clock()
+    dt_step = getattr(sim, "dt", params.dt)    # the step's dt (adaptive_dt may lower it)
+    try:
+        _run(sim, run)
+    except Exception as exc:
+        if not _best_effort:
+            raise
+        failures["passes"] = f"{type(exc).__name__}: {exc}"
+    timing["passes"] = clock() - t
     fields, raws, maps, atlases = {}, {}, {}, {}
-    for name in run:
-        if name == "integrate":
-            continue
+    for name in [p for p in run if p in FIELD_PASSES]:
         t = clock()
         try:
-            getattr(gpu, name)(pipe)
-            timing["passes"] += clock() - t
-            t = clock()
             atlas = _atlas(pipe, name)
             raws[name] = atlas.read_textures()
             fields[name] = atlas.read()
@@ -571,17 +607,6 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
             if not _best_effort:
                 raise
             failures[name] = f"{type(exc).__name__}: {exc}"
-
-    reproduced = None
-    if "integrate" in run:
-        t = clock()
-        sim.step(1)     # the core's own step: the same passes again, then integrate and swap
-        timing["passes"] += clock() - t
-        t = clock()
-        # the step recomputed the fields from the same state: on a deterministic GPU, bit for bit
-        reproduced = {name: bool(np.array_equal(atlases[name].read(), fields[name], equal_nan=True))
-                      for name in fields}
-        timing["readback"] += clock() - t
     t = clock()
     outputs = _download_sets(state)
     timing["readback"] += clock() - t
@@ -605,7 +630,8 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
                                         [r.shape for r in raws[name]], offsets, names)
         if "integrate" in run:
             prev = inputs[(current_before - 1) % len(inputs)][0] if params.integrator == "verlet" else None
-            oracle_step = ref.step(x4, v4, alive, params, sim.obstacles, prev_positions=prev,
+            step_params = params if dt_step == params.dt else params.replace(dt=dt_step)
+            oracle_step = ref.step(x4, v4, alive, step_params, sim.obstacles, prev_positions=prev,
                                    time=time_before, emit_times=emit)
             out_pos, out_vel = outputs[state.current_index]
             integrate_errors = state_errors(out_pos, out_vel, x4, oracle_step)
@@ -644,8 +670,6 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
             "nonfinite_cells": int((~np.isfinite(field)).sum()),
             "nonzero_texels_outside_slices": int(outside.sum()),
         }
-        if reproduced is not None:
-            atlas_info[name]["reproduced_by_step"] = reproduced[name]
         t = clock()
         _montages(writer, name, raws[name], index, offsets, table, shapes, comps, steps_before)
         if name in reference:
@@ -688,11 +712,13 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "reason": reason,
         "scene": getattr(sim.scene, "name", None),
         "step": {"dumped": steps_before + 1, "steps_before": steps_before, "time_before": time_before,
-                 "steps_after": sim.steps_done, "time_after": sim.time},
+                 "steps_after": sim.steps_done, "time_after": sim.time, "dt": dt_step},
         "passes": {"ran": run, "added_as_prerequisites": added, "failed": failures,
-                   "note": ("density, color, force were run one by one from the state after steps_before steps "
-                            "and read back after each; integrate ran through sim.step(1), which recomputed "
-                            "them from the same state (see reproduced_by_step) and swapped the state sets")},
+                   "note": ("the passes ran as the step runs them (with integrate: sim.step(1); colour and "
+                            "force: glsph.passes.fields, which may fuse them into one draw) from the state "
+                            "after steps_before steps; the field atlases were read afterwards (integrate "
+                            "writes only the next state set)"),
+                   "programs": _programs(pipe)},
         "gl": limits(ctx),
         "params": params.to_dict(),
         "grid": {"shape": "fields are [z, y, x] = [k, j, i] (a 4th axis: components)",
@@ -809,6 +835,7 @@ def run(args) -> int:
     from .simulation import Simulation
     overrides = dict(parse_override(text) for text in args.set)
     sim = Simulation.from_scene(args.scene, **overrides)
+    plan(args.passes, sim.pipeline.has_surface_tension)     # refuse bad passes before stepping
     t = time.perf_counter()
     sim.step(args.step)
     stepping = time.perf_counter() - t

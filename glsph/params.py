@@ -55,6 +55,7 @@ class Params:
     sized_sprites: bool = True          # sprite = the kernel's cut with the group's nearest slice
     cull_empty_slabs: bool = True       # later passes skip slice groups the density pass left empty
     fuse_color_force: bool = True       # with surface tension: one draw writes colour and force (8 MRT)
+    mask_cells: bool = True             # colour and force only at cells the particles will sample
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
@@ -107,7 +108,8 @@ class Params:
             if getattr(self, name) not in allowed:
                 raise ParameterError(f"{name} = {getattr(self, name)!r} must be one of {allowed}")
         for name in ("self_correction", "clamp_pressure", "packed_density", "sized_sprites",
-                     "cull_empty_slabs", "fuse_color_force", "adaptive_dt"):
+                     "cull_empty_slabs", "fuse_color_force", "adaptive_dt",
+                     "mask_cells"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from .atlas import ATTACHMENTS, FusedAtlases, SliceAtlas
+from .atlas import ATTACHMENTS, FusedAtlases, SliceAtlas, TileLayout as SliceAtlasLayout
 from .context import park_framebuffer
 from .errors import GlsphError
 from .kernels import kernel_constants
@@ -54,10 +54,19 @@ class Pipeline:
         grid = params.grid
         self.density_atlas = SliceAtlas(ctx, grid, 1, dtype, linear, "density",
                                         pack=4 if params.packed_density else 1)
-        self.force_atlas = SliceAtlas(ctx, grid, 4, dtype, linear, "force")
-        self.color_atlas = SliceAtlas(ctx, grid, 4, dtype, linear, "color") if self.has_surface_tension else None
+        # mask_cells: a depth texture in the force/colour layout marks the cells
+        # the integrate pass will read; mask() writes it, the splats test it
+        self.mask = None
+        if params.mask_cells:
+            depth = ctx.depth_texture(SliceAtlasLayout(grid).size)
+            self.mask = (depth, ctx.framebuffer(depth_attachment=depth))
+        depth = self.mask[0] if self.mask else None
+        self.force_atlas = SliceAtlas(ctx, grid, 4, dtype, linear, "force", depth=depth)
+        self.color_atlas = (SliceAtlas(ctx, grid, 4, dtype, linear, "color", depth=depth)
+                            if self.has_surface_tension else None)
+        self.masking = self.mask is not None   # read_fields() turns it off for whole fields
         self.visc_atlas = None      # only evaluate() needs the viscosity part on its own
-        self.fused = (FusedAtlases(ctx, [self.color_atlas, self.force_atlas], "color+force")
+        self.fused = (FusedAtlases(ctx, [self.color_atlas, self.force_atlas], "color+force", depth)
                       if self.color_atlas is not None and params.fuse_color_force
                       and (ctx.info.get("GL_MAX_DRAW_BUFFERS") or 0) >= 8 else None)
         self.eval_targets = None
@@ -86,6 +95,8 @@ class Pipeline:
             d["SIZED_SPRITES"] = True
         if self.params.viscosity > 0.0:
             d["HAS_VISCOSITY"] = True
+        if self.params.mask_cells:
+            d["MASK_CELLS"] = True
         return d
 
     def _constants(self) -> dict:
@@ -208,6 +219,10 @@ class Pipeline:
         ctx.blend_equation = moderngl.FUNC_ADD
         ctx.enable_direct(GL_CLIP_DISTANCE0)
         ctx.enable_direct(GL_CLIP_DISTANCE0 + 1)
+        masked = self.masking and atlas is not self.density_atlas
+        if masked:
+            ctx.enable(moderngl.DEPTH_TEST)
+            ctx.depth_func = ">="    # fragments at depth 0.5 pass where the mask wrote 0
         vao = self.vao(program)
         program["u_slices_per_group"].value = layout.slices_per_tile
         for group in range(layout.tiles):
@@ -228,9 +243,31 @@ class Pipeline:
                 vao.render(moderngl.POINTS, vertices=self.state.count)
         ctx.disable_direct(GL_CLIP_DISTANCE0)
         ctx.disable_direct(GL_CLIP_DISTANCE0 + 1)
-        ctx.disable(moderngl.BLEND)
+        ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
         ctx.scissor = None
         self.check(f"{atlas.name} splat")
+
+    def mark_cells(self):
+        """Write the mask: depth 0 at the 8 trilinear corners of every alive particle."""
+        ctx, layout = self.ctx, self.force_atlas.layout
+        depth, fbo = self.mask
+        fbo.use()
+        ctx.scissor = None
+        fbo.clear(depth=1.0)
+        ctx.enable(moderngl.DEPTH_TEST | moderngl.PROGRAM_POINT_SIZE)
+        ctx.depth_func = "1"         # always: every marked cell gets depth 0
+        ctx.enable_direct(GL_CLIP_DISTANCE0)
+        program = self.program("mask.vert", "mask.frag")
+        vao = self.vao(program)
+        for group in range(layout.tiles):
+            x0, y0 = layout.tile_origin(group)
+            ctx.viewport = ctx.scissor = (x0, y0, layout.nx, layout.ny)
+            program["u_group"].value = group
+            vao.render(moderngl.POINTS, vertices=self.state.count)
+        ctx.disable_direct(GL_CLIP_DISTANCE0)
+        ctx.disable(moderngl.DEPTH_TEST)
+        ctx.scissor = None
+        self.check("mask")
 
     def full_screen(self, program, fbo, name: str):
         """One fragment per particle texel."""
@@ -287,8 +324,16 @@ def color_force(pipe: Pipeline):
     pipe.splat(program, pipe.fused, _slabs(pipe))
 
 
+def mask(pipe: Pipeline):
+    """Mark the cells the integrate pass reads (mask_cells)."""
+    pipe.bind_state(pipe.state.current)
+    pipe.mark_cells()
+
+
 def fields(pipe: Pipeline):
     """The field passes of one step, as the scene needs them."""
+    if pipe.masking:
+        mask(pipe)
     density(pipe)
     if pipe.fused is not None:
         color_force(pipe)
@@ -313,6 +358,8 @@ def integrate(pipe: Pipeline, time_after: float):
 
 def evaluate(pipe: Pipeline) -> dict:
     """Per-particle terms for the current state, as the integrate pass sees them."""
+    if pipe.masking:
+        mask(pipe)
     density(pipe)
     if pipe.has_surface_tension:
         color(pipe)

@@ -198,7 +198,11 @@ class Simulation:
         """The density, colour (None without surface tension) and force fields of the
         current state, as (nz, ny, nx[, 4]) arrays indexed [z, y, x]."""
         pipe = self.pipeline
-        passes.fields(pipe)
+        masking, pipe.masking = pipe.masking, False   # whole fields, not only the cells sampled
+        try:
+            passes.fields(pipe)
+        finally:
+            pipe.masking = masking
         return {"density": pipe.density_atlas.read(),
                 "color": pipe.color_atlas.read() if pipe.color_atlas is not None else None,
                 "force": pipe.force_atlas.read()}

@@ -1,7 +1,7 @@
 """Every speed-up gives the result of the unskipped pipeline (issue 6).
 
 Each switch in Params (packed_density, sized_sprites, cull_empty_slabs,
-fuse_color_force) and each compiled-out term (no viscosity, no surface
+fuse_color_force, mask_cells) and each compiled-out term (no viscosity, no surface
 tension) is compared with the paper's full scheme on the same particles:
 fields cell by cell and per-particle terms, to float32 rounding.
 """
@@ -10,7 +10,8 @@ import pytest
 
 from tests.helpers import cloud, cloud_params, make_sim, rel_err
 
-PLAIN = dict(packed_density=False, sized_sprites=False, cull_empty_slabs=False, fuse_color_force=False)
+PLAIN = dict(packed_density=False, sized_sprites=False, cull_empty_slabs=False, fuse_color_force=False,
+             mask_cells=False)
 TOL = 2e-6   # reordered float32 sums: a few ulps of the largest cell
 
 
@@ -32,7 +33,8 @@ def run(params, x, v):
     return fields, terms, after
 
 
-@pytest.mark.parametrize("switch", ["packed_density", "sized_sprites", "cull_empty_slabs", "fuse_color_force", "all"])
+@pytest.mark.parametrize("switch", ["packed_density", "sized_sprites", "cull_empty_slabs", "fuse_color_force",
+                                    "mask_cells", "all"])
 @pytest.mark.parametrize("scene", ["cloud", "sparse"])
 def test_speedup_equals_full_pipeline(ctx, rng, switch, scene):
     x, v = cloud(rng) if scene == "cloud" else sparse_cloud(rng)
@@ -69,3 +71,27 @@ def test_compiled_out_terms_equal_zero_coefficient(ctx, rng, term):
     b = make_sim(zero, x, v).evaluate()
     for k in ("density", "pressure_force", "acceleration"):
         assert rel_err(b[k], a[k]) < TOL, k
+
+
+def test_mask_shades_only_sampled_cells(ctx, rng):
+    """With mask_cells the force pass leaves every cell no particle samples at
+    zero, and the sampled cells hold the full field's values."""
+    from glsph import passes
+    x, v = sparse_cloud(rng)
+    sim = make_sim(cloud_params(n=32, surface_tension=0.0), x, v)
+    full = sim.read_fields()["force"]                 # read_fields never masks
+    passes.fields(sim.pipeline)                        # the step's own passes: masked
+    masked = sim.pipeline.force_atlas.read()
+    n = sim.params.grid[0]
+    u = x / sim.params.dx - 0.5
+    i0 = np.floor(u).astype(int)
+    sampled = np.zeros((n, n, n), bool)
+    for c in range(8):
+        idx = np.clip(i0 + [(c >> a) & 1 for a in range(3)], 0, n - 1)
+        sampled[idx[:, 2], idx[:, 1], idx[:, 0]] = True
+    # the mask works per (x, y) column of a 4-slice group, so some unsampled cells are shaded too
+    assert rel_err(masked[sampled], full[sampled]) < TOL
+    shaded = np.abs(masked).max(axis=-1) > 0
+    assert shaded.sum() < 0.5 * (np.abs(full).max(axis=-1) > 0).sum(), "the mask skipped too little"
+    column = np.repeat(sampled.reshape(n // 4, 4, n, n).any(axis=1), 4, axis=0)
+    assert not (shaded & ~column).any(), "a cell outside every sampled column was shaded"
