@@ -8,7 +8,7 @@ that ran:
   tiled atlas, GL's row 0 first), and the reassembled field `[z, y, x(, c)]`;
 - a PNG montage per texture channel: the four attachments as the GPU holds
   them, every slice's tile outlined and labelled `k=`, texels that belong to
-  no slice dimmed, a colour bar with the value range;
+  no slice hatched, a colour bar with the value range;
 - both (or, for Verlet, all three) particle state sets as `.npy` rows, and
   which one is current;
 - with `oracle=True`: glsph.oracle's float64 field for each GPU field, the
@@ -300,7 +300,7 @@ def montage(images, tiles, title: str, subtitle: str, label: str):
     images: the channel in each attachment, (H, W) arrays, GL row 0 first; tiles: per
     attachment a list of (x0, y0, w, h, text) rectangles that hold a slice. The
     attachments are drawn 2 x 2, y up, each tile outlined and labelled, texels in no
-    tile dimmed, with a colour bar of the range."""
+    tile hatched, with a colour bar of the range."""
     from PIL import Image, ImageDraw
     from .render.overlay import text, text_height
     lo, hi, signed = value_range(images)
@@ -319,8 +319,8 @@ def montage(images, tiles, title: str, subtitle: str, label: str):
     draw = ImageDraw.Draw(image)
     text(image, (margin, margin), title)
     text(image, (margin, margin + line), subtitle)
-    text(image, (margin, margin + 2 * line), "tiles outlined and labelled k = slice; texels outside every "
-                                             "tile dimmed; magenta = NaN/inf; y up (GL row 0 at the bottom)")
+    text(image, (margin, margin + 2 * line), "tiles outlined and labelled k = slice; texels in no slice "
+                                             "hatched; magenta = NaN/inf; y up (GL row 0 at the bottom)")
     for a, values in enumerate(images):
         x0 = margin + (a % cols) * (pw + gap)
         y0 = top + (a // cols) * (ph + line + gap)
@@ -330,8 +330,11 @@ def montage(images, tiles, title: str, subtitle: str, label: str):
         covered = np.zeros((h, w), bool)
         for tx, ty, tw, th, _ in tiles[a]:
             covered[ty:ty + th, tx:tx + tw] = True
-        rgb[~covered] = (rgb[~covered] * 0.35 + 150).astype(np.uint8)
+        rgb[~covered] = (rgb[~covered] * 0.5 + 100).astype(np.uint8)
         rgb = np.repeat(np.repeat(rgb[::-1], scale, axis=0), scale, axis=1)    # y up
+        outside = np.repeat(np.repeat(~covered[::-1], scale, axis=0), scale, axis=1)
+        yy, xx = np.mgrid[0:ph, 0:pw]
+        rgb[outside & ((xx + yy) % 8 < 2)] = (90, 90, 90)                     # hatched: in no slice
         image.paste(Image.fromarray(np.ascontiguousarray(rgb), "RGB"), (x0, y0))
         draw.rectangle((x0 - 1, y0 - 1, x0 + pw, y0 + ph), outline=(20, 20, 20))
         for tx, ty, tw, th, name in tiles[a]:
@@ -502,31 +505,27 @@ def plan(passes, has_surface_tension: bool) -> tuple[list, list]:
     return run, [p for p in run if p not in asked]
 
 
-def _run(sim, run):
-    """The passes as the core runs them; the field atlases are left holding the fields of
-    the state the passes started from (integrate writes only the next state set)."""
+def _run_fields(sim, run) -> dict:
+    """The field passes from the current state: density alone, or all of them through
+    sim.read_fields() (whole fields: the step itself may compute colour and force only at
+    the cells its particles sample, Params.mask_cells)."""
     from . import passes as gpu
-    if "integrate" in run:
-        sim.step(1)
-    elif "force" in run:
-        fields = getattr(gpu, "fields", None)
-        if fields is not None:
-            fields(sim.pipeline)
-        else:
-            for name in run:
-                getattr(gpu, name)(sim.pipeline)
-    else:
-        gpu.density(sim.pipeline)
+    if "force" in run:
+        return {name: field for name, field in sim.read_fields().items() if field is not None}
+    gpu.density(sim.pipeline)
+    return {"density": sim.pipeline.density_atlas.read()}
 
 
 def _programs(pipe) -> list:
-    """The shader programs the pipeline has built (vertex, fragment, #defines): which
-    .glsl files made the textures of this dump."""
+    """The shader programs the pipeline has built so far (vertex, fragment and the pass's
+    own #defines; the pipeline adds the scene's common ones): which .glsl files made the
+    textures of this dump."""
     out = []
     for key in getattr(pipe, "cache", {}):
         if isinstance(key, tuple) and len(key) == 3:
             vertex, fragment, defines = key
-            out.append({"vertex": vertex, "fragment": fragment, "defines": {str(k): v for k, v in defines}})
+            out.append({"vertex": vertex, "fragment": fragment,
+                        "pass_defines": {str(k): v for k, v in defines}})
     return out
 
 
@@ -582,31 +581,42 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
 
     t = clock()
     dt_step = getattr(sim, "dt", params.dt)    # the step's dt (adaptive_dt may lower it)
+    fields, raws, maps, atlases = {}, {}, {}, {}
     try:
-        _run(sim, run)
+        fields = _run_fields(sim, run)
     except Exception as exc:
         if not _best_effort:
             raise
-        failures["passes"] = f"{type(exc).__name__}: {exc}"
+        failures["fields"] = f"{type(exc).__name__}: {exc}"
     timing["passes"] = clock() - t
-    fields, raws, maps, atlases = {}, {}, {}, {}
-    for name in [p for p in run if p in FIELD_PASSES]:
+    for name in list(fields):
         t = clock()
         try:
             atlas = _atlas(pipe, name)
             raws[name] = atlas.read_textures()
-            fields[name] = atlas.read()
             timing["readback"] += clock() - t
             index, offsets = texel_map(atlas.layout, [r.shape for r in raws[name]], fields[name].shape)
             flat = np.concatenate([r.reshape(-1) for r in raws[name]])
             if not np.array_equal(flat[index], fields[name], equal_nan=True):
-                raise GlsphError(f"{name}: the probed texel map does not reproduce atlas.read()")
+                raise GlsphError(f"{name}: the probed texel map does not reproduce the field read back")
             maps[name] = (index, offsets, slice_table(index, [r.shape for r in raws[name]], offsets))
             atlases[name] = atlas
         except Exception as exc:
             if not _best_effort:
                 raise
             failures[name] = f"{type(exc).__name__}: {exc}"
+            fields.pop(name)
+            raws.pop(name, None)
+
+    step_fields = {}
+    if "integrate" in run:
+        t = clock()
+        sim.step(1)      # the core's own step: its field passes, integrate, swap
+        timing["passes"] += clock() - t
+        t = clock()
+        for name, atlas in atlases.items():
+            step_fields[name] = atlas.read()   # integrate writes only the state: these are what it sampled
+        timing["readback"] += clock() - t
     t = clock()
     outputs = _download_sets(state)
     timing["readback"] += clock() - t
@@ -670,6 +680,8 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
             "nonfinite_cells": int((~np.isfinite(field)).sum()),
             "nonzero_texels_outside_slices": int(outside.sum()),
         }
+        if name in step_fields:
+            atlas_info[name]["step"] = _step_field(writer, name, step_fields[name], field)
         t = clock()
         _montages(writer, name, raws[name], index, offsets, table, shapes, comps, steps_before)
         if name in reference:
@@ -741,6 +753,20 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
     manifest["bytes"] = writer.bytes
     writer.finish(manifest)
     return writer.directory
+
+
+def _step_field(writer, name, got, whole) -> dict:
+    """What the step's own field pass left in the atlas, against the whole field: the same,
+    or (Params.mask_cells) only the cells its particles sample, then also written."""
+    if np.array_equal(got, whole, equal_nan=True):
+        return {"identical_to_field": True}
+    cells = got != 0 if got.ndim == 3 else (got != 0).any(axis=-1)
+    differ = np.abs(np.asarray(got, np.float64) - whole)
+    differ = differ if differ.ndim == 3 else differ.max(axis=-1)
+    writer.npy(f"{name}_step_field.npy", got, f"the {name} field as the step's own pass left it (the integrate "
+               "pass sampled this one): only some cells computed, the others 0", pass_=name, kind="field")
+    return {"identical_to_field": False, "cells_computed": int(cells.sum()), "cells": int(cells.size),
+            "max_difference_where_computed": float(differ[cells].max()) if cells.any() else 0.0}
 
 
 def _montages(writer, name, images, index, offsets, table, shapes, comps, steps_before, diff=False):
