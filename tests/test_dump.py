@@ -108,6 +108,13 @@ def test_fields_equal_read_fields(full):
     for name, want in full["fields"].items():
         got = np.load(full["dir"] / f"{name}_field.npy")
         assert got.shape == want.shape and np.array_equal(got, want), name
+        # what the step's own pass left for integrate: the same, or the same where computed
+        step = full["manifest"]["atlases"][name]["step"]
+        if not step["identical_to_field"]:
+            masked = np.load(full["dir"] / f"{name}_step_field.npy")
+            computed = masked != 0
+            assert step["max_difference_where_computed"] == 0 and np.array_equal(masked[computed], want[computed])
+            assert 0 < step["cells_computed"] < step["cells"]
 
 
 @pytest.mark.parametrize("packed", [True, False])
