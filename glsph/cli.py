@@ -19,7 +19,7 @@ import tomllib
 from pathlib import Path
 from typing import Callable, NamedTuple
 
-from . import bench, dump
+from . import bench, dump, stress
 from .errors import GlsphError, ParameterError
 
 # Default length of `glsph render`: frames 1/20 s of simulated time apart (33 steps at
@@ -263,6 +263,7 @@ COMMANDS = [
     Command(add_info_parser, run_info),
     Command(dump.add_parser, dump.run),
     Command(bench.add_parser, bench.run_command),
+    Command(stress.add_parser, stress.run_command),
 ]
 
 

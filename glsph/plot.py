@@ -1,0 +1,109 @@
+"""Small plots drawn with pillow (matplotlib is not a dependency): a panel
+with linear or log axes, ticks, markers and lines, for the bench, stress and
+validation reports."""
+from __future__ import annotations
+
+import functools
+import math
+
+INK, GRID_INK, PAPER_INK = (25, 25, 25), (225, 225, 225), (200, 30, 30)
+
+
+@functools.cache
+def _font(size=13):
+    from PIL import ImageFont
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:          # pillow < 10.1: the fixed bitmap font
+        return ImageFont.load_default()
+
+
+def _nice_ticks(lo, hi, log):
+    if log:
+        ticks = []
+        for e in range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1):
+            for m in ((1, 2, 5) if math.log10(hi / lo) < 2.5 else (1,)):
+                t = m * 10.0 ** e
+                if lo <= t <= hi:
+                    ticks.append(t)
+        return ticks
+    step = 10 ** math.floor(math.log10((hi - lo) / 4))
+    for m in (1, 2, 5, 10):
+        if (hi - lo) / (m * step) <= 6:
+            step *= m
+            break
+    return [t * step for t in range(math.ceil(lo / step), math.floor(hi / step) + 1)]
+
+
+def _tick_label(t):
+    if t == 0:
+        return "0"
+    if abs(t) >= 1e4 or abs(t) < 1e-3:
+        return f"{t:.0e}".replace("e+0", "e").replace("e-0", "e-")
+    return f"{t:g}"
+
+
+class Axes:
+    """A plot panel in box (x0, y0, x1, y1) of a pillow image, linear or log axes."""
+
+    def __init__(self, image, box, xlim, ylim, xlog=True, ylog=True, title="", xlabel="", ylabel=""):
+        from PIL import ImageDraw
+        self.draw = ImageDraw.Draw(image)
+        self.box, self.xlim, self.ylim, self.xlog, self.ylog = box, xlim, ylim, xlog, ylog
+        x0, y0, x1, y1 = box
+        d, f = self.draw, _font()
+        for t in _nice_ticks(*xlim, xlog):
+            px = self.px(t, ylim[0])[0]
+            d.line((px, y0, px, y1), fill=GRID_INK)
+            self.text((px, y1 + 6), _tick_label(t), anchor="ma")
+        for t in _nice_ticks(*ylim, ylog):
+            py = self.px(xlim[0], t)[1]
+            d.line((x0, py, x1, py), fill=GRID_INK)
+            self.text((x0 - 6, py), _tick_label(t), anchor="rm")
+        d.rectangle(box, outline=INK)
+        self.text(((x0 + x1) / 2, y0 - 10), title, anchor="md", size=15)
+        self.text(((x0 + x1) / 2, y1 + 26), xlabel, anchor="ma")
+        self.text((x0, y0 - 30), ylabel, anchor="ld")
+        del f
+
+    def _u(self, v, lim, log):
+        if log:
+            return (math.log10(v) - math.log10(lim[0])) / (math.log10(lim[1]) - math.log10(lim[0]))
+        return (v - lim[0]) / (lim[1] - lim[0])
+
+    def px(self, x, y):
+        x0, y0, x1, y1 = self.box
+        return (x0 + self._u(x, self.xlim, self.xlog) * (x1 - x0),
+                y1 - self._u(y, self.ylim, self.ylog) * (y1 - y0))
+
+    def text(self, xy, message, anchor="la", fill=INK, size=13):
+        self.draw.text(xy, message, fill=fill, font=_font(size), anchor=anchor)
+
+    def marker(self, x, y, color, shape="o", filled=True, r=5):
+        px, py = self.px(x, y)
+        box = (px - r, py - r, px + r, py + r)
+        fill = color if filled else (255, 255, 255)
+        if shape == "o":
+            self.draw.ellipse(box, fill=fill, outline=color, width=2)
+        elif shape == "s":
+            self.draw.rectangle(box, fill=fill, outline=color, width=2)
+        elif shape == "^":
+            self.draw.polygon([(px, py - r - 1), (px - r, py + r), (px + r, py + r)], fill=fill, outline=color)
+        else:   # diamond
+            self.draw.polygon([(px, py - r - 1), (px + r + 1, py), (px, py + r + 1), (px - r - 1, py)],
+                              fill=fill, outline=color)
+
+    def line(self, points, color, width=2):
+        if len(points) > 1:
+            self.draw.line([self.px(x, y) for x, y in points], fill=color, width=width)
+
+
+def limits(values, log, pad=0.08):
+    """Axis limits around the values, padded; decades in log."""
+    lo, hi = min(values), max(values)
+    if log:
+        lo, hi = math.log10(lo), math.log10(hi)
+        span = max(hi - lo, 0.3)
+        return 10 ** (lo - pad * span), 10 ** (hi + pad * span)
+    span = max(hi - lo, 1e-9)
+    return lo - pad * span, hi + pad * span
