@@ -98,7 +98,10 @@ class Simulation:
         self.last_health = None
         self._health = None
         self.dt_bound, self.dt_limits = timestep.scene_bound(params, velocities[alive] if alive.any() else velocities)
-        if params.dt > self.dt_bound and not params.adaptive_dt:
+        if params.adaptive_dt:
+            self.dt = min(params.dt, self.dt_bound)   # until the first measurement
+            self.pipeline.set_dt(self.dt)
+        elif params.dt > self.dt_bound:
             warnings.warn(f"dt = {params.dt:g} exceeds the stability bound {self.dt_bound:.3g} s "
                           f"({', '.join(f'{k} {v:.3g}' for k, v in self.dt_limits.items())}); "
                           "expect trouble, or set adaptive_dt", GlsphWarning, stacklevel=2)
