@@ -69,7 +69,9 @@ SPEED_SWITCHES = ("packed_density", "sized_sprites", "cull_empty_slabs", "fuse_c
 ORACLE_MAX = 5000
 SEED = 20050104
 TERMS = (("density", "density"), ("pressure", "pressure_force"), ("viscosity", "viscosity_force"),
-         ("surface", "surface_force"), ("acceleration", "acceleration"))
+         ("surface", "surface_force"), ("acceleration", "acceleration"), ("force", "force_per_mass"))
+# force_per_mass = acceleration - gravity = (f_p + f_v + f_s) / rho: the same difference as the
+# acceleration's, relative to the SPH force instead of the total (which is near 0 for liquid at rest)
 BLOCK_SPACING = 0.04           # 2448 particles: 17 x 12 x 12 at 0.04 (0.68 x 0.48 x 0.48)
 H_REGIME_SPACINGS = 2.3        # issue 4's small-kernel regime: h = 2.3 spacings, about 46 neighbours
 
@@ -234,13 +236,17 @@ def neighbours(x, h, sample=1000):
     return float(counts.mean()), int(counts.max())
 
 
-def rel_errors(got: dict, ref: dict, alive) -> dict:
+def rel_errors(got: dict, ref: dict, alive, gravity=(0.0, 0.0, 0.0)) -> dict:
     """Relative L2 over alive particles and the 99th percentile of the per-particle error
     |g_i - r_i| / max(|r_i|, rms |r|); NaN where the reference term is zero (absent)."""
     out = {}
     for short, key in TERMS:
-        g = np.asarray(got[key], np.float64)[alive].reshape(int(alive.sum()), -1)
-        r = np.asarray(ref[key], np.float64)[alive].reshape(int(alive.sum()), -1)
+        if key == "force_per_mass":
+            g = np.asarray(got["acceleration"], np.float64)[alive] - gravity
+            r = np.asarray(ref["acceleration"], np.float64)[alive] - gravity
+        else:
+            g = np.asarray(got[key], np.float64)[alive].reshape(int(alive.sum()), -1)
+            r = np.asarray(ref[key], np.float64)[alive].reshape(int(alive.sum()), -1)
         norm = np.linalg.norm(r)
         if norm == 0.0:
             out[f"{short}_l2"] = out[f"{short}_p99"] = math.nan
@@ -444,7 +450,7 @@ class Bench:
         try:
             got = sim.evaluate()
             fields = sim.read_fields()
-            row.update(rel_errors(got, ref, alive))
+            row.update(rel_errors(got, ref, alive, np.asarray(params.gravity)))
             bad = _nonfinite(*got.values(), *fields.values())
             timing = time_simulation(sim, self.settings)
             after = sim.read_particles()
@@ -633,9 +639,11 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
                           _ms(r.get("ms_integrate")), _ms(r["ms_step"]), f"{r['fps']:.1f}",
                           paper if paper else "-", f"{r['fps'] / paper:.1f}x" if paper else "-",
                           f"{goal:g}x: {met}" if paper else "-", _fmt(r.get("acceleration_l2")),
+                          _fmt(r.get("force_l2")),
                           _ms(r.get("baseline_ms")), f"{r['speedup']:.1f}x" if "speedup" in r else "-"])
         md.append(_table(["grid", "density", "color", "force", "integrate", "full step ms", "FPS",
-                          f"paper FPS ({PAPER_CARD})", "ratio", "goal", "accel L2", "numpy ms", "x"], lines))
+                          f"paper FPS ({PAPER_CARD})", "ratio", "goal", "accel L2", "force/mass L2", "numpy ms", "x"],
+                         lines))
         paper_scheme = {r["n"]: r for r in rows if _in(r, "paper_scheme")}
         if paper_scheme:
             md.append("\nThe same with the core's speed switches off (" + ", ".join(SPEED_SWITCHES)
@@ -659,9 +667,10 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
         md.append("\n## Figure 4, bottom: FPS against kernel radius (settled cup, 2400 particles, 32^3)\n")
         lines = [[f"{r['h']:g}", f"{r['h_dx']:.1f}", f"{r['neighbours_mean']:.0f}", _ms(r["ms_step"]),
                   f"{r['fps']:.1f}", _fmt(r.get("density_l2")), _fmt(r.get("acceleration_l2")),
-                  _ms(r.get("baseline_ms")), f"{r['speedup']:.1f}x" if "speedup" in r else "-"] for r in hs]
-        md.append(_table(["h", "h/dx", "neighbours", "ms/step", "FPS", "density L2", "accel L2", "numpy ms", "x"],
-                         lines))
+                  _fmt(r.get("force_l2")), _ms(r.get("baseline_ms")),
+                  f"{r['speedup']:.1f}x" if "speedup" in r else "-"] for r in hs]
+        md.append(_table(["h", "h/dx", "neighbours", "ms/step", "FPS", "density L2", "accel L2", "force/mass L2",
+                          "numpy ms", "x"], lines))
 
     regimes = [r for r in rows if _in(r, "regimes")]
     if regimes:
@@ -692,10 +701,11 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
         for r in sorted(pareto, key=lambda r: (r["n"], r["precision"], r["sampling"], r["self_correction"])):
             lines.append([("* " if id(r) in front else "") + f"{r['n']}^3", _knobs(r), _ms(r["ms_step"]),
                           *(f"{_fmt(r.get(t + '_l2'))} / {_fmt(r.get(t + '_p99'))}"
-                            for t in ("density", "pressure", "viscosity", "acceleration")),
+                            for t in ("density", "pressure", "viscosity", "acceleration", "force")),
                           r.get("nonfinite", 0)])
         md.append(_table(["grid", "precision, sampling, correction", "ms/step", "density L2 / p99",
-                          "pressure L2 / p99", "viscosity L2 / p99", "accel L2 / p99", "non-finite"], lines))
+                          "pressure L2 / p99", "viscosity L2 / p99", "accel L2 / p99", "force/mass L2 / p99",
+                          "non-finite"], lines))
         md.append("\n" + summary(rows) + "\n")
 
     states = [r for r in rows if _in(r, "states")]
@@ -773,40 +783,56 @@ def _font(size=13):
         return ImageFont.load_default()
 
 
-def _nice_ticks(lo, hi, log):
-    if log:
-        ticks = []
-        for e in range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1):
-            for m in ((1, 2, 5) if math.log10(hi / lo) < 2.5 else (1,)):
-                t = m * 10.0 ** e
-                if lo <= t <= hi:
-                    ticks.append(t)
-        return ticks
-    step = 10 ** math.floor(math.log10((hi - lo) / 4))
+def _linear_ticks(lo, hi, count=5):
+    step = 10 ** math.floor(math.log10((hi - lo) / count))
     for m in (1, 2, 5, 10):
-        if (hi - lo) / (m * step) <= 6:
+        if (hi - lo) / (m * step) <= count + 1:
             step *= m
             break
     return [t * step for t in range(math.ceil(lo / step), math.floor(hi / step) + 1)]
 
 
+def _nice_ticks(lo, hi, log):
+    if not log:
+        return _linear_ticks(lo, hi)
+    decades = math.log10(hi / lo)
+    ticks = [m * 10.0 ** e for e in range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
+             for m in ((1, 2, 5) if decades < 2.5 else (1,)) if lo <= m * 10.0 ** e <= hi]
+    return ticks if len(ticks) >= 3 else [t for t in _linear_ticks(lo, hi, 4) if t > 0]
+
+
 def _tick_label(t):
     if t == 0:
         return "0"
-    if abs(t) >= 1e4 or abs(t) < 1e-3:
+    if abs(t) >= 1e6 or abs(t) < 1e-3:
         return f"{t:.0e}".replace("e+0", "e").replace("e-0", "e-")
-    return f"{t:g}"
+    return str(int(t)) if t == int(t) else f"{t:.3g}"
+
+
+def _shape(draw, px, py, shape, color, filled=True, r=5):
+    fill = color if filled else (255, 255, 255)
+    box = (px - r, py - r, px + r, py + r)
+    if shape == "o":
+        draw.ellipse(box, fill=fill, outline=color, width=2)
+    elif shape == "s":
+        draw.rectangle(box, fill=fill, outline=color, width=2)
+    elif shape == "^":
+        draw.polygon([(px, py - r - 1), (px - r - 1, py + r), (px + r + 1, py + r)], fill=fill, outline=color, width=2)
+    else:   # diamond
+        draw.polygon([(px, py - r - 2), (px + r + 2, py), (px, py + r + 2), (px - r - 2, py)], fill=fill,
+                     outline=color, width=2)
 
 
 class Axes:
     """A plot panel in box (x0, y0, x1, y1) of a pillow image, linear or log axes."""
 
     def __init__(self, image, box, xlim, ylim, xlog=True, ylog=True, title="", xlabel="", ylabel=""):
-        from PIL import ImageDraw
+        from PIL import Image, ImageDraw
+        self.image = image
         self.draw = ImageDraw.Draw(image)
         self.box, self.xlim, self.ylim, self.xlog, self.ylog = box, xlim, ylim, xlog, ylog
         x0, y0, x1, y1 = box
-        d, f = self.draw, _font()
+        d = self.draw
         for t in _nice_ticks(*xlim, xlog):
             px = self.px(t, ylim[0])[0]
             d.line((px, y0, px, y1), fill=GRID_INK)
@@ -816,10 +842,15 @@ class Axes:
             d.line((x0, py, x1, py), fill=GRID_INK)
             self.text((x0 - 6, py), _tick_label(t), anchor="rm")
         d.rectangle(box, outline=INK)
-        self.text(((x0 + x1) / 2, y0 - 10), title, anchor="md", size=15)
-        self.text(((x0 + x1) / 2, y1 + 26), xlabel, anchor="ma")
-        self.text((x0, y0 - 30), ylabel, anchor="ld")
-        del f
+        self.text(((x0 + x1) / 2, y0 - 12), title, anchor="md", size=15)
+        self.text(((x0 + x1) / 2, y1 + 28), xlabel, anchor="ma")
+        if ylabel:   # rotated, left of the tick labels
+            font = _font()
+            left, top, right, bottom = d.textbbox((0, 0), ylabel, font=font)
+            label = Image.new("RGB", (right - left + 4, bottom - top + 4), "white")
+            ImageDraw.Draw(label).text((2 - left, 2 - top), ylabel, fill=INK, font=font)
+            label = label.rotate(90, expand=True)
+            image.paste(label, (x0 - 62 - label.width // 2, (y0 + y1) // 2 - label.height // 2))
 
     def _u(self, v, lim, log):
         if log:
@@ -835,18 +866,7 @@ class Axes:
         self.draw.text(xy, message, fill=fill, font=_font(size), anchor=anchor)
 
     def marker(self, x, y, color, shape="o", filled=True, r=5):
-        px, py = self.px(x, y)
-        box = (px - r, py - r, px + r, py + r)
-        fill = color if filled else (255, 255, 255)
-        if shape == "o":
-            self.draw.ellipse(box, fill=fill, outline=color, width=2)
-        elif shape == "s":
-            self.draw.rectangle(box, fill=fill, outline=color, width=2)
-        elif shape == "^":
-            self.draw.polygon([(px, py - r - 1), (px - r, py + r), (px + r, py + r)], fill=fill, outline=color)
-        else:   # diamond
-            self.draw.polygon([(px, py - r - 1), (px + r + 1, py), (px, py + r + 1), (px - r - 1, py)],
-                              fill=fill, outline=color)
+        _shape(self.draw, *self.px(x, y), shape, color, filled, r)
 
     def line(self, points, color, width=2):
         if len(points) > 1:
@@ -872,8 +892,8 @@ def plot_pareto(rows, path, info):
     pts = [r for r in rows if _in(r, "pareto") and math.isfinite(r.get("acceleration_l2", math.nan))]
     if not pts:
         return
-    image = Image.new("RGB", (960, 640), "white")
-    ax = Axes(image, (90, 70, 700, 570), _limits([r["ms_step"] for r in pts], True),
+    image = Image.new("RGB", (980, 640), "white")
+    ax = Axes(image, (110, 60, 710, 560), _limits([r["ms_step"] for r in pts], True),
               _limits([r["acceleration_l2"] for r in pts], True),
               title="settled cup, 2400 particles, h = 0.2: error against time",
               xlabel="ms per step (wall clock, median)", ylabel="acceleration error (relative L2)")
@@ -885,6 +905,9 @@ def plot_pareto(rows, path, info):
     for r in front:
         px, py = ax.px(r["ms_step"], r["acceleration_l2"])
         ax.draw.ellipse((px - 9, py - 9, px + 9, py + 9), outline=INK, width=1)
+        ax.text((px + 12, py - 12), f"{r['n']}^3{' corr' if r['self_correction'] else ''}"
+                f"{' f16' if r['precision'] == 'float16' else ''}{' hw' if r['sampling'] == 'hardware' else ''}",
+                anchor="ld", fill=(90, 90, 90), size=12)
     # legend
     x, y = 720, 80
     ax.text((x, y), "grid", size=14)
@@ -897,16 +920,7 @@ def plot_pareto(rows, path, info):
     ax.text((x, y), "precision, sampling", size=14)
     for (prec, samp), shape in SHAPES.items():
         y += 22
-        r = 5
-        cx, cy = x + 5, y
-        if shape == "o":
-            ax.draw.ellipse((cx - r, cy - r, cx + r, cy + r), outline=INK, width=2)
-        elif shape == "s":
-            ax.draw.rectangle((cx - r, cy - r, cx + r, cy + r), outline=INK, width=2)
-        elif shape == "^":
-            ax.draw.polygon([(cx, cy - r - 1), (cx - r, cy + r), (cx + r, cy + r)], outline=INK)
-        else:
-            ax.draw.polygon([(cx, cy - r - 1), (cx + r + 1, cy), (cx, cy + r + 1), (cx - r - 1, cy)], outline=INK)
+        _shape(ax.draw, x + 5, y, shape, INK, filled=False)
         ax.text((x + 18, y), f"{prec}, {samp}", anchor="lm")
     y += 34
     ax.text((x, y), "filled: self-correction on", anchor="lm")
@@ -924,7 +938,7 @@ def plot_figure4(rows, path, info):
     hs = sorted((r for r in rows if _in(r, "h")), key=lambda r: r["h"])
     if not count and not hs:
         return
-    image = Image.new("RGB", (1100, 520), "white")
+    image = Image.new("RGB", (1140, 520), "white")
     ours, paper = (44, 160, 44), PAPER_INK
     for k, (data, key, xlog, title, xlabel) in enumerate(
             ((count, "particles", True, "FPS against particle count (block, 32^3, h = 0.2)", "particles"),
@@ -933,8 +947,8 @@ def plot_figure4(rows, path, info):
             continue
         xs = [r[key] for r in data] + [2400 if key == "particles" else 0.2]
         ys = [r["fps"] for r in data] + [PAPER_FPS[32]]
-        x0 = 80 + k * 540
-        ax = Axes(image, (x0, 60, x0 + 440, 430), _limits(xs, xlog), _limits(ys, True), xlog=xlog, ylog=True,
+        x0 = 110 + k * 560
+        ax = Axes(image, (x0, 50, x0 + 430, 420), _limits(xs, xlog), _limits(ys, True), xlog=xlog, ylog=True,
                   title=title, xlabel=xlabel, ylabel="frames (steps) per second")
         ax.line([(r[key], r["fps"]) for r in data], ours)
         for r in data:
@@ -944,17 +958,14 @@ def plot_figure4(rows, path, info):
             cup = [r for r in rows if _in(r, "grid") and r["n"] == 32]
             for r in cup:
                 ax.marker(r["particles"], r["fps"], (31, 119, 180), "d")
-        ax.text((x0 + 10, 440 + 30), "", anchor="la")
-    lx = 80
+    from PIL import ImageDraw
+    d, lx = ImageDraw.Draw(image), 110
     for color, shape, label in ((ours, "o", f"glsph ({info['renderer']}, {info['cpus']} CPUs)"),
                                 ((31, 119, 180), "d", "glsph, the settled cup at 32^3"),
                                 (paper, "s", f"paper: the cup, 32^3, h = 0.2 ({PAPER_CARD})")):
-        from PIL import ImageDraw
-        d = ImageDraw.Draw(image)
-        d.rectangle((lx, 492, lx + 10, 502), fill=color) if shape == "s" else d.ellipse((lx, 492, lx + 10, 502),
-                                                                                        fill=color)
+        _shape(d, lx + 5, 497, shape, color)
         d.text((lx + 16, 497), label, fill=INK, font=_font(), anchor="lm")
-        lx += 340
+        lx += 330
     image.save(path)
 
 
@@ -973,16 +984,16 @@ def add_parser(subparsers):
     p.add_argument("--settle", type=int, default=900, metavar="STEPS",
                    help="steps the cup is poured and settled before it is measured (default 900)")
     p.add_argument("--budget", type=float, metavar="SECONDS",
-                   help="wall-clock timing per configuration (default 4, --quick 1.5)")
+                   help="wall-clock timing per configuration (default 4, --quick 2)")
     p.add_argument("--no-baseline", action="store_true", help="skip the numpy baseline")
     return p
 
 
 def run_command(args) -> int:
     settings = Settings(out=args.out, settle=args.settle, baseline=not args.no_baseline,
-                        budget_s=args.budget or (1.5 if args.quick else 4.0))
+                        budget_s=args.budget or (2.0 if args.quick else 4.0))
     if args.quick:
-        settings.max_steps, settings.min_steps = 10, 3
+        settings.max_steps, settings.min_steps = 12, 4
         settings.baseline_budget_s = 1.0
     flags = [("--quick" if args.quick else ""), f"--out {args.out}",
              (f"--settle {args.settle}" if args.settle != 900 else ""),

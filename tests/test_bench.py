@@ -59,3 +59,67 @@ def test_neighbour_counts(rng):
     d = np.linalg.norm(x[:, None] - x[None], axis=2)
     want = (d < h).sum(axis=1) - 1
     np.testing.assert_array_equal(baseline.neighbour_counts(x, h), want)
+
+
+# ---- glsph bench on a tiny sweep ----
+
+def test_bench_tiny_sweep(ctx, tmp_path):
+    from glsph import bench, passes
+    original = dict(vars(passes))
+    groups = {
+        "grid": [bench.Case("cup", 16)],
+        "pareto": [bench.Case("cup", 16, self_correction=c) for c in (False, True)]
+                  + [bench.Case("cup", 16, precision="float16")],
+        "states": [bench.Case("tank", 16), bench.Case("cloud", 32, count=600, self_correction=True)],
+        "h": [bench.Case("cup", 16, h=0.15)],
+        "count": [bench.Case("block", 16, count=600)],
+        "regimes": [bench.Case("block", 16, h=0.092, count=600)],      # h < 2 dx: skipped, said why
+    }
+    settings = bench.Settings(out=tmp_path, settle=150, tank_settle=30, budget_s=0.3, min_steps=2, max_steps=3,
+                              baseline_budget_s=0.1)
+    lines = []
+    rows = bench.run(groups, settings, log=lines.append, command="test")
+    assert lines[0].startswith("renderer: ")
+    assert vars(passes) == original, "the pass timer must put the pass functions back"
+    for name in ("results.csv", "results.md", "bench_pareto.png", "bench_figure4.png", "cup_settled_150.npz"):
+        assert (tmp_path / name).is_file(), name
+
+    with open(tmp_path / "results.csv") as f:
+        assert f.readline().strip().split(",") == bench.COLUMNS
+    table = bench.read_csv(tmp_path / "results.csv")
+    assert len(table) == len(rows) == 8          # grid and pareto share the cup at 16^3
+    assert table[0]["group"] == "grid+pareto"
+    measured = [r for r in table if "ms_step" in r]
+    assert len(measured) == 7
+    skipped = [r for r in table if "ms_step" not in r]
+    assert "h = 0.092" in skipped[0]["note"] and "two cells" in skipped[0]["note"]
+    for r in measured:
+        where = f"{r['state']} n={r['n']} {r['precision']}"
+        assert r["ms_step"] > 0 and r["fps"] > 0 and r["passes"], where
+        assert r["baseline_ms"] > 0 and r["speedup"] > 0, where
+        assert r["nonfinite"] == 0, where
+        for term in ("density", "acceleration", "force"):
+            for m in ("l2", "p99"):
+                assert np.isfinite(r[f"{term}_{m}"]), (where, term, m)
+        # stated bounds (docs/bench.md): 16^3 with h = 0.15-0.2 is only 2.4-3.2 cells per kernel radius
+        assert r["density_l2"] < 0.15, where
+    cloud = next(r for r in measured if r["state"] == "cloud")
+    assert cloud["density_l2"] < 0.02 and cloud["pressure_l2"] < 0.25 and cloud["viscosity_l2"] < 0.02
+    assert cloud["surface_l2"] < 0.15 and cloud["acceleration_l2"] < 0.25
+    report = (tmp_path / "results.md").read_text()
+    assert "paper FPS" in report and "Pareto" in report
+
+
+def test_pareto_front_and_errors():
+    from glsph import bench
+    rows = [{"ms_step": t, "acceleration_l2": e} for t, e in ((1, 0.5), (2, 0.6), (2, 0.3), (3, 0.3), (4, 0.1))]
+    assert [(r["ms_step"], r["acceleration_l2"]) for r in bench.pareto_front(rows)] == [(1, 0.5), (2, 0.3), (4, 0.1)]
+    alive = np.array([True, True, False])
+    ref = {k: np.array([[1.0, 0, 0], [0, -1.0, 0], [5, 5, 5]]) for _, k in bench.TERMS if k != "force_per_mass"}
+    ref["density"] = np.array([1.0, 2.0, 3.0])
+    got = {k: v * 1.01 for k, v in ref.items()}
+    got["surface_force"] = np.zeros((3, 3))
+    ref["surface_force"] = np.zeros((3, 3))
+    err = bench.rel_errors(got, ref, alive)
+    assert abs(err["density_l2"] - 0.01) < 1e-12 and abs(err["pressure_p99"] - 0.01) < 1e-12
+    assert np.isnan(err["surface_l2"])           # absent term: no error to state
