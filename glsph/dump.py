@@ -440,6 +440,10 @@ def _g(x):
     return f"{x:.3g}" if isinstance(x, float) else str(x)
 
 
+def _v(x):
+    return f"{x:.7g}" if isinstance(x, float) else str(x)
+
+
 def errors_markdown(header: str, fields: dict, integrate: dict | None) -> str:
     out = [f"# Oracle comparison: {header}", "",
            "Relative error = max |gpu - oracle| / max |oracle| over the whole field (or component). "
@@ -455,7 +459,7 @@ def errors_markdown(header: str, fields: dict, integrate: dict | None) -> str:
             t = w["texel"]
             out.append(f"| {name} | {comp if comp != 'all' else '**all**'} | {_g(r['max_abs_error'])} "
                        f"| {_g(r['max_abs_oracle'])} | {_g(r['relative'])} | {tuple(w['cell'])} {w['component']} "
-                       f"| ({t['attachment']}, {t['x']}, {t['y']}, {t['channel']}) | {_g(w['gpu'])} | {_g(w['oracle'])} |")
+                       f"| ({t['attachment']}, {t['x']}, {t['y']}, {t['channel']}) | {_v(w['gpu'])} | {_v(w['oracle'])} |")
     if integrate is not None:
         out += ["", "## Integrate (the state it wrote against glsph.oracle.step)", "",
                 "| quantity | max abs error | scale | relative | worst particle | gpu | oracle |",
@@ -463,8 +467,8 @@ def errors_markdown(header: str, fields: dict, integrate: dict | None) -> str:
         for key in ("position", "velocity", "density"):
             r = integrate[key]
             w = r["worst_particles"][0] if r["worst_particles"] else None
-            where = (f"{w['particle']} | {[float(f'{v:.6g}') for v in w['gpu']]} | "
-                     f"{[float(f'{v:.6g}') for v in w['oracle']]}") if w else "- | - | -"
+            where = (f"{w['particle']} | {[float(f'{v:.7g}') for v in w['gpu']]} | "
+                     f"{[float(f'{v:.7g}') for v in w['oracle']]}") if w else "- | - | -"
             out.append(f"| {key} | {_g(r['max_abs_error'])} | {_g(r['scale'])} | {_g(r['relative'])} | {where} |")
         out.append(f"\nAlive flags that differ: {integrate['alive_mismatches']}.")
     for name, e in fields.items():
@@ -472,7 +476,7 @@ def errors_markdown(header: str, fields: dict, integrate: dict | None) -> str:
                 "|---|---|---|---|---|---|"]
         for s in e["slices"]:
             w = s["worst"]
-            where = (f"{tuple(w['cell'])} {w['component']} | {_g(w['gpu'])} | {_g(w['oracle'])}"
+            where = (f"{tuple(w['cell'])} {w['component']} | {_v(w['gpu'])} | {_v(w['oracle'])}"
                      if s["max_abs_error"] != 0 else "- | - | -")
             out.append(f"| {s['k']} | {_g(s['max_abs_error'])} | {_g(s['relative'])} | {where} |")
     return "\n".join(out) + "\n"
