@@ -509,13 +509,29 @@ def run(groups: dict, settings: Settings, log=print, command: str = "") -> list:
     return rows
 
 
+def _source() -> str:
+    """The git commit the code came from (+ "dirty" with uncommitted changes), or $GLSPH_COMMIT."""
+    import subprocess
+    root = Path(__file__).resolve().parent.parent
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, timeout=10)
+        if head.returncode == 0:
+            dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                                   capture_output=True, text=True, timeout=10).stdout.strip()
+            return head.stdout.strip() + (" + uncommitted changes" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return os.environ.get("GLSPH_COMMIT", "unknown")
+
+
 def machine(ctx) -> dict:
     from . import __version__
     info = ctx.info
     return {"renderer": info.get("GL_RENDERER", "?"), "vendor": info.get("GL_VENDOR", "?"),
             "version": info.get("GL_VERSION", "?"), "cpus": os.cpu_count(),
             "python": f"Python {platform.python_version()}, numpy {np.__version__}",
-            "glsph": __version__, "date": time.strftime("%Y-%m-%d %H:%M")}
+            "glsph": f"{__version__} ({_source()})", "date": time.strftime("%Y-%m-%d %H:%M")}
 
 
 def describe(row: dict) -> str:
@@ -971,13 +987,18 @@ def plot_figure4(rows, path, info):
 
 # ---------------------------------------------------------------- command line
 
+DESCRIPTION = ("Measure ms per step (wall clock and per pass by GL timer queries) and the error against the "
+               "float64 direct sums over a sweep of grids, kernel radii, particle counts, precision, sampling "
+               "and self-correction, beside a plain-numpy cell-list baseline; write DIR/results.csv, "
+               "results.md, bench_pareto.png, bench_figure4.png.")
+
+
 def add_parser(subparsers):
-    p = subparsers.add_parser(
-        "bench", help="time per step against error; the paper's Figure 4",
-        description="Measure ms per step (wall clock and per pass by GL timer queries) and the error "
-                    "against the float64 direct sums over a sweep of grids, kernel radii, particle "
-                    "counts, precision, sampling and self-correction, beside a plain-numpy cell-list "
-                    "baseline; write DIR/results.csv, results.md, bench_pareto.png, bench_figure4.png.")
+    return _options(subparsers.add_parser("bench", help="time per step against error; the paper's Figure 4",
+                                           description=DESCRIPTION))
+
+
+def _options(p):
     p.add_argument("--quick", action="store_true", help="a small sweep (under 3 minutes on llvmpipe, 2 cores)")
     p.add_argument("--out", type=Path, default=Path("bench"), metavar="DIR",
                    help="output folder (default ./bench); the settled cup is cached there")
@@ -998,14 +1019,14 @@ def run_command(args) -> int:
     flags = [("--quick" if args.quick else ""), f"--out {args.out}",
              (f"--settle {args.settle}" if args.settle != 900 else ""),
              (f"--budget {args.budget:g}" if args.budget else ""), ("--no-baseline" if args.no_baseline else "")]
-    run(sweep(args.quick), settings, command="glsph bench " + " ".join(f for f in flags if f))
+    prefix = getattr(args, "command_prefix", "glsph bench")
+    run(sweep(args.quick), settings, command=prefix + " " + " ".join(f for f in flags if f))
     return 0
 
 
 def main(argv=None) -> int:
     """scripts/bench.py: the same command without the console entry point."""
     from .cli import Parser
-    parser = Parser(prog="bench")
-    add_parser(parser.add_subparsers(required=True)).set_defaults(run=run_command)
-    args = parser.parse_args(["bench", *(sys.argv[1:] if argv is None else argv)])
-    return args.run(args)
+    args = _options(Parser(prog="scripts/bench.py", description=DESCRIPTION)).parse_args(argv)
+    args.command_prefix = "python3 scripts/bench.py"
+    return run_command(args)
