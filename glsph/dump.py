@@ -560,13 +560,15 @@ def _set_roles(state, steps_done):
 
 
 def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=False) -> Path:
-    """Run the next step's passes one by one on `sim` and write their targets to `directory`.
+    """Run the next step's passes on `sim` as the step runs them and write their targets
+    to `directory`.
 
     passes: names or a comma-separated string out of density, color, force, integrate
-    (default: all the step runs); prerequisites are run and dumped too. Without
-    integrate the simulation's state is left as it was; with it, sim has done one
-    more step. oracle: also write glsph.oracle's fields, the differences and an
-    error table. reason: a note for the manifest (the health check's). Returns the folder."""
+    (default: all the step runs); passes that run with them are dumped too (see plan).
+    Without integrate the simulation's state is left as it was; with it, sim has done
+    one more step. oracle: also write glsph.oracle's fields, the differences and an
+    error table. reason: a note for the manifest (the health check's). Returns the
+    folder. (_best_effort: record a failing pass in the manifest and go on.)"""
     from . import __version__
     from .context import limits
     clock = time.perf_counter
@@ -651,7 +653,17 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
             integrate_errors = state_errors(out_pos, out_vel, x4, oracle_step)
         timing["oracle"] = clock() - t
 
-    # ---- files ----
+    # ---- files: the state first (in a failure dump it matters most) ----
+    for s, (pos, vel) in enumerate(outputs):
+        role = _set_roles(state, sim.steps_done)[s]
+        for what, rows, meaning in (("position", pos, "xyz, w = alive flag (1 alive, 0 not)"),
+                                    ("velocity", vel, "xyz, w = density rho_i of the step that wrote it")):
+            writer.npy(f"state_set{s}_{what}.npy", rows, f"state set {s} ({'current; ' if role['current'] else ''}"
+                       f"{role['holds']}) {what}: row p = particle p = texel (p % W, p // W); {meaning}",
+                       kind="state", set=s)
+    if emit is not None:
+        writer.npy("state_emit_time.npy", emit, "emission time of each particle (inf: never; -inf: alive from "
+                   "the start)", kind="state")
     atlas_info = {}
     for name, field in fields.items():
         atlas = atlases[name]
@@ -679,8 +691,8 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
             "slices": table, "slices_note": ("cell (i, j) of slice k, component c is texel (x0 + i, y0 + j), "
                                              "channel `channel` of attachment `attachment`: "
                                              f"{name}_attachment<a>.npy[y0 + j, x0 + i, channel]"),
-            "min": float(np.nanmin(field)) if np.isfinite(field).any() else float("nan"),
-            "max": float(np.nanmax(field)) if np.isfinite(field).any() else float("nan"),
+            "min_finite": float(field[np.isfinite(field)].min()) if np.isfinite(field).any() else None,
+            "max_finite": float(field[np.isfinite(field)].max()) if np.isfinite(field).any() else None,
             "nonfinite_cells": int((~np.isfinite(field)).sum()),
             "nonzero_texels_outside_slices": int(outside.sum()),
         }
@@ -700,16 +712,6 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
             _montages(writer, name, images, index, offsets, table, shapes, comps, steps_before, diff=True)
         timing["montages"] += clock() - t
 
-    for s, (pos, vel) in enumerate(outputs):
-        role = _set_roles(state, sim.steps_done)[s]
-        for what, rows, meaning in (("position", pos, "xyz, w = alive flag (1 alive, 0 not)"),
-                                    ("velocity", vel, "xyz, w = density rho_i of the step that wrote it")):
-            writer.npy(f"state_set{s}_{what}.npy", rows, f"state set {s} ({'current; ' if role['current'] else ''}"
-                       f"{role['holds']}) {what}: row p = particle p = texel (p % W, p // W); {meaning}",
-                       kind="state", set=s)
-    if emit is not None:
-        writer.npy("state_emit_time.npy", emit, "emission time of each particle (inf: never; -inf: alive from "
-                   "the start)", kind="state")
     if oracle_step is not None:
         writer.npy("integrate_oracle_position.npy", oracle_step["position"], "glsph.oracle.step's positions "
                    "from the same input state (compare with the current state set)", pass_="integrate", kind="oracle")

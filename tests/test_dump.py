@@ -248,6 +248,16 @@ def test_failure_dump_never_raises_and_keeps_both_sets(ctx, tmp_path):
     assert m["reason"] == "density NaN at particle 7 (a test)" and "integrate" not in m["passes"]["ran"]
     assert np.array_equal(sim.state.download()[0], before[0])
     assert {"state_set0_position.npy", "state_set1_position.npy"} <= set(m["files"])
+    # a NaN velocity poisons the force field near its particle: counted, and magenta in the montage
+    pos, vel = sim.state.download()
+    p = int(np.flatnonzero(pos[:, 3] > 0.5)[0])
+    vel[p, :3] = np.nan
+    sim.state.upload_rows(pos, vel)
+    d = dumps.dump_on_failure(sim, tmp_path / "nan", f"velocity NaN at particle {p}")
+    m = dumps.load_manifest(d)
+    assert m["atlases"]["force"]["nonfinite_cells"] > 0 and m["atlases"]["density"]["nonfinite_cells"] == 0
+    with Image.open(d / "force_ch0.png") as image:
+        assert (np.asarray(image.convert("RGB")) == (255, 0, 255)).all(axis=2).any()
     blocked = tmp_path / "blocked"
     blocked.write_text("a file where the folder should be")
     with pytest.warns(UserWarning, match="failed"):
