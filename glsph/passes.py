@@ -244,6 +244,7 @@ class Pipeline:
         ctx.disable_direct(GL_CLIP_DISTANCE0)
         ctx.disable_direct(GL_CLIP_DISTANCE0 + 1)
         ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
+        ctx.depth_func = "<"         # GL's default: the renderer shares this context
         ctx.scissor = None
         self.check(f"{atlas.name} splat")
 
@@ -266,6 +267,7 @@ class Pipeline:
             vao.render(moderngl.POINTS, vertices=self.state.count)
         ctx.disable_direct(GL_CLIP_DISTANCE0)
         ctx.disable(moderngl.DEPTH_TEST)
+        ctx.depth_func = "<"
         ctx.scissor = None
         self.check("mask")
 

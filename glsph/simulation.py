@@ -47,7 +47,7 @@ def _particle_array(name, value, count=None, columns=3):
 class Simulation:
     def __init__(self, params: Params, positions, velocities=None, alive=None, obstacles=(),
                  emit_times=None, scene=None, ctx=None, debug=None, health_every=100,
-                 max_density_ratio=100.0):
+                 max_density_ratio=100.0, warn_dt=True):
         if not isinstance(params, Params):
             raise ParameterError(f"params must be a glsph.Params, got {type(params).__name__}")
         self.params = params
@@ -101,7 +101,7 @@ class Simulation:
         if params.adaptive_dt:
             self.dt = min(params.dt, self.dt_bound)   # until the first measurement
             self.pipeline.set_dt(self.dt)
-        elif params.dt > self.dt_bound:
+        elif params.dt > self.dt_bound and warn_dt:
             warnings.warn(f"dt = {params.dt:g} exceeds the stability bound {self.dt_bound:.3g} s "
                           f"({', '.join(f'{k} {v:.3g}' for k, v in self.dt_limits.items())}); "
                           "expect trouble, or set adaptive_dt", GlsphWarning, stacklevel=2)
@@ -261,7 +261,8 @@ class Simulation:
             obstacles = tuple(Annulus((r[0], r[1]), r[2], r[3], r[4], r[5]) for r in data["obstacles"])
             pos, vel = data["position"], data["velocity"]
             emit = data["emit_time"] if "emit_time" in data else None
-            sim = cls(params, pos[:, :3], vel[:, :3], pos[:, 3] > 0.5, obstacles, emit, scene=scene)
+            # the run was checked against the bound when it started
+            sim = cls(params, pos[:, :3], vel[:, :3], pos[:, 3] > 0.5, obstacles, emit, scene=scene, warn_dt=False)
             # exact bits back, density in velocity.w included
             sim.state.upload_rows(pos, vel)
             if "prev_position" in data:

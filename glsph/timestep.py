@@ -10,8 +10,8 @@ the smoothing length here is h/2):
     tension      dt <= sqrt(rho_0 (h/2)^3 / (2 pi sigma))      (Brackbill et al. 1992)
 
 `bound` takes measured maxima (from the GPU health reduction); `scene_bound`
-estimates v_max before any step from the initial speeds plus free fall over
-the domain's height, and leaves out the force term it cannot know.
+estimates v_max before any step from the initial speeds and a free fall over
+the domain's height (by energy), and leaves out the force term it cannot know.
 """
 from __future__ import annotations
 
@@ -35,10 +35,11 @@ def bound(params, max_speed: float, max_accel: float | None = None) -> tuple[flo
 
 
 def free_fall_speed(params, velocities) -> float:
-    """The fastest a particle should get: its start speed plus falling the domain's height."""
+    """The fastest a particle should get by energy: sqrt(v0^2 + 2 g H), its start
+    speed and a fall through the domain's full height."""
     g = float(np.linalg.norm(params.gravity))
     v0 = float(np.linalg.norm(np.asarray(velocities, float), axis=1).max()) if len(velocities) else 0.0
-    return v0 + math.sqrt(2.0 * g * max(params.domain))
+    return math.sqrt(v0 * v0 + 2.0 * g * max(params.domain))
 
 
 def scene_bound(params, velocities) -> tuple[float, dict]:

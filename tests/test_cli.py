@@ -20,7 +20,7 @@ from PIL import Image
 from glsph.scenes import SCENES
 
 ROOT = Path(__file__).resolve().parent.parent
-SMALL = ["--set", "n=16", "--size", "96x72", "--no-gif"]
+SMALL = ["--set", "n=16", "--size", "96x72", "--no-gif"]  # h = 0.2 keeps dt under the CFL bound
 
 
 def glsph(*args, timeout=120, **kw):

@@ -52,6 +52,7 @@ def test_debug_mode_names_the_pass(ctx):
     sim = glsph.Simulation(cloud_params(n=16), np.full((3, 3), 0.5), debug=True)
     sim.step(1)                       # clean: no error
     ctx.viewport = (0, 0, -1, -1)     # plant a GL error (negative viewport: GL_INVALID_VALUE)
-    with pytest.raises(glsph.GlsphError, match="GL_INVALID_VALUE after the density splat pass"):
+    # the first pass of a step (the cell mask) is the one that finds it
+    with pytest.raises(glsph.GlsphError, match="GL_INVALID_VALUE after the mask pass"):
         sim.step(1)
     assert ctx.error == "GL_NO_ERROR"
