@@ -76,10 +76,10 @@ BLOCK_SPACING = 0.04           # 2448 particles: 17 x 12 x 12 at 0.04 (0.68 x 0.
 H_REGIME_SPACINGS = 2.3        # issue 4's small-kernel regime: h = 2.3 spacings, about 46 neighbours
 
 COLUMNS = (["group", "state", "particles", "n", "h", "h_dx", "neighbours_mean", "neighbours_max",
-            "precision", "sampling", "self_correction", "speedups", "ms_step", "fps", "steps_timed"]
+            "precision", "sampling", "self_correction", "speedups", "ms_step", "ms_step_min", "fps", "steps_timed"]
            + ["ms_" + p for p in ("density", "color", "force", "integrate", "other")] + ["passes"]
            + [f"{t}_{m}" for t, _ in TERMS for m in ("l2", "p99")]
-           + ["nonfinite", "reference", "baseline_ms", "speedup", "note"])
+           + ["nonfinite", "reference", "baseline_ms", "speedup", "load", "note"])
 
 
 # ---------------------------------------------------------------- states
@@ -216,8 +216,8 @@ class Settings:
     tank_settle: int = 300         # the tank: compressed under gravity (as loaded, clamp_pressure leaves p = 0)
     warmup: int = 2
     min_steps: int = 5
-    max_steps: int = 25
-    budget_s: float = 4.0          # wall-clock timing per case (as many steps as fit, within the bounds)
+    max_steps: int = 40
+    budget_s: float = 6.0          # wall-clock timing per case (as many steps as fit, within the bounds)
     baseline_budget_s: float = 3.0
     baseline: bool = True
 
@@ -350,7 +350,7 @@ def time_simulation(sim, settings: Settings) -> dict:
             sim.step(1)
             for name, ms in timer.collect().items():
                 per_pass.setdefault(name, []).append(ms)
-    return {"ms_step": statistics.median(wall), "steps_timed": steps,
+    return {"ms_step": statistics.median(wall), "ms_step_min": min(wall), "steps_timed": steps,
             "passes": {name: statistics.median(v) for name, v in per_pass.items()}}
 
 
@@ -459,6 +459,8 @@ class Bench:
             sim.release()
         row["nonfinite"] = bad
         row["ms_step"] = timing["ms_step"]
+        row["ms_step_min"] = timing["ms_step_min"]
+        row["load"] = os.getloadavg()[0]          # other work on the machine shows up in the times
         row["fps"] = 1e3 / timing["ms_step"]
         row["steps_timed"] = timing["steps_timed"]
         known = ("density", "color", "force", "integrate")
@@ -638,6 +640,11 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
           + (f"; {elapsed / 60:.1f} min" if elapsed else "") + ".\n"]
     if command:
         md.append(f"Command: `{command}`\n")
+    loads = [r["load"] for r in rows if "load" in r]
+    if loads:
+        md.append(f"1-minute load average while measuring: {min(loads):.1f} to {max(loads):.1f} "
+                  f"({info['cpus']} CPUs: above {info['cpus']}, other work competed for them and the "
+                  "times are inflated; `min` columns are the fastest step).\n")
     md.append("Times: median ms per step by wall clock (`step(1)` + `ctx.finish()`); per pass the median of "
               "GL timer queries. Errors: per particle against the float64 direct sums on the same state; "
               "L2 = relative L2 over particles, p99 = 99th percentile of |g - r| / max(|r|, rms |r|). "
@@ -652,12 +659,13 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
             goal = GOAL_FACTOR.get(r["n"])
             met = "-" if paper is None else ("yes" if r["fps"] >= goal * paper else "no")
             lines.append([f"{r['n']}^3", _ms(r.get("ms_density")), _ms(r.get("ms_color")), _ms(r.get("ms_force")),
-                          _ms(r.get("ms_integrate")), _ms(r["ms_step"]), f"{r['fps']:.1f}",
+                          _ms(r.get("ms_integrate")), _ms(r["ms_step"]), _ms(r.get("ms_step_min")),
+                          f"{r['fps']:.1f}",
                           paper if paper else "-", f"{r['fps'] / paper:.1f}x" if paper else "-",
                           f"{goal:g}x: {met}" if paper else "-", _fmt(r.get("acceleration_l2")),
                           _fmt(r.get("force_l2")),
                           _ms(r.get("baseline_ms")), f"{r['speedup']:.1f}x" if "speedup" in r else "-"])
-        md.append(_table(["grid", "density", "color", "force", "integrate", "full step ms", "FPS",
+        md.append(_table(["grid", "density", "color", "force", "integrate", "full step ms", "min", "FPS",
                           f"paper FPS ({PAPER_CARD})", "ratio", "goal", "accel L2", "force/mass L2", "numpy ms", "x"],
                          lines))
         paper_scheme = {r["n"]: r for r in rows if _in(r, "paper_scheme")}
@@ -1005,14 +1013,14 @@ def _options(p):
     p.add_argument("--settle", type=int, default=900, metavar="STEPS",
                    help="steps the cup is poured and settled before it is measured (default 900)")
     p.add_argument("--budget", type=float, metavar="SECONDS",
-                   help="wall-clock timing per configuration (default 4, --quick 2)")
+                   help="wall-clock timing per configuration (default 6, --quick 2)")
     p.add_argument("--no-baseline", action="store_true", help="skip the numpy baseline")
     return p
 
 
 def run_command(args) -> int:
     settings = Settings(out=args.out, settle=args.settle, baseline=not args.no_baseline,
-                        budget_s=args.budget or (2.0 if args.quick else 4.0))
+                        budget_s=args.budget or (2.0 if args.quick else 6.0))
     if args.quick:
         settings.max_steps, settings.min_steps = 12, 4
         settings.baseline_budget_s = 1.0
