@@ -1015,6 +1015,8 @@ def _options(p):
     p.add_argument("--budget", type=float, metavar="SECONDS",
                    help="wall-clock timing per configuration (default 6, --quick 2)")
     p.add_argument("--no-baseline", action="store_true", help="skip the numpy baseline")
+    p.add_argument("--only", metavar="GROUPS", help="comma-separated groups of the sweep to run: grid, pareto, "
+                   "paper_scheme, states, h, count, regimes (e.g. --only grid,regimes for the issue's goals)")
     return p
 
 
@@ -1027,8 +1029,16 @@ def run_command(args) -> int:
     flags = [("--quick" if args.quick else ""), f"--out {args.out}",
              (f"--settle {args.settle}" if args.settle != 900 else ""),
              (f"--budget {args.budget:g}" if args.budget else ""), ("--no-baseline" if args.no_baseline else "")]
+    groups = sweep(args.quick)
+    if args.only:
+        wanted = [g.strip() for g in args.only.split(",") if g.strip()]
+        unknown = sorted(set(wanted) - set(groups))
+        if unknown:
+            raise ParameterError(f"--only: unknown group(s) {unknown}; this sweep has {sorted(groups)}")
+        groups = {g: groups[g] for g in wanted}
+        flags.append(f"--only {','.join(wanted)}")
     prefix = getattr(args, "command_prefix", "glsph bench")
-    run(sweep(args.quick), settings, command=prefix + " " + " ".join(f for f in flags if f))
+    run(groups, settings, command=prefix + " " + " ".join(f for f in flags if f))
     return 0
 
 

@@ -123,3 +123,9 @@ def test_pareto_front_and_errors():
     err = bench.rel_errors(got, ref, alive)
     assert abs(err["density_l2"] - 0.01) < 1e-12 and abs(err["pressure_p99"] - 0.01) < 1e-12
     assert np.isnan(err["surface_l2"])           # absent term: no error to state
+
+
+def test_bench_command_line(tmp_path, capsys):
+    from glsph import cli
+    assert cli.main(["bench", "--only", "grid,nope", "--out", str(tmp_path)]) == 1
+    assert "--only: unknown group(s) ['nope']" in capsys.readouterr().err
