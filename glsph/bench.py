@@ -926,12 +926,18 @@ def plot_pareto(rows, path, info):
     for r in pts:
         ax.marker(r["ms_step"], r["acceleration_l2"], GRID_COLORS.get(r["n"], INK),
                   SHAPES.get((r["precision"], r["sampling"]), "o"), filled=r["self_correction"])
+    placed = []
     for r in front:
         px, py = ax.px(r["ms_step"], r["acceleration_l2"])
         ax.draw.ellipse((px - 9, py - 9, px + 9, py + 9), outline=INK, width=1)
-        ax.text((px + 12, py - 12), f"{r['n']}^3{' corr' if r['self_correction'] else ''}"
-                f"{' f16' if r['precision'] == 'float16' else ''}{' hw' if r['sampling'] == 'hardware' else ''}",
-                anchor="ld", fill=(90, 90, 90), size=12)
+        label = (f"{r['n']}^3{' corr' if r['self_correction'] else ''}"
+                 f"{' f16' if r['precision'] == 'float16' else ''}{' hw' if r['sampling'] == 'hardware' else ''}")
+        for dy in (-12, 16, -26, 30):        # first free spot beside the point, else no label
+            box = ax.draw.textbbox((px + 12, py + dy), label, font=_font(12), anchor="ld")
+            if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in placed):
+                placed.append(box)
+                ax.text((px + 12, py + dy), label, anchor="ld", fill=(90, 90, 90), size=12)
+                break
     # legend
     x, y = 720, 80
     ax.text((x, y), "grid", size=14)
