@@ -172,11 +172,13 @@ def _gather(field, idx):
 
 # ---------------------------------------------------------------- direct sums
 
-def evaluate(positions, velocities, params, alive=None):
+def evaluate(positions, velocities, params, alive=None, walls=None):
     """Müller 2003 by direct summation over all pairs (self included).
 
     Returns 'density' (N,), 'pressure_force', 'viscosity_force', 'surface_force',
-    'acceleration' (N, 3); rows of particles not alive are zeros."""
+    'acceleration' (N, 3); rows of particles not alive are zeros. `walls` (the
+    static field of glsph.walls, (nz, ny, nx, 4)) adds the walls' density and
+    pressure, sampled at the particles: it is a grid field on both paths."""
     alive = _alive(alive, positions)
     x, v = _xyz(positions)[alive], _xyz(velocities)[alive]
     kc, m, n = kernel_constants(params.h), params.mass, len(x)
@@ -184,6 +186,8 @@ def evaluate(positions, velocities, params, alive=None):
     rho = np.zeros(n)
     for i, j, _, r2 in _direct_pairs(x, params.h):
         rho += np.bincount(i, weights=m * _w_poly6(kc, r2), minlength=n)
+    if walls is not None:
+        rho += sample(walls[..., 3], x, params)
     p = _pressure(rho, params)
 
     fp, fv, cn, cl = (np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n))
@@ -195,6 +199,8 @@ def evaluate(positions, velocities, params, alive=None):
         if params.surface_tension > 0:
             _accumulate(i, (m / rho[j])[:, None] * _grad_poly6(kc, rvec, r2), n, cn)
             cl += np.bincount(i, weights=m / rho[j] * _lapl_poly6(kc, r2), minlength=n)
+    if walls is not None:
+        fp -= p[:, None] * sample(walls[..., :3], x, params)
     fs = _surface(cn, cl, params)
     return _pack(alive, rho, fp, fv, fs, params)
 
@@ -341,15 +347,21 @@ def particle_forces(parts, D, positions, velocities, rho, params):
     return fp, fv
 
 
-def evaluate_grid(positions, velocities, params, alive=None):
+def evaluate_grid(positions, velocities, params, alive=None, walls=None):
     """The grid path of one step's force evaluation, same keys as `evaluate`:
-    density pass -> [colour pass if sigma > 0] -> force pass -> per-particle terms."""
+    density pass -> [colour pass if sigma > 0] -> force pass -> per-particle terms.
+    With `walls` the static wall density joins the density field everywhere it is
+    read, and each particle feels -p_i G(P_i) (glsph/walls.py)."""
     alive = _alive(alive, positions)
     x, v = _xyz(positions)[alive], _xyz(velocities)[alive]
     D = density(x, None, params)
+    if walls is not None:
+        D = D + walls[..., 3]
     rho = particle_density(D, x, params)
     parts = _force_parts(x, v, None, D, params)
     fp, fv = particle_forces(parts, D, x, v, rho, params)
+    if walls is not None:
+        fp -= _pressure(rho, params)[:, None] * sample(walls[..., :3], x, params)
     if params.surface_tension > 0:
         cs = particle_color(color(x, None, D, params), D, x, rho, params)
         fs = _surface(cs[:, :3], cs[:, 3], params)
@@ -447,14 +459,14 @@ def integrate(positions, velocities, alive, accel, params, obstacles=(), prev_po
 
 
 def step(positions, velocities, alive, params, obstacles=(), prev_positions=None, time=0.0,
-         emit_times=None, direct=False):
+         emit_times=None, direct=False, walls=None):
     """One full step: forces through the grid path (or the direct sums), then integrate.
 
     Returns dict(position, velocity, alive, density); density is rho_i used in this
     step, i.e. the GPU's velocity.w, and 0 for particles not alive before the step
     (including those emitted in it: they were not part of the fields)."""
     alive = _alive(alive, positions)
-    ev = (evaluate if direct else evaluate_grid)(positions, velocities, params, alive=alive)
+    ev = (evaluate if direct else evaluate_grid)(positions, velocities, params, alive=alive, walls=walls)
     x, v, new_alive = integrate(positions, velocities, alive, ev["acceleration"], params,
                                 obstacles, prev_positions, time, emit_times)
     return dict(position=x, velocity=v, alive=new_alive, density=ev["density"])

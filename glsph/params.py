@@ -49,6 +49,7 @@ class Params:
     sampling: str = "exact"             # exact: texelFetch of 8 cells; hardware: bilinear texture()
     self_correction: bool = False       # remove the particle's own interpolated splat (DESIGN.md 2)
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
+    walls: bool = False                 # solids count as liquid at rest (glsph/walls.py)
     precision: str = "float32"          # attachment format of the fields
     # speed-ups that leave the result unchanged (up to float32 rounding); off = the paper's scheme
     packed_density: bool = True         # four density slices per texel: 16 slices per draw
@@ -107,7 +108,7 @@ class Params:
                               ("precision", PRECISIONS)):
             if getattr(self, name) not in allowed:
                 raise ParameterError(f"{name} = {getattr(self, name)!r} must be one of {allowed}")
-        for name in ("self_correction", "clamp_pressure", "packed_density", "sized_sprites",
+        for name in ("self_correction", "clamp_pressure", "walls", "packed_density", "sized_sprites",
                      "cull_empty_slabs", "fuse_color_force", "adaptive_dt",
                      "mask_cells"):
             if not isinstance(getattr(self, name), bool):

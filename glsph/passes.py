@@ -23,11 +23,13 @@ GL_CLIP_DISTANCE0 = 0x3000
 # Texture units, fixed once so sampler uniforms are set once per program.
 UNIT_DENSITY, UNIT_FORCE, UNIT_COLOR, UNIT_VISC = 0, 4, 8, 12
 UNIT_POSITION, UNIT_VELOCITY, UNIT_PREV_POSITION, UNIT_EMIT_TIME = 16, 17, 18, 19
+UNIT_WALL = 24
 SAMPLER_UNITS = {
     **{f"u_density{a}": UNIT_DENSITY + a for a in range(ATTACHMENTS)},
     **{f"u_force{a}": UNIT_FORCE + a for a in range(ATTACHMENTS)},
     **{f"u_color{a}": UNIT_COLOR + a for a in range(ATTACHMENTS)},
     **{f"u_visc{a}": UNIT_VISC + a for a in range(ATTACHMENTS)},
+    **{f"u_wall{a}": UNIT_WALL + a for a in range(ATTACHMENTS)},
     "u_position": UNIT_POSITION, "u_velocity": UNIT_VELOCITY,
     "u_prev_position": UNIT_PREV_POSITION, "u_emit_time": UNIT_EMIT_TIME,
 }
@@ -65,6 +67,14 @@ class Pipeline:
         self.color_atlas = (SliceAtlas(ctx, grid, 4, dtype, linear, "color", depth=depth)
                             if self.has_surface_tension else None)
         self.masking = self.mask is not None   # read_fields() turns it off for whole fields
+        # walls: the static boundary field (G, D_w), computed once on the CPU
+        self.walls = self.wall_atlas = None
+        if params.walls:
+            from .walls import wall_field
+            self.walls = wall_field(params, self.obstacles)
+            self.wall_atlas = SliceAtlas(ctx, grid, 4, "f4", linear, "walls")
+            for tex, image in zip(self.wall_atlas.textures, self.wall_atlas.layout.scatter(self.walls.astype("f4"))):
+                tex.write(image.tobytes())
         self.visc_atlas = None      # only evaluate() needs the viscosity part on its own
         self.fused = (FusedAtlases(ctx, [self.color_atlas, self.force_atlas], "color+force", depth)
                       if self.color_atlas is not None and params.fuse_color_force
@@ -97,6 +107,8 @@ class Pipeline:
             d["HAS_VISCOSITY"] = True
         if self.params.mask_cells:
             d["MASK_CELLS"] = True
+        if self.params.walls:
+            d["HAS_WALLS"] = True
         return d
 
     def _constants(self) -> dict:
@@ -156,7 +168,8 @@ class Pipeline:
 
     def release(self):
         park_framebuffer(self.ctx)
-        for atlas in (self.fused, self.density_atlas, self.force_atlas, self.color_atlas, self.visc_atlas):
+        for atlas in (self.fused, self.density_atlas, self.force_atlas, self.color_atlas, self.visc_atlas,
+                      self.wall_atlas):
             if atlas is not None:
                 atlas.release()
         if self.eval_targets is not None:
@@ -181,8 +194,14 @@ class Pipeline:
         if self.state.emit_time is not None:
             self.state.emit_time.use(location=UNIT_EMIT_TIME)
 
-    def bind_fields(self):
+    def bind_density(self):
+        """The density field as the later passes read it (with the walls, if any)."""
         self.density_atlas.bind(UNIT_DENSITY)
+        if self.wall_atlas is not None:
+            self.wall_atlas.bind(UNIT_WALL)
+
+    def bind_fields(self):
+        self.bind_density()
         self.force_atlas.bind(UNIT_FORCE)
         if self.color_atlas is not None:
             self.color_atlas.bind(UNIT_COLOR)
@@ -297,7 +316,7 @@ def density(pipe: Pipeline):
 
 def color(pipe: Pipeline):
     pipe.bind_state(pipe.state.current)
-    pipe.density_atlas.bind(UNIT_DENSITY)
+    pipe.bind_density()
     pipe.splat(pipe.program("splat.vert", "color.frag", PASS_COLOR=True), pipe.color_atlas, _slabs(pipe))
 
 
@@ -314,14 +333,14 @@ def force(pipe: Pipeline, part: str = "all"):
                                          pipe.params.sampling == "hardware", "viscosity")
         target = pipe.visc_atlas
     pipe.bind_state(pipe.state.current)
-    pipe.density_atlas.bind(UNIT_DENSITY)
+    pipe.bind_density()
     pipe.splat(pipe.program("splat.vert", "force.frag", **defines), target, _slabs(pipe))
 
 
 def color_force(pipe: Pipeline):
     """The colour and force passes in one draw per group, eight attachments."""
     pipe.bind_state(pipe.state.current)
-    pipe.density_atlas.bind(UNIT_DENSITY)
+    pipe.bind_density()
     program = pipe.program("splat.vert", "color_force.frag", PASS_COLOR=True, PASS_FORCE=True)
     pipe.splat(program, pipe.fused, _slabs(pipe))
 

@@ -76,13 +76,14 @@ def _cup_spec() -> dict:
     return {
         "name": "cup",
         "description": "the paper's Figure 3: 2400 particles poured into a cup, 32^3 grid, h = 0.2",
-        # The cup is only 2.6 kernel radii wide and there are no boundary
-        # particles, so near its walls and floor a kernel is half empty and
-        # liquid at rest measures about half the bulk density: the rest density
-        # is set to match (mass stays that of a lattice at density 1), and
-        # negative pressure is cut so the jet does not clump by suction.
-        "params": {"n": 32, "h": 0.2, "mass": 0.032 ** 3, "rest_density": 0.5, "clamp_pressure": True,
-                   "gas_constant": 400.0, "viscosity": 0.03, "dt": 0.0015, "restitution": 0.2},
+        # The cup is only 2.6 kernel radii wide: without the wall field a kernel
+        # near its walls is half empty and the liquid piles up on the floor
+        # (walls, glsph/walls.py). Negative pressure is cut so the falling jet
+        # does not clump by suction. The viscosity is numerical (about 0.025 h c)
+        # and keeps the large-kernel liquid from churning.
+        "params": {"n": 32, "h": 0.2, "mass": 0.032 ** 3, "rest_density": 1.0, "clamp_pressure": True,
+                   "walls": True, "gas_constant": 400.0, "viscosity": 0.1, "dt": 0.0015,
+                   "restitution": 0.2},
         "emitter": {"center": [0.5, 0.85, 0.5], "radius": 0.1, "velocity": [0.0, -2.0, 0.0],
                     "spacing": 0.032, "count": 2400, "jitter": 0.05},
         "obstacle": [{"type": "cup", "center": [0.5, 0.5], "r_in": 0.26, "r_out": 0.32,
@@ -95,8 +96,10 @@ def _tank_spec() -> dict:
     return {
         "name": "tank",
         "description": "a box of water at rest under gravity, 2400 particles, 32^3 grid",
+        # at rest: the wall field holds the floor layer up; a numerical viscosity of
+        # 0.05 h c damps the spurious currents of the large kernel
         "params": {"n": 32, "h": 0.2, "mass": 0.05 ** 3, "rest_density": 1.0, "clamp_pressure": True,
-                   "gas_constant": 400.0, "viscosity": 0.03, "dt": 0.0015},
+                   "walls": True, "gas_constant": 400.0, "viscosity": 0.2, "dt": 0.0015},
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 0.3, 1.0], "spacing": 0.05, "jitter": 0.0}],
         "camera": {"eye": [0.5, 1.0, 2.3], "target": [0.5, 0.2, 0.5], "fov": 40.0},
     }

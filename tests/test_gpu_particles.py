@@ -127,3 +127,21 @@ def test_step_collisions_and_emission_match_oracle(ctx, rng):
     for o in obstacles:
         core = Annulus(o.center, o.r_in + eps if o.r_in > 0 else 0.0, o.r_out - eps, o.y0 + eps, o.y1 - eps)
         assert not core.contains(got["position"][got["alive"]]).any()
+
+
+@pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"packed_density": False, "self_correction": True}])
+def test_walls_match_the_grid_oracle(ctx, rng, kw):
+    """With walls the GPU adds the static wall density and -p_i G as the oracle does."""
+    # a sparse cloud over the whole box, rest density below its own: p > 0 everywhere
+    params = cloud_params(n=32, walls=True, clamp_pressure=True, rest_density=0.05, **kw)
+    x, v = cloud(rng, 500, 0.0, 1.0)        # reaching every wall
+    obstacles = cup(center=(0.5, 0.5), r_in=0.25, r_out=0.32, height=0.5, base=0.05)
+    x = x[~np.any([o.contains(x) for o in obstacles], axis=0)]
+    v = v[:len(x)]
+    sim = make_sim(params, x, v, obstacles=obstacles)
+    walls = sim.pipeline.walls
+    tol = GRID_TOL if kw.get("sampling") != "hardware" else {k: 3 * t for k, t in GRID_TOL.items()}
+    compare(sim.evaluate(), oracle.evaluate_grid(x, v, params, walls=walls), tol, f"walls {kw}")
+    # and they matter: without them the near-wall densities are far lower
+    plain = oracle.evaluate_grid(x, v, params.replace(walls=False))
+    assert rel_l2(plain["density"], sim.evaluate()["density"]) > 0.05

@@ -1,0 +1,142 @@
+"""A static boundary field: the solid walls as if filled with liquid at rest.
+
+Without boundary particles a kernel near a wall is partly empty, the density
+there reads low and the liquid piles up against floors and walls (the cup
+scene's rest density 0.5 worked around it). With `walls` on, everything that
+is not liquid space (outside the domain box, inside obstacles) counts as
+liquid at rest density rho_0 that neither moves nor splats:
+
+    wall density   D_w(x) = rho_0 integral_solid W_poly6(|x - y|) dy
+    wall gradient  G(x)   = integral_solid grad W_spiky(x - y) dy
+
+D_w is added to the density field (at every cell and at every particle), and
+each particle feels the wall's pressure as f_w = -p_i G(x_i): Müller's
+symmetric pressure term with the wall's pressure mirrored from the particle
+(p_w = p_i) and m_w / rho_w = dy. Both are fixed once the domain and the
+obstacles are, so they are computed here once, in float64 on the CPU, and
+sampled on the GPU like the other fields (CONVENTIONS.md).
+
+Outside the domain box the solid is really there, so its integrals are
+convolutions of the solid's indicator with the kernels on a grid of spacing
+dx/2 (dx when h spans 8 cells or more), done by FFT; the box's faces fall on
+grid points and are weighted 1/2 (trapezoid rule). An obstacle's wall may be
+thinner than h (the cup's is 0.06 against h = 0.2) with air behind it, so it
+is taken as the half-space beyond its nearest face instead: D_w = f(d) and
+G = g(d) n at distance d from the face with outward normal n, f and g being
+the 1-D integrals of the kernels over a half-space. Contributions of several
+obstacles add up (a concave corner counts its overlap twice).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .kernels import kernel_constants
+
+
+def _fine_axes(params, refine):
+    s = params.dx / refine
+    pad = math.ceil(params.h / s) + 1
+    axes = [np.arange(-pad, refine * n + pad + 1) * s for n in params.grid]
+    return s, pad, axes
+
+
+def _solid(params, axes):
+    """Solid fraction at the fine points: 1 outside the box, 1/2 on its faces."""
+    liquid = np.ones([len(a) for a in axes])
+    for axis, (coords, L) in enumerate(zip(axes, params.domain)):
+        f = np.where((coords > 0) & (coords < L), 1.0, 0.0)
+        f[np.isclose(coords, 0.0, atol=1e-12) | np.isclose(coords, L, atol=1e-12 * L)] = 0.5
+        shape = [1, 1, 1]
+        shape[axis] = len(coords)
+        liquid = liquid * f.reshape(shape)
+    return 1.0 - liquid          # indexed [x, y, z]
+
+
+def _convolve(field, kernel):
+    """Full linear convolution by FFT (no wrap-around)."""
+    shape = [a + b - 1 for a, b in zip(field.shape, kernel.shape)]
+    axes = (0, 1, 2)
+    spectrum = np.fft.rfftn(field, shape, axes) * np.fft.rfftn(kernel, shape, axes)
+    return np.fft.irfftn(spectrum, shape, axes)
+
+
+def half_space_profiles(params, samples=4001):
+    """f(d) = rho_0 int_{half-space at distance d} W_poly6 and g(d) = the normal
+    component of int grad W_spiky over it, tabulated for 0 <= d <= h."""
+    kc, h = kernel_constants(params.h), params.h
+    d = np.linspace(0.0, h, samples)
+    z = np.linspace(0.0, h, samples)
+    # poly6 over the plane at distance z: (pi/4) poly6 (h^2 - z^2)^4
+    plane = np.pi / 4 * kc.poly6 * (h * h - z * z) ** 4
+    cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (plane[1:] + plane[:-1]) * np.diff(z))])
+    f = params.rest_density * (cumulative[-1] - np.interp(d, z, cumulative))
+    # by the divergence theorem the normal component is -int_plane W_spiky dA,
+    # W_spiky over the plane at distance d: 2 pi 15/(pi h^6) int (h - r)^3 rho drho
+    g = np.empty_like(d)
+    for i, di in enumerate(d):
+        rho = np.linspace(0.0, np.sqrt(max(h * h - di * di, 0.0)), 401)
+        r = np.sqrt(rho ** 2 + di * di)
+        g[i] = -np.trapezoid(30.0 / h ** 6 * (h - r) ** 3 * rho, rho)
+    return d, f, g
+
+
+def obstacle_field(params, obstacles, centres) -> np.ndarray:
+    """(N, 4) half-space wall terms of the obstacles at points (N, 3)."""
+    d_tab, f_tab, g_tab = half_space_profiles(params)
+    out = np.zeros((len(centres), 4))
+    for o in obstacles:
+        ox, oz = centres[:, 0] - o.center[0], centres[:, 2] - o.center[1]
+        rho = np.hypot(ox, oz)
+        # nearest point of the solid in the (rho, y) half-plane: clamp to its rectangle
+        dr = rho - np.clip(rho, o.r_in, o.r_out)
+        dy = centres[:, 1] - np.clip(centres[:, 1], o.y0, o.y1)
+        dist = np.hypot(dr, dy)
+        near = dist < params.h
+        radial = np.where(rho[:, None] > 0, np.column_stack([ox, oz]) / np.maximum(rho, 1e-300)[:, None], [1.0, 0.0])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            nr, ny = np.where(dist > 0, dr / dist, 0.0), np.where(dist > 0, dy / dist, 1.0)
+        normal = np.column_stack([nr * radial[:, 0], ny, nr * radial[:, 1]])
+        f = np.interp(dist, d_tab, f_tab)
+        g = np.interp(dist, d_tab, g_tab)
+        out[near, 3] += f[near]
+        out[near, :3] += g[near, None] * normal[near]
+    return out
+
+
+def wall_field(params, obstacles=()) -> np.ndarray:
+    """(nz, ny, nx, 4) at the cell centres: xyz = G, w = D_w."""
+    refine = 2 if params.h / params.dx < 8 else 1
+    s, pad, axes = _fine_axes(params, refine)
+    solid = _solid(params, axes)
+    kc = kernel_constants(params.h)
+    R = math.ceil(params.h / s)
+    d = np.arange(-R, R + 1) * s
+    DX, DY, DZ = np.meshgrid(d, d, d, indexing="ij")
+    r = np.sqrt(DX ** 2 + DY ** 2 + DZ ** 2)
+    inside = r < params.h
+    dV = s ** 3
+    poly6 = np.where(inside, kc.poly6 * (params.h ** 2 - r ** 2) ** 3, 0.0) * params.rest_density * dV
+    with np.errstate(invalid="ignore", divide="ignore"):
+        spiky = np.where(inside & (r > 0), kc.spiky_grad * (params.h - r) ** 2 / r, 0.0) * dV
+    out = np.empty(tuple(params.grid) + (4,))
+    # cell centre (i + 1/2) dx is fine point refine*i + refine/2 (+ pad); the full
+    # convolution is offset by R
+    picks = [R + pad + refine * np.arange(n) + refine // 2 for n in params.grid]
+    if refine == 1:
+        # cell centres sit between fine points when refine = 1: shift the grid by s/2
+        axes = [a + 0.5 * s for a in axes]
+        solid = _solid(params, axes)
+        picks = [R + pad + np.arange(n) for n in params.grid]
+    sel = np.ix_(*picks)
+    out[..., 3] = _convolve(solid, poly6)[sel]
+    for c, D in enumerate((DX, DY, DZ)):
+        out[..., c] = _convolve(solid, spiky * D)[sel]
+    out = np.ascontiguousarray(out.transpose(2, 1, 0, 3))   # [x, y, z] -> [z, y, x]
+    if obstacles:
+        nx, ny, nz = params.grid
+        k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
+        centres = (np.column_stack([i.ravel(), j.ravel(), k.ravel()]) + 0.5) * params.dx
+        out += obstacle_field(params, obstacles, centres).reshape(out.shape)
+    return out
