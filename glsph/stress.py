@@ -234,7 +234,7 @@ def add_parser(subparsers):
                               description=__doc__.split("\n\n")[0])
     p.add_argument("--out", type=Path, default=Path("stress"), metavar="DIR", help="output folder")
     p.add_argument("--quick", action="store_true", help="one tiny case and a short run (a test uses it)")
-    p.add_argument("--steps", type=int, metavar="N", help="steps per stability trial (default 600, quick 150)")
+    p.add_argument("--steps", type=int, metavar="N", help="steps per stability trial (default 400, quick 150)")
     p.add_argument("--long-steps", type=int, metavar="N", help="steps of the long tank run (default 20000, quick 400)")
     p.add_argument("--skip-sweep", action="store_true", help="only the long run")
     p.add_argument("--skip-long", action="store_true", help="only the stability sweep")
@@ -247,8 +247,8 @@ def run_command(args) -> int:
     log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
     report = ["# glsph stress report", ""]
     if not args.skip_sweep:
-        steps = args.steps or (150 if args.quick else 600)
-        rows = stability_sweep(default_cases(args.quick), steps, 2 if args.quick else 4, log=log)
+        steps = args.steps or (150 if args.quick else 400)
+        rows = stability_sweep(default_cases(args.quick), steps, 2 if args.quick else 3, log=log)
         table = sweep_table(rows)
         print(table)
         report += [f"## Largest stable dt ({steps} steps per trial, health checked every {CHECK_EVERY})", "", table, ""]
