@@ -1,6 +1,6 @@
 // Reading the density field: at a particle (rho_j, optionally with its own
 // splat's interpolation error removed) and at a cell (for p(P)). With
-// HAS_WALLS the static wall density (glsph/walls.py) is part of the field.
+// HAS_WALLS the field starts from the static wall density (glsph/walls.py).
 
 uniform sampler2D u_density0;
 uniform sampler2D u_density1;
@@ -16,7 +16,7 @@ ivec2 density_tile_origin(int tile) {
     return ivec2(tile % u_density_tile_cols, tile / u_density_tile_cols) * u_grid.xy;
 }
 
-float splat_density_at_cell(ivec3 cell) {
+float density_at_cell(ivec3 cell) {
     ivec2 texel = density_tile_origin(cell.z >> 4) + cell.xy;
     int a = (cell.z >> 2) & 3;
     vec4 four;
@@ -29,7 +29,7 @@ float splat_density_at_cell(ivec3 cell) {
 
 // The densities of slices 4g .. 4g+3 at one (x, y): one fetch when packed,
 // since those four slices are the four channels of one texel.
-vec4 splat_density_group(ivec2 cell_xy, int group) {
+vec4 density_group(ivec2 cell_xy, int group) {
     ivec2 texel = density_tile_origin(group >> 2) + cell_xy;
     int a = group & 3;
     if (a == 0) return texelFetch(u_density0, texel, 0);
@@ -50,71 +50,46 @@ float density_slice_hw(int k, vec2 xy) {
     return four[k & 3];
 }
 
-float sample_splat_density(vec3 p) {
+float sample_density(vec3 p) {
     Trilinear t = trilinear_at(p);
 #if defined(SAMPLING_HARDWARE)
     return mix(density_slice_hw(t.i0.z, p.xy), density_slice_hw(t.i1.z, p.xy), t.f.z);
 #else
     float s = 0.0;
     for (int c = 0; c < 8; ++c)
-        s += corner_weight(t, c) * splat_density_at_cell(corner_cell(t, c));
+        s += corner_weight(t, c) * density_at_cell(corner_cell(t, c));
     return s;
 #endif
 }
 #else
-float splat_density_at_cell(ivec3 cell) {
+float density_at_cell(ivec3 cell) {
     return atlas_fetch(u_density0, u_density1, u_density2, u_density3, cell).r;
 }
 
-vec4 splat_density_group(ivec2 cell_xy, int group) {
+vec4 density_group(ivec2 cell_xy, int group) {
     ivec2 texel = tile_origin(group) + cell_xy;
     return vec4(texelFetch(u_density0, texel, 0).r, texelFetch(u_density1, texel, 0).r,
                 texelFetch(u_density2, texel, 0).r, texelFetch(u_density3, texel, 0).r);
 }
 
-float sample_splat_density(vec3 p) {
+float sample_density(vec3 p) {
     return sample_field(u_density0, u_density1, u_density2, u_density3, p).r;
 }
 #endif
 
 #if defined(HAS_WALLS)
-// (G, D_w) in the force field's layout: slice k in attachment k % 4, tile k / 4
+// The walls' G in the force field's layout (xyz; slice k in attachment k % 4,
+// tile k / 4). Their density is already in the density field: the density
+// pass starts from it instead of from zero.
 uniform sampler2D u_wall0;
 uniform sampler2D u_wall1;
 uniform sampler2D u_wall2;
 uniform sampler2D u_wall3;
 
-vec4 sample_wall(vec3 p) {
-    return sample_field(u_wall0, u_wall1, u_wall2, u_wall3, p);
+vec3 sample_wall_gradient(vec3 p) {
+    return sample_field(u_wall0, u_wall1, u_wall2, u_wall3, p).xyz;
 }
 #endif
-
-float density_at_cell(ivec3 cell) {
-    float d = splat_density_at_cell(cell);
-#if defined(HAS_WALLS)
-    d += atlas_fetch(u_wall0, u_wall1, u_wall2, u_wall3, cell).w;
-#endif
-    return d;
-}
-
-// the densities of slices 4g .. 4g+3 at one (x, y)
-vec4 density_group(ivec2 cell_xy, int group) {
-    vec4 d = splat_density_group(cell_xy, group);
-#if defined(HAS_WALLS)
-    ivec2 texel = tile_origin(group) + cell_xy;
-    d += vec4(texelFetch(u_wall0, texel, 0).w, texelFetch(u_wall1, texel, 0).w,
-              texelFetch(u_wall2, texel, 0).w, texelFetch(u_wall3, texel, 0).w);
-#endif
-    return d;
-}
-
-float sample_density(vec3 p) {
-    float d = sample_splat_density(p);
-#if defined(HAS_WALLS)
-    d += sample_wall(p).w;
-#endif
-    return d;
-}
 
 // rho_i = S_D(P_i); with SELF_CORRECTION the interpolated own splat is
 // replaced by its exact value m W(0) (DESIGN.md section 2).

@@ -63,7 +63,7 @@ Forces particle_forces(vec3 p, vec3 v) {
     f.pressure = F.xyz;
 #if defined(HAS_WALLS)
     // the walls' pressure, mirrored from the particle: -p_i G(P_i)
-    f.pressure -= pressure_i * sample_wall(p).xyz;
+    f.pressure -= pressure_i * sample_wall_gradient(p);
 #endif
 #if defined(HAS_VISCOSITY)
     f.viscosity = -u_viscosity * v * F.w;

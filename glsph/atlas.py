@@ -106,6 +106,11 @@ class SliceAtlas:
         self.ctx.scissor = None  # a clear obeys the scissor box: clear everything
         self.fbo.clear(0.0, 0.0, 0.0, 0.0)
 
+    def write(self, field: np.ndarray):
+        """Upload a field (nz, ny, nx[, C]) through the layout (static atlases)."""
+        for tex, image in zip(self.textures, self.layout.scatter(field)):
+            tex.write(np.ascontiguousarray(image, dtype=np.float32 if self.dtype == "f4" else np.float16).tobytes())
+
     def bind(self, first_unit: int):
         for a, tex in enumerate(self.textures):
             tex.use(location=first_unit + a)

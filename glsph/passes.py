@@ -23,13 +23,14 @@ GL_CLIP_DISTANCE0 = 0x3000
 # Texture units, fixed once so sampler uniforms are set once per program.
 UNIT_DENSITY, UNIT_FORCE, UNIT_COLOR, UNIT_VISC = 0, 4, 8, 12
 UNIT_POSITION, UNIT_VELOCITY, UNIT_PREV_POSITION, UNIT_EMIT_TIME = 16, 17, 18, 19
-UNIT_WALL = 24
+UNIT_WALL, UNIT_BASE = 24, 28
 SAMPLER_UNITS = {
     **{f"u_density{a}": UNIT_DENSITY + a for a in range(ATTACHMENTS)},
     **{f"u_force{a}": UNIT_FORCE + a for a in range(ATTACHMENTS)},
     **{f"u_color{a}": UNIT_COLOR + a for a in range(ATTACHMENTS)},
     **{f"u_visc{a}": UNIT_VISC + a for a in range(ATTACHMENTS)},
     **{f"u_wall{a}": UNIT_WALL + a for a in range(ATTACHMENTS)},
+    **{f"u_base{a}": UNIT_BASE + a for a in range(ATTACHMENTS)},
     "u_position": UNIT_POSITION, "u_velocity": UNIT_VELOCITY,
     "u_prev_position": UNIT_PREV_POSITION, "u_emit_time": UNIT_EMIT_TIME,
 }
@@ -68,13 +69,15 @@ class Pipeline:
                             if self.has_surface_tension else None)
         self.masking = self.mask is not None   # read_fields() turns it off for whole fields
         # walls: the static boundary field (G, D_w), computed once on the CPU
-        self.walls = self.wall_atlas = None
+        self.walls = self.wall_atlas = self.density_base = None
         if params.walls:
             from .walls import wall_field
             self.walls = wall_field(params, self.obstacles)
-            self.wall_atlas = SliceAtlas(ctx, grid, 4, "f4", linear, "walls")
-            for tex, image in zip(self.wall_atlas.textures, self.wall_atlas.layout.scatter(self.walls.astype("f4"))):
-                tex.write(image.tobytes())
+            self.wall_atlas = SliceAtlas(ctx, grid, 4, "f4", linear, "wall gradient")
+            self.wall_atlas.write(self.walls.astype("f4"))
+            # the density pass starts from the walls' density, in the density layout
+            self.density_base = SliceAtlas(ctx, grid, 1, "f4", False, "wall density", pack=self.density_atlas.layout.pack)
+            self.density_base.write(self.walls[..., 3].astype("f4"))
         self.visc_atlas = None      # only evaluate() needs the viscosity part on its own
         self.fused = (FusedAtlases(ctx, [self.color_atlas, self.force_atlas], "color+force", depth)
                       if self.color_atlas is not None and params.fuse_color_force
@@ -169,7 +172,7 @@ class Pipeline:
     def release(self):
         park_framebuffer(self.ctx)
         for atlas in (self.fused, self.density_atlas, self.force_atlas, self.color_atlas, self.visc_atlas,
-                      self.wall_atlas):
+                      self.wall_atlas, self.density_base):
             if atlas is not None:
                 atlas.release()
         if self.eval_targets is not None:
@@ -231,7 +234,10 @@ class Pipeline:
         slices produced a fragment (conditional rendering: the GPU decides, no
         round trip to the CPU)."""
         ctx, layout = self.ctx, atlas.layout
-        atlas.clear()
+        if atlas is self.density_atlas and self.density_base is not None:
+            self.fill_from_base()
+        else:
+            atlas.clear()
         atlas.fbo.use()
         ctx.enable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
         ctx.blend_func = moderngl.ONE, moderngl.ONE
@@ -266,6 +272,17 @@ class Pipeline:
         ctx.depth_func = "<"         # GL's default: the renderer shares this context
         ctx.scissor = None
         self.check(f"{atlas.name} splat")
+
+    def fill_from_base(self):
+        """Density atlas := the walls' density (a copy pass instead of a clear)."""
+        self.density_base.bind(UNIT_BASE)
+        program = self.program("fullscreen.vert", "copy_atlas.frag")
+        fbo = self.density_atlas.fbo
+        fbo.use()
+        self.ctx.disable(moderngl.BLEND)
+        self.ctx.scissor = None
+        self.ctx.viewport = (0, 0) + self.density_atlas.layout.size
+        self.vao(program).render(moderngl.TRIANGLES, vertices=3)
 
     def mark_cells(self):
         """Write the mask: depth 0 at the 8 trilinear corners of every alive particle."""
