@@ -121,8 +121,9 @@ def _both(i, j, wi, wj, n):
     return np.bincount(i, weights=wi, minlength=n) + np.bincount(j, weights=wj, minlength=n)
 
 
-def evaluate(positions, velocities, params, alive=None):
-    """Müller 2003 with a cell list; the same terms and keys as `glsph.oracle.evaluate`."""
+def evaluate(positions, velocities, params, alive=None, walls=None):
+    """Müller 2003 with a cell list; the same terms and keys as `glsph.oracle.evaluate`,
+    `walls` included (the static wall field of glsph.walls, sampled at the particles)."""
     alive = _alive(alive, positions)
     x_all = np.asarray(positions, dtype=np.float64)[:, :3]
     v_all = np.asarray(velocities, dtype=np.float64)[:, :3]
@@ -140,6 +141,9 @@ def evaluate(positions, velocities, params, alive=None):
         rho += _both(i, j, w, w, n)
         if kept is not None:
             kept.append((i, j, d, r2))
+    xs = np.stack(cells.xs, axis=1)                          # positions in cell order
+    if walls is not None:
+        rho += oracle.sample(walls[..., 3], xs, params)
     p = _pressure(rho, params)
     inv = 1.0 / rho
 
@@ -167,6 +171,8 @@ def evaluate(positions, velocities, params, alive=None):
             lc = m * kc.poly6_lapl * q * (3 * h2 - 7 * r2)
             cl += _both(i, j, lc * rj, lc * ri, n)
 
+    if walls is not None:
+        fp -= p[:, None] * oracle.sample(walls[..., :3], xs, params)
     fs = np.zeros((n, 3))
     if surface:
         norm = np.linalg.norm(cn, axis=1)
@@ -198,11 +204,11 @@ def neighbour_counts(positions, h, alive=None):
 
 
 def step(positions, velocities, alive, params, obstacles=(), prev_positions=None, time=0.0,
-         emit_times=None):
+         emit_times=None, walls=None):
     """One step: cell-list forces, then `glsph.oracle.integrate` (same integrator, emission,
     collisions). Returns dict(position, velocity, alive, density) like `oracle.step`."""
     alive = _alive(alive, positions)
-    ev = evaluate(positions, velocities, params, alive=alive)
+    ev = evaluate(positions, velocities, params, alive=alive, walls=walls)
     x, v, new_alive = oracle.integrate(positions, velocities, alive, ev["acceleration"], params,
                                        obstacles, prev_positions, time, emit_times)
     return dict(position=x, velocity=v, alive=new_alive, density=ev["density"])

@@ -9,7 +9,8 @@ For a sweep of configurations this measures, on the same particle state,
   is what gets measured, by name;
 - error: the GPU's per-particle terms (`Simulation.evaluate`) against the float64
   direct sums (`glsph.oracle.evaluate`; above ORACLE_MAX particles the cell-list
-  twin `glsph.baseline.evaluate`, tested equal to it): relative L2 over the
+  twin `glsph.baseline.evaluate`, tested equal to it; with `walls` on, both add
+  the same static wall field as the GPU, glsph.walls): relative L2 over the
   alive particles, and the 99th percentile of the per-particle error
   |g_i - r_i| / max(|r_i|, rms_j |r_j|) (the floor keeps near-zero terms from
   dominating), for density, pressure, viscosity and surface force and the total
@@ -36,6 +37,7 @@ import csv
 import dataclasses
 import functools
 import hashlib
+import json
 import math
 import os
 import platform
@@ -395,23 +397,40 @@ class Bench:
                 raise ParameterError(f"unknown bench state {case.state!r}")
         return self.states[key]
 
+    def walls(self, case: Case, state: State, params: Params):
+        """The static wall field when params.walls is on (glsph.walls), else None: the
+        reference and the baseline add it as the GPU does. It depends on the grid."""
+        if not getattr(params, "walls", False):
+            return None
+        key = ("walls", case.state, case.count, params.h, params.grid)
+        if key not in self.references:
+            from .walls import wall_field
+            self.references[key] = wall_field(params, state.obstacles)
+        return self.references[key]
+
     def reference(self, case: Case, state: State, params: Params):
-        key = case.physical
+        walls = self.walls(case, state, params)
+        key = case.physical + ((params.grid,) if walls is not None else ())
         if key not in self.references:
             alive = state.alive
             which = oracle.evaluate if alive.sum() <= ORACLE_MAX else baseline.evaluate
-            self.references[key] = (which(state.position, state.velocity, params, alive),
-                                    "oracle" if which is oracle.evaluate else "cell-list")
-            self.neighbour_stats[key] = neighbours(state.position[alive], params.h)
+            kw = {"walls": walls} if walls is not None else {}
+            self.references[key] = (which(state.position, state.velocity, params, alive, **kw),
+                                    ("oracle" if which is oracle.evaluate else "cell-list")
+                                    + (" + walls" if walls is not None else ""))
+        if case.physical not in self.neighbour_stats:
+            self.neighbour_stats[case.physical] = neighbours(state.position[state.alive], params.h)
         return self.references[key]
 
     def baseline_ms(self, case: Case, state: State, params: Params) -> float:
-        key = case.physical
+        walls = self.walls(case, state, params)
+        key = case.physical + ((params.grid,) if walls is not None else ())
         if key not in self.baselines:
+            kw = {"walls": walls} if walls is not None else {}
             times = []
             while True:
                 t0 = time.perf_counter()
-                baseline.step(state.position, state.velocity, state.alive, params, state.obstacles)
+                baseline.step(state.position, state.velocity, state.alive, params, state.obstacles, **kw)
                 times.append(1e3 * (time.perf_counter() - t0))
                 if len(times) >= 5 or sum(times) > 1e3 * self.settings.baseline_budget_s:
                     break
@@ -501,14 +520,28 @@ def run(groups: dict, settings: Settings, log=print, command: str = "") -> list:
         log(f"[{k}/{len(membership)}] {describe(row)}  ({time.perf_counter() - t0:.0f} s)")
     elapsed = time.perf_counter() - t_start
     write_csv(rows, out / "results.csv")
+    (out / "machine.json").write_text(json.dumps({"info": info, "command": command, "elapsed": elapsed}, indent=1))
+    write_outputs(rows, out, info, command, elapsed, log)
+    log(f"wrote {out / 'results.csv'}, results.md, bench_pareto.png, bench_figure4.png in {elapsed:.0f} s")
+    return rows
+
+
+def write_outputs(rows, out: Path, info: dict, command: str = "", elapsed=None, log=print):
+    """results.md and the two plots from the rows (as measured, or read back from results.csv)."""
     (out / "results.md").write_text(report(rows, info, command, elapsed))
     try:
         plot_pareto(rows, out / "bench_pareto.png", info)
         plot_figure4(rows, out / "bench_figure4.png", info)
     except Exception as exc:  # a plot is a convenience; the numbers are already written
         log(f"glsph: warning: plot failed: {exc}")
-    log(f"wrote {out / 'results.csv'}, results.md, bench_pareto.png, bench_figure4.png in {elapsed:.0f} s")
-    return rows
+
+
+def rebuild(out: Path, log=print):
+    """Write results.md and the plots again from out/results.csv and out/machine.json."""
+    out = Path(out)
+    meta = json.loads((out / "machine.json").read_text())
+    write_outputs(read_csv(out / "results.csv"), out, meta["info"], meta.get("command", ""), meta.get("elapsed"), log)
+    log(f"rewrote {out / 'results.md'}, bench_pareto.png, bench_figure4.png from results.csv")
 
 
 def _source() -> str:
@@ -751,7 +784,7 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
 
 def _regime(r) -> str:
     if r["particles"] > 5000:
-        return f"{r['particles']:,} particles, h = {r['h']:g}".replace(",", " ")
+        return f"{r['particles']:,}".replace(",", " ") + f" particles, h = {r['h']:g}"
     if abs(r["h"] - 0.2) < 1e-9:
         return f"h = 0.2 ({r['particles']} particles)"
     return f"h = {H_REGIME_SPACINGS:g} spacings ({r['particles']} particles)"
@@ -1021,12 +1054,17 @@ def _options(p):
     p.add_argument("--budget", type=float, metavar="SECONDS",
                    help="wall-clock timing per configuration (default 6, --quick 2)")
     p.add_argument("--no-baseline", action="store_true", help="skip the numpy baseline")
+    p.add_argument("--report-only", action="store_true",
+                   help="measure nothing: rewrite results.md and the plots from DIR/results.csv")
     p.add_argument("--only", metavar="GROUPS", help="comma-separated groups of the sweep to run: grid, pareto, "
                    "paper_scheme, states, h, count, regimes (e.g. --only grid,regimes for the issue's goals)")
     return p
 
 
 def run_command(args) -> int:
+    if args.report_only:
+        rebuild(args.out)
+        return 0
     settings = Settings(out=args.out, settle=args.settle, baseline=not args.no_baseline,
                         budget_s=args.budget or (2.0 if args.quick else 6.0))
     if args.quick:

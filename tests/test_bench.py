@@ -30,6 +30,18 @@ def test_baseline_equals_direct_sums(rng, kw):
         assert not got[key][~alive].any(), key
 
 
+def test_baseline_with_walls_equals_the_oracle(rng):
+    from glsph.walls import wall_field
+    params = _cloud_params(walls=True, surface_tension=0.0)
+    x = rng.uniform(0.0, 1.0, (500, 3))
+    v = rng.normal(0.0, 0.3, (500, 3))
+    walls = wall_field(params)
+    want = oracle.evaluate(x, v, params, walls=walls)
+    got = baseline.evaluate(x, v, params, walls=walls)
+    for key, ref in want.items():
+        assert np.abs(got[key] - ref).max() <= 1e-12 * max(np.abs(ref).max(), 1e-300), key
+
+
 def test_baseline_chunks_and_split_change_nothing(rng, monkeypatch):
     params = _cloud_params()
     x = rng.uniform(0.0, 1.0, (800, 3))
@@ -108,6 +120,9 @@ def test_bench_tiny_sweep(ctx, tmp_path):
     assert cloud["surface_l2"] < 0.15 and cloud["acceleration_l2"] < 0.25
     report = (tmp_path / "results.md").read_text()
     assert "paper FPS" in report and "Pareto" in report
+    (tmp_path / "results.md").unlink()
+    bench.rebuild(tmp_path, log=lines.append)           # --report-only: the same tables from the CSV
+    assert (tmp_path / "results.md").read_text() == report
 
 
 def test_pareto_front_and_errors():
