@@ -32,7 +32,6 @@ radius). Drawn with pillow.
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import functools
@@ -42,7 +41,6 @@ import math
 import os
 import platform
 import statistics
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,6 +50,7 @@ import numpy as np
 from . import baseline, oracle, passes
 from .errors import GlsphError, ParameterError
 from .params import Params
+from .plot import INK, PAPER_INK, Axes, font, limits, shape_marker
 
 PAPER_FPS = {16: 14.5, 32: 12.0, 64: 2.3}          # GeForce 6800 GT, the cup, 2400 particles, h = 0.2
 PAPER_CARD = "GeForce 6800 GT"
@@ -827,117 +826,7 @@ def summary(rows: list) -> str:
 
 # ---------------------------------------------------------------- plots (pillow)
 
-INK, GRID_INK, PAPER_INK = (25, 25, 25), (225, 225, 225), (200, 30, 30)
 GRID_COLORS = {16: (31, 119, 180), 32: (44, 160, 44), 64: (255, 127, 14), 128: (148, 103, 189)}
-
-
-@functools.cache
-def _font(size=13):
-    from PIL import ImageFont
-    try:
-        return ImageFont.load_default(size=size)
-    except TypeError:          # pillow < 10.1: the fixed bitmap font
-        return ImageFont.load_default()
-
-
-def _linear_ticks(lo, hi, count=5):
-    step = 10 ** math.floor(math.log10((hi - lo) / count))
-    for m in (1, 2, 5, 10):
-        if (hi - lo) / (m * step) <= count + 1:
-            step *= m
-            break
-    return [t * step for t in range(math.ceil(lo / step), math.floor(hi / step) + 1)]
-
-
-def _nice_ticks(lo, hi, log):
-    if not log:
-        return _linear_ticks(lo, hi)
-    decades = math.log10(hi / lo)
-    ticks = [m * 10.0 ** e for e in range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
-             for m in ((1, 2, 5) if decades < 2.5 else (1,)) if lo <= m * 10.0 ** e <= hi]
-    return ticks if len(ticks) >= 3 else [t for t in _linear_ticks(lo, hi, 4) if t > 0]
-
-
-def _tick_label(t):
-    if t == 0:
-        return "0"
-    if abs(t) >= 1e6 or abs(t) < 1e-3:
-        return f"{t:.0e}".replace("e+0", "e").replace("e-0", "e-")
-    return str(int(t)) if t == int(t) else f"{t:.3g}"
-
-
-def _shape(draw, px, py, shape, color, filled=True, r=5):
-    fill = color if filled else (255, 255, 255)
-    box = (px - r, py - r, px + r, py + r)
-    if shape == "o":
-        draw.ellipse(box, fill=fill, outline=color, width=2)
-    elif shape == "s":
-        draw.rectangle(box, fill=fill, outline=color, width=2)
-    elif shape == "^":
-        draw.polygon([(px, py - r - 1), (px - r - 1, py + r), (px + r + 1, py + r)], fill=fill, outline=color, width=2)
-    else:   # diamond
-        draw.polygon([(px, py - r - 2), (px + r + 2, py), (px, py + r + 2), (px - r - 2, py)], fill=fill,
-                     outline=color, width=2)
-
-
-class Axes:
-    """A plot panel in box (x0, y0, x1, y1) of a pillow image, linear or log axes."""
-
-    def __init__(self, image, box, xlim, ylim, xlog=True, ylog=True, title="", xlabel="", ylabel=""):
-        from PIL import Image, ImageDraw
-        self.image = image
-        self.draw = ImageDraw.Draw(image)
-        self.box, self.xlim, self.ylim, self.xlog, self.ylog = box, xlim, ylim, xlog, ylog
-        x0, y0, x1, y1 = box
-        d = self.draw
-        for t in _nice_ticks(*xlim, xlog):
-            px = self.px(t, ylim[0])[0]
-            d.line((px, y0, px, y1), fill=GRID_INK)
-            self.text((px, y1 + 6), _tick_label(t), anchor="ma")
-        for t in _nice_ticks(*ylim, ylog):
-            py = self.px(xlim[0], t)[1]
-            d.line((x0, py, x1, py), fill=GRID_INK)
-            self.text((x0 - 6, py), _tick_label(t), anchor="rm")
-        d.rectangle(box, outline=INK)
-        self.text(((x0 + x1) / 2, y0 - 12), title, anchor="md", size=15)
-        self.text(((x0 + x1) / 2, y1 + 28), xlabel, anchor="ma")
-        if ylabel:   # rotated, left of the tick labels
-            font = _font()
-            left, top, right, bottom = d.textbbox((0, 0), ylabel, font=font)
-            label = Image.new("RGB", (right - left + 4, bottom - top + 4), "white")
-            ImageDraw.Draw(label).text((2 - left, 2 - top), ylabel, fill=INK, font=font)
-            label = label.rotate(90, expand=True)
-            image.paste(label, (x0 - 62 - label.width // 2, (y0 + y1) // 2 - label.height // 2))
-
-    def _u(self, v, lim, log):
-        if log:
-            return (math.log10(v) - math.log10(lim[0])) / (math.log10(lim[1]) - math.log10(lim[0]))
-        return (v - lim[0]) / (lim[1] - lim[0])
-
-    def px(self, x, y):
-        x0, y0, x1, y1 = self.box
-        return (x0 + self._u(x, self.xlim, self.xlog) * (x1 - x0),
-                y1 - self._u(y, self.ylim, self.ylog) * (y1 - y0))
-
-    def text(self, xy, message, anchor="la", fill=INK, size=13):
-        self.draw.text(xy, message, fill=fill, font=_font(size), anchor=anchor)
-
-    def marker(self, x, y, color, shape="o", filled=True, r=5):
-        _shape(self.draw, *self.px(x, y), shape, color, filled, r)
-
-    def line(self, points, color, width=2):
-        if len(points) > 1:
-            self.draw.line([self.px(x, y) for x, y in points], fill=color, width=width)
-
-
-def _limits(values, log, pad=0.08):
-    lo, hi = min(values), max(values)
-    if log:
-        lo, hi = math.log10(lo), math.log10(hi)
-        span = max(hi - lo, 0.3)
-        return 10 ** (lo - pad * span), 10 ** (hi + pad * span)
-    span = max(hi - lo, 1e-9)
-    return lo - pad * span, hi + pad * span
 
 
 SHAPES = {("float32", "exact"): "o", ("float32", "hardware"): "s", ("float16", "exact"): "^",
@@ -950,8 +839,8 @@ def plot_pareto(rows, path, info):
     if not pts:
         return
     image = Image.new("RGB", (980, 640), "white")
-    ax = Axes(image, (110, 60, 710, 560), _limits([r["ms_step"] for r in pts], True),
-              _limits([r["acceleration_l2"] for r in pts], True),
+    ax = Axes(image, (110, 60, 710, 560), limits([r["ms_step"] for r in pts], True),
+              limits([r["acceleration_l2"] for r in pts], True),
               title="settled cup, 2400 particles, h = 0.2: error against time",
               xlabel="ms per step (wall clock, median)", ylabel="acceleration error (relative L2)")
     front = pareto_front(pts)
@@ -966,7 +855,7 @@ def plot_pareto(rows, path, info):
         label = (f"{r['n']}^3{' corr' if r['self_correction'] else ''}"
                  f"{' f16' if r['precision'] == 'float16' else ''}{' hw' if r['sampling'] == 'hardware' else ''}")
         for dy in (-12, 16, -26, 30):        # first free spot beside the point, else no label
-            box = ax.draw.textbbox((px + 12, py + dy), label, font=_font(12), anchor="ld")
+            box = ax.draw.textbbox((px + 12, py + dy), label, font=font(12), anchor="ld")
             if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in placed):
                 placed.append(box)
                 ax.text((px + 12, py + dy), label, anchor="ld", fill=(90, 90, 90), size=12)
@@ -983,7 +872,7 @@ def plot_pareto(rows, path, info):
     ax.text((x, y), "precision, sampling", size=14)
     for (prec, samp), shape in SHAPES.items():
         y += 22
-        _shape(ax.draw, x + 5, y, shape, INK, filled=False)
+        shape_marker(ax.draw, x + 5, y, shape, INK, filled=False)
         ax.text((x + 18, y), f"{prec}, {samp}", anchor="lm")
     y += 34
     ax.text((x, y), "filled: self-correction on", anchor="lm")
@@ -1011,7 +900,7 @@ def plot_figure4(rows, path, info):
         xs = [r[key] for r in data] + [2400 if key == "particles" else 0.2]
         ys = [r["fps"] for r in data] + [PAPER_FPS[32]]
         x0 = 110 + k * 560
-        ax = Axes(image, (x0, 50, x0 + 430, 420), _limits(xs, xlog), _limits(ys, True), xlog=xlog, ylog=True,
+        ax = Axes(image, (x0, 50, x0 + 430, 420), limits(xs, xlog), limits(ys, True), xlog=xlog, ylog=True,
                   title=title, xlabel=xlabel, ylabel="frames (steps) per second")
         ax.line([(r[key], r["fps"]) for r in data], ours)
         for r in data:
@@ -1026,8 +915,8 @@ def plot_figure4(rows, path, info):
     for color, shape, label in ((ours, "o", f"glsph ({info['renderer']}, {info['cpus']} CPUs)"),
                                 ((31, 119, 180), "d", "glsph, the settled cup at 32^3"),
                                 (paper, "s", f"paper: the cup, 32^3, h = 0.2 ({PAPER_CARD})")):
-        _shape(d, lx + 5, 497, shape, color)
-        d.text((lx + 16, 497), label, fill=INK, font=_font(), anchor="lm")
+        shape_marker(d, lx + 5, 497, shape, color)
+        d.text((lx + 16, 497), label, fill=INK, font=font(), anchor="lm")
         lx += 330
     image.save(path)
 

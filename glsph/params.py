@@ -47,7 +47,8 @@ class Params:
     restitution: float = 0.3            # normal velocity kept after a wall hit
     integrator: str = "symplectic_euler"
     sampling: str = "exact"             # exact: texelFetch of 8 cells; hardware: bilinear texture()
-    self_correction: bool = False       # remove the particle's own interpolated splat (DESIGN.md 2)
+    self_correction: bool = True        # remove the particle's own interpolated splat (DESIGN.md 2);
+                                        # on the Pareto front at no measurable cost (docs/bench.md)
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
     walls: bool = False                 # solids count as liquid at rest (glsph/walls.py)
     precision: str = "float32"          # attachment format of the fields

@@ -10,7 +10,7 @@ INK, GRID_INK, PAPER_INK = (25, 25, 25), (225, 225, 225), (200, 30, 30)
 
 
 @functools.cache
-def _font(size=13):
+def font(size=13):
     from PIL import ImageFont
     try:
         return ImageFont.load_default(size=size)
@@ -18,40 +18,57 @@ def _font(size=13):
         return ImageFont.load_default()
 
 
-def _nice_ticks(lo, hi, log):
-    if log:
-        ticks = []
-        for e in range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1):
-            for m in ((1, 2, 5) if math.log10(hi / lo) < 2.5 else (1,)):
-                t = m * 10.0 ** e
-                if lo <= t <= hi:
-                    ticks.append(t)
-        return ticks
-    step = 10 ** math.floor(math.log10((hi - lo) / 4))
+def _linear_ticks(lo, hi, count=5):
+    step = 10 ** math.floor(math.log10((hi - lo) / count))
     for m in (1, 2, 5, 10):
-        if (hi - lo) / (m * step) <= 6:
+        if (hi - lo) / (m * step) <= count + 1:
             step *= m
             break
     return [t * step for t in range(math.ceil(lo / step), math.floor(hi / step) + 1)]
 
 
+def _nice_ticks(lo, hi, log):
+    if not log:
+        return _linear_ticks(lo, hi)
+    decades = math.log10(hi / lo)
+    ticks = [m * 10.0 ** e for e in range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
+             for m in ((1, 2, 5) if decades < 2.5 else (1,)) if lo <= m * 10.0 ** e <= hi]
+    return ticks if len(ticks) >= 3 else [t for t in _linear_ticks(lo, hi, 4) if t > 0]
+
+
 def _tick_label(t):
     if t == 0:
         return "0"
-    if abs(t) >= 1e4 or abs(t) < 1e-3:
+    if abs(t) >= 1e6 or abs(t) < 1e-3:
         return f"{t:.0e}".replace("e+0", "e").replace("e-0", "e-")
-    return f"{t:g}"
+    return str(int(t)) if t == int(t) else f"{t:.3g}"
+
+
+def shape_marker(draw, px, py, shape, color, filled=True, r=5):
+    """A marker drawn at pixel (px, py): o circle, s square, ^ triangle, else diamond."""
+    fill = color if filled else (255, 255, 255)
+    box = (px - r, py - r, px + r, py + r)
+    if shape == "o":
+        draw.ellipse(box, fill=fill, outline=color, width=2)
+    elif shape == "s":
+        draw.rectangle(box, fill=fill, outline=color, width=2)
+    elif shape == "^":
+        draw.polygon([(px, py - r - 1), (px - r - 1, py + r), (px + r + 1, py + r)], fill=fill, outline=color, width=2)
+    else:   # diamond
+        draw.polygon([(px, py - r - 2), (px + r + 2, py), (px, py + r + 2), (px - r - 2, py)], fill=fill,
+                     outline=color, width=2)
 
 
 class Axes:
     """A plot panel in box (x0, y0, x1, y1) of a pillow image, linear or log axes."""
 
     def __init__(self, image, box, xlim, ylim, xlog=True, ylog=True, title="", xlabel="", ylabel=""):
-        from PIL import ImageDraw
+        from PIL import Image, ImageDraw
+        self.image = image
         self.draw = ImageDraw.Draw(image)
         self.box, self.xlim, self.ylim, self.xlog, self.ylog = box, xlim, ylim, xlog, ylog
         x0, y0, x1, y1 = box
-        d, f = self.draw, _font()
+        d = self.draw
         for t in _nice_ticks(*xlim, xlog):
             px = self.px(t, ylim[0])[0]
             d.line((px, y0, px, y1), fill=GRID_INK)
@@ -61,10 +78,15 @@ class Axes:
             d.line((x0, py, x1, py), fill=GRID_INK)
             self.text((x0 - 6, py), _tick_label(t), anchor="rm")
         d.rectangle(box, outline=INK)
-        self.text(((x0 + x1) / 2, y0 - 10), title, anchor="md", size=15)
-        self.text(((x0 + x1) / 2, y1 + 26), xlabel, anchor="ma")
-        self.text((x0, y0 - 30), ylabel, anchor="ld")
-        del f
+        self.text(((x0 + x1) / 2, y0 - 12), title, anchor="md", size=15)
+        self.text(((x0 + x1) / 2, y1 + 28), xlabel, anchor="ma")
+        if ylabel:   # rotated, left of the tick labels
+            label_font = font()
+            left, top, right, bottom = d.textbbox((0, 0), ylabel, font=label_font)
+            label = Image.new("RGB", (right - left + 4, bottom - top + 4), "white")
+            ImageDraw.Draw(label).text((2 - left, 2 - top), ylabel, fill=INK, font=label_font)
+            label = label.rotate(90, expand=True)
+            image.paste(label, (x0 - 62 - label.width // 2, (y0 + y1) // 2 - label.height // 2))
 
     def _u(self, v, lim, log):
         if log:
@@ -77,21 +99,10 @@ class Axes:
                 y1 - self._u(y, self.ylim, self.ylog) * (y1 - y0))
 
     def text(self, xy, message, anchor="la", fill=INK, size=13):
-        self.draw.text(xy, message, fill=fill, font=_font(size), anchor=anchor)
+        self.draw.text(xy, message, fill=fill, font=font(size), anchor=anchor)
 
     def marker(self, x, y, color, shape="o", filled=True, r=5):
-        px, py = self.px(x, y)
-        box = (px - r, py - r, px + r, py + r)
-        fill = color if filled else (255, 255, 255)
-        if shape == "o":
-            self.draw.ellipse(box, fill=fill, outline=color, width=2)
-        elif shape == "s":
-            self.draw.rectangle(box, fill=fill, outline=color, width=2)
-        elif shape == "^":
-            self.draw.polygon([(px, py - r - 1), (px - r, py + r), (px + r, py + r)], fill=fill, outline=color)
-        else:   # diamond
-            self.draw.polygon([(px, py - r - 1), (px + r + 1, py), (px, py + r + 1), (px - r - 1, py)],
-                              fill=fill, outline=color)
+        shape_marker(self.draw, *self.px(x, y), shape, color, filled, r)
 
     def line(self, points, color, width=2):
         if len(points) > 1:
