@@ -117,7 +117,57 @@ def _spray_spec() -> dict:
     }
 
 
-SCENES = {"cup": _cup_spec, "tank": _tank_spec, "spray": _spray_spec}
+def _dambreak_spec() -> dict:
+    """Martin & Moyce's (1952) collapsing column, n^2 = 2: water a = 0.1 m wide and
+    2a high against the back wall (x = 0) of a tank 8a long, released at t = 0.
+    glsph.validation compares its surge front with their data."""
+    a = 0.1
+    return {
+        "name": "dambreak",
+        "description": "a water column 0.1 m wide and 0.2 m high collapsing along a tank 0.8 m long "
+                       "(Martin & Moyce 1952), 2592 particles, 128x40x12 grid",
+        # The column is 12 particles wide, 24 high and 9 deep (the tank is 0.75 a
+        # deep in z; the flow runs along x), h = 2.4 spacings = 3.2 cells: a
+        # lattice at mass rho_0 s^3 then measures rho_0 to 0.1%. gas_constant 400
+        # is a sound speed of 20 m/s, ten times sqrt(2 g 2a); viscosity 1e-3
+        # (nu = 1e-3 m^2/s, Monaghan's alpha h c / 8 with alpha = 0.02) damps the
+        # grid's noise. Slip walls, no friction. The wall field (walls) is off: with
+        # it the front runs ahead of both the data and shallow-water theory
+        # (docs/validation.md).
+        "params": {"grid": [128, 40, 12], "domain": [8 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
+                   "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.6e-4,
+                   "restitution": 0.0, "clamp_pressure": True, "walls": False},
+        "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12}],
+        "camera": {"eye": [0.4, 0.2, 1.1], "target": [0.4, 0.06, 0.0375], "fov": 40.0},
+    }
+
+
+def _drop_spec() -> dict:
+    """A 1 cm cube of water in zero gravity: surface tension pulls it towards a
+    sphere and it rings in Rayleigh's l = 4 mode (glsph.validation)."""
+    edge = 0.01
+    h = 0.2 * edge
+    return {
+        "name": "drop",
+        "description": "a 1 cm cube of water in zero gravity pulled into a sphere by surface tension, "
+                       "1728 particles, 48^3 grid",
+        # Water's surface tension 0.0728 N/m is 7.28e-5 in these units (density
+        # in 1000 kg/m^3). 12^3 particles, h = 2.4 spacings = 4 cells; the
+        # threshold eps = 0.3 / h keeps the surface force on the outer layer.
+        # gas_constant 10 (c = 3.2 m/s) holds the Laplace pressure 2 sigma / R to
+        # 0.2% compression; viscosity 3e-5, 30 times water's (Ohnesorge number
+        # 0.05), damps the lattice's noise. No wall is within h of the drop.
+        "params": {"n": 48, "domain": [2.4 * edge] * 3, "h": h, "rest_density": 1.0,
+                   "gas_constant": 10.0, "viscosity": 3e-5, "surface_tension": 7.28e-5,
+                   "surface_threshold": 0.3 / h, "gravity": [0.0, 0.0, 0.0], "dt": 1e-4,
+                   "clamp_pressure": True},
+        "block": [{"lo": [0.7 * edge] * 3, "hi": [1.7 * edge] * 3, "spacing": edge / 12}],
+        "camera": {"eye": [0.012, 0.02, 0.05], "target": [0.012, 0.012, 0.012], "fov": 40.0},
+    }
+
+
+SCENES = {"cup": _cup_spec, "tank": _tank_spec, "spray": _spray_spec,
+          "dambreak": _dambreak_spec, "drop": _drop_spec}
 
 
 def describe() -> dict:
