@@ -633,9 +633,11 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
         from . import oracle as ref
         t = clock()
         D = fields.get("density")
+        walls = sim.pipeline.walls          # the static wall field, when params.walls
         for name in fields:
             if name == "density":
-                reference[name] = ref.density(x4, alive, params)
+                # with walls the GPU's density pass starts from the walls' density
+                reference[name] = ref.density(x4, alive, params) + (walls[..., 3] if walls is not None else 0.0)
             elif name == "color":
                 reference[name] = ref.color(x4, alive, D, params)
             else:
@@ -648,7 +650,7 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
             prev = inputs[(current_before - 1) % len(inputs)][0] if params.integrator == "verlet" else None
             step_params = params if dt_step == params.dt else params.replace(dt=dt_step)
             oracle_step = ref.step(x4, v4, alive, step_params, sim.obstacles, prev_positions=prev,
-                                   time=time_before, emit_times=emit)
+                                   time=time_before, emit_times=emit, walls=walls)
             out_pos, out_vel = outputs[state.current_index]
             integrate_errors = state_errors(out_pos, out_vel, x4, oracle_step)
         timing["oracle"] = clock() - t

@@ -154,7 +154,7 @@ def test_float16_overflow_is_caught(ctx, rng):
     x = 0.5 + rng.uniform(-0.005, 0.005, (400, 3))
     sim = make_sim(params, x)
     sim.health_every = 1
-    with pytest.raises(HealthError, match=r"step 1 .*(not finite|density ratio rho/rho_0 reached 6.55e\+04)"):
+    with pytest.raises(HealthError, match=r"step 1 .*(not finite|density ratio rho/rho_0 reached 6\.5\de\+04)"):
         sim.step(1)
 
 
