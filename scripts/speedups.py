@@ -14,7 +14,7 @@ import time
 
 import glsph
 
-SWITCHES = ("packed_density", "sized_sprites", "cull_empty_slabs", "fuse_color_force")
+SWITCHES = ("packed_density", "sized_sprites", "cull_empty_slabs", "mask_cells", "fuse_color_force")
 PLAIN = {k: False for k in SWITCHES}
 STATES = {"cup": 900, "tank": 200, "spray": 400}
 
