@@ -275,30 +275,43 @@ def color(positions, alive, D, params):
 
 
 def _force_parts(positions, velocities, alive, D, params):
-    """The force pass split in its parts: (nz, ny, nx, 7) = pressure xyz, viscosity xyz,
-    the visc-Laplacian weight sum w. Kept apart so that f_p and f_v can be reported."""
+    """The force pass split in its parts: (nz, ny, nx, 10) = pressure xyz, viscosity xyz,
+    the visc-Laplacian weight sum w, and the pressure weights A xyz (split_pressure;
+    zero otherwise). Kept apart so that f_p and f_v can be reported."""
     alive = _alive(alive, positions)
     x, v = _xyz(positions)[alive], _xyz(velocities)[alive]
     rho = particle_density(D, x, params)
     p_part = _pressure(rho, params)
     p_cell = _pressure(np.asarray(D).reshape(-1), params)    # raw cell value, never corrected
     kc, shape, m = kernel_constants(params.h), _shape(params), params.mass
-    out = np.zeros((int(np.prod(shape)), 7))
+    out = np.zeros((int(np.prod(shape)), 10))
     for p, flat, rvec, r2 in _grid_pairs(x, params):
-        coef = -m * (p_cell[flat] + p_part[p]) / (2 * rho[p])
+        grad = _grad_spiky(kc, rvec, r2)
+        half = m / (2 * rho[p])
+        # split_pressure: p_i is applied at the particle, through A
+        coef = -half * (p_part[p] if params.split_pressure else p_cell[flat] + p_part[p])
         lv = m / rho[p] * _lapl_visc(kc, r2)
-        vals = np.concatenate([coef[:, None] * _grad_spiky(kc, rvec, r2),
-                               params.viscosity * lv[:, None] * v[p], lv[:, None]], axis=1)
+        weights = half[:, None] * grad if params.split_pressure else np.zeros_like(grad)
+        vals = np.concatenate([coef[:, None] * grad, params.viscosity * lv[:, None] * v[p], lv[:, None],
+                               weights], axis=1)
         _accumulate(flat, vals, len(out), out)
-    return out.reshape(shape + (7,))
+    return out.reshape(shape + (10,))
 
 
 def force(positions, velocities, alive, D, params, part="all"):
     """Force pass, (nz, ny, nx, 4): xyz = -sum m (p(c)+p_j)/(2 rho_j) grad W_spiky
-    + mu sum m v_j/rho_j lapl W_visc, w = sum m/rho_j lapl W_visc. part = "pressure"
-    or "viscosity" keeps only that term in xyz (w unchanged)."""
+    + mu sum m v_j/rho_j lapl W_visc, w = sum m/rho_j lapl W_visc; with split_pressure
+    p(c) is left out of xyz (see pressure_weights). part = "pressure" or "viscosity"
+    keeps only that term in xyz (w unchanged)."""
     parts = _force_parts(positions, velocities, alive, D, params)
     return _select(parts, part)
+
+
+def pressure_weights(positions, alive, D, params):
+    """The force pass's second atlas with split_pressure, (nz, ny, nx, 4):
+    A.xyz = sum m/(2 rho_j) grad W_spiky, w = 0; f_p = S_F.xyz - p_i S_A(P_i)."""
+    parts = _force_parts(positions, np.zeros_like(_xyz(positions)), alive, D, params)
+    return np.concatenate([parts[..., 7:10], np.zeros(parts.shape[:-1] + (1,))], axis=-1)
 
 
 def _select(parts, part):
@@ -330,16 +343,19 @@ def particle_color(C, D, positions, rho, params):
 
 def particle_forces(parts, D, positions, velocities, rho, params):
     """Per-particle (f_p, f_v) from the split force field as the integrate pass
-    computes them: f_p = pressure part of S_F (self-corrected if asked),
-    f_v = viscosity part of S_F - mu v_i S_F.w."""
+    computes them: f_p = pressure part of S_F (minus p_i S_A with split_pressure;
+    self-corrected if asked), f_v = viscosity part of S_F - mu v_i S_F.w."""
     x, v = _xyz(positions), _xyz(velocities)
     rho = np.asarray(rho, dtype=np.float64)
-    fs = sample(parts, x, params)                 # (N, 7)
-    fp = fs[:, 0:3].copy()
+    p_i = _pressure(rho, params)
+    fs = sample(parts, x, params)                 # (N, 10)
+    fp = fs[:, 0:3] - p_i[:, None] * fs[:, 7:10]
     if params.self_correction:
         kc, idx, w, rvec, r2 = _own_splat(x, params)
-        p_cell = _pressure(_gather(np.asarray(D, dtype=np.float64), idx), params)   # (N, 8), raw
-        p_i = _pressure(rho, params)
+        if params.split_pressure:
+            p_cell = p_i[:, None]                 # the own splat, as F and A hold it
+        else:
+            p_cell = _pressure(_gather(np.asarray(D, dtype=np.float64), idx), params)   # (N, 8), raw
         coef = -params.mass * (p_cell + p_i[:, None]) / (2 * rho[:, None])
         grad = _grad_spiky(kc, rvec, r2).reshape(w.shape + (3,))
         fp -= ((w * coef)[..., None] * grad).sum(axis=1)

@@ -49,6 +49,8 @@ class Params:
     sampling: str = "exact"             # exact: texelFetch of 8 cells; hardware: bilinear texture()
     self_correction: bool = True        # remove the particle's own interpolated splat (DESIGN.md 2);
                                         # on the Pareto front at no measurable cost (docs/bench.md)
+    split_pressure: bool = True         # p_i at the particle instead of p(x_c) at the cell: the force
+                                        # pass needs no density read and f_p is Müller's own (DESIGN.md 2)
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
     walls: bool = False                 # solids count as liquid at rest (glsph/walls.py)
     precision: str = "float32"          # attachment format of the fields
@@ -109,7 +111,7 @@ class Params:
                               ("precision", PRECISIONS)):
             if getattr(self, name) not in allowed:
                 raise ParameterError(f"{name} = {getattr(self, name)!r} must be one of {allowed}")
-        for name in ("self_correction", "clamp_pressure", "walls", "packed_density", "sized_sprites",
+        for name in ("self_correction", "split_pressure", "clamp_pressure", "walls", "packed_density", "sized_sprites",
                      "cull_empty_slabs", "fuse_color_force", "adaptive_dt",
                      "mask_cells"):
             if not isinstance(getattr(self, name), bool):

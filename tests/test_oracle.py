@@ -195,15 +195,16 @@ def test_direct_matches_double_loop(monkeypatch):
 
 # ---------------------------------------------------------------- grid fields against brute force
 
-@pytest.mark.parametrize("self_correction, clamp", [
-    (False, False), (True, False), pytest.param(True, True, marks=needs_clamp)])
-def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp):
+@pytest.mark.parametrize("self_correction, clamp, split", [
+    (False, False, False), (True, False, False), pytest.param(True, True, False, marks=needs_clamp),
+    (False, False, True), (True, True, True)])
+def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp, split):
     monkeypatch.setattr(oracle, "_PAIR_BUDGET", 200)      # exercise the chunking
     # non-cubic grid, so that the [k, j, i] order and the per-axis sizes are tested;
     # cells far from particles have D < rho_0, so a pressure clamp matters
     extra = {"clamp_pressure": True} if clamp else {}
     p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, mass=0.003, gas_constant=2.0,
-               rest_density=1.0, viscosity=0.3, self_correction=self_correction, **extra)
+               rest_density=1.0, viscosity=0.3, self_correction=self_correction, split_pressure=split, **extra)
     rng = np.random.default_rng(123)
     x = rng.uniform(0, 1, (12, 3)) * np.array(p.domain)
     x[0] = (0.01, 0.74, 0.5)          # near faces: clamped sampling, clipped splats
@@ -226,8 +227,9 @@ def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp):
         rho.append(rj)
     C = np.zeros(c.shape[:3] + (4,))
     Fp, Fv, Fw = np.zeros(c.shape[:3] + (3,)), np.zeros(c.shape[:3] + (3,)), np.zeros(c.shape[:3])
+    A = np.zeros(c.shape[:3] + (4,))
     for idx in np.ndindex(D.shape):
-        pc = pres(D[idx])
+        pc = 0.0 if split else pres(D[idx])     # split: p_i joins at the particle, through A
         for xj, vj, rj in zip(x, v, rho):
             rv = c[idx] - xj
             r = np.linalg.norm(rv)
@@ -236,6 +238,7 @@ def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp):
             Fp[idx] += -m * (pc + pres(rj)) / (2 * rj) * grad_spiky(rv, h)
             Fv[idx] += p.viscosity * m * vj / rj * lapl_visc(r, h)
             Fw[idx] += m / rj * lapl_visc(r, h)
+            A[idx][:3] += m / (2 * rj) * grad_spiky(rv, h)
 
     D_o = oracle.density(x, None, p)
     assert D_o.shape == (16, 12, 8)
@@ -246,13 +249,16 @@ def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp):
     np.testing.assert_allclose(oracle.force(x, v, None, D_o, p), np.concatenate([Fp + Fv, Fw[..., None]], -1), **tol)
     np.testing.assert_allclose(oracle.force(x, v, None, D_o, p, part="pressure")[..., :3], Fp, **tol)
     np.testing.assert_allclose(oracle.force(x, v, None, D_o, p, part="viscosity"), np.concatenate([Fv, Fw[..., None]], -1), **tol)
+    if split:
+        np.testing.assert_allclose(oracle.pressure_weights(x, None, D_o, p), A, rtol=1e-10, atol=1e-10 * np.abs(A).max())
 
 
-def test_grid_per_particle_terms_by_hand():
+@pytest.mark.parametrize("split", [False, True])
+def test_grid_per_particle_terms_by_hand(split):
     """evaluate_grid's per-particle assembly, from the hand-sampled brute-force fields."""
     # eps > 0: an isolated particle's |n| is rounding noise, whose direction means nothing
     p = Params(grid=(8, 8, 8), domain=(1, 1, 1), h=0.25, mass=0.01, gas_constant=2.0, viscosity=0.2,
-               surface_tension=0.5, surface_threshold=1e-6, self_correction=True)
+               surface_tension=0.5, surface_threshold=1e-6, self_correction=True, split_pressure=split)
     rng = np.random.default_rng(123)
     x, v = rng.uniform(0.3, 0.7, (10, 3)), rng.normal(0, 1, (10, 3))
     x[0] = (0.01, 0.5, 0.97)                    # clamped corners
@@ -267,9 +273,12 @@ def test_grid_per_particle_terms_by_hand():
         cor = corners_ref(x[i], p)
         rho = trilinear_ref(D, x[i], p) + m * W(0, h) - sum(w * m * W(np.linalg.norm(cc - x[i]), h) for w, cc in cor)
         pi_ = kgas * (rho - p.rest_density)
+        # D sampled at a cell centre is the raw cell value; split: p_i through A, and in the own splat
+        p_cells = [pi_ if split else kgas * (trilinear_ref(D, cc, p) - p.rest_density) for _, cc in cor]
         fp = trilinear_ref(Fp, x[i], p)[:3] - sum(
-            w * -m * (kgas * (trilinear_ref(D, cc, p) - p.rest_density) + pi_) / (2 * rho) * grad_spiky(cc - x[i], h)
-            for w, cc in cor)                   # D sampled at a cell centre is the raw cell value
+            w * -m * (pc + pi_) / (2 * rho) * grad_spiky(cc - x[i], h) for (w, cc), pc in zip(cor, p_cells))
+        if split:
+            fp -= pi_ * trilinear_ref(oracle.pressure_weights(x, None, D, p), x[i], p)[:3]
         fvs = trilinear_ref(Fv, x[i], p)
         fv = fvs[:3] - p.viscosity * v[i] * fvs[3]
         cs = trilinear_ref(C, x[i], p)
