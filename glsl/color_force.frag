@@ -1,7 +1,8 @@
 #version 430 core
 // Colour and force passes fused: both depend only on the density field, so
 // one draw writes both, eight attachments (colour 0-3, force 4-7), sharing
-// the vertex work, the rasterisation and the distances.
+// the vertex work, the rasterisation and the distances. Not with
+// SPLIT_PRESSURE: the pressure weights would need four more attachments.
 #include "common.glsl"
 #include "splat_fragment.glsl"
 #if defined(MASK_CELLS)
@@ -29,9 +30,9 @@ void main() {
     out_color1 = color_term(s, 1);
     out_color2 = color_term(s, 2);
     out_color3 = color_term(s, 3);
-    vec4 cell_density = density_group(s.cell_xy, u_group);
-    out_force0 = force_term(s, 0, cell_density.x);
-    out_force1 = force_term(s, 1, cell_density.y);
-    out_force2 = force_term(s, 2, cell_density.z);
-    out_force3 = force_term(s, 3, cell_density.w);
+    vec4 p = cell_pressures(s);
+    out_force0 = force_term(s, 0, p.x);
+    out_force1 = force_term(s, 1, p.y);
+    out_force2 = force_term(s, 2, p.z);
+    out_force3 = force_term(s, 3, p.w);
 }

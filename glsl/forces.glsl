@@ -7,6 +7,13 @@ uniform sampler2D u_force0;
 uniform sampler2D u_force1;
 uniform sampler2D u_force2;
 uniform sampler2D u_force3;
+#if defined(SPLIT_PRESSURE)
+// the pressure weights A (force_terms.glsl): f_p = S_F.xyz - p_i S_A(P_i)
+uniform sampler2D u_weight0;
+uniform sampler2D u_weight1;
+uniform sampler2D u_weight2;
+uniform sampler2D u_weight3;
+#endif
 #if defined(FORCE_SPLIT)
 // evaluate(): the viscosity part in its own field, the pressure part in u_force*
 uniform sampler2D u_visc0;
@@ -37,12 +44,16 @@ Forces particle_forces(vec3 p, vec3 v) {
     f.density = particle_density(p);
     float pressure_i = pressure_of(f.density);
     vec4 F = sample_field(u_force0, u_force1, u_force2, u_force3, p);
+#if defined(SPLIT_PRESSURE)
+    F.xyz -= pressure_i * sample_field(u_weight0, u_weight1, u_weight2, u_weight3, p).xyz;
+#endif
 #if defined(HAS_SURFACE_TENSION)
     vec4 C = sample_field(u_color0, u_color1, u_color2, u_color3, p);
 #endif
 #if defined(SELF_CORRECTION)
     // Own splat as the sampler saw it; the exact self terms of f_p and n are
-    // zero, that of lapl c is m/rho_i lapl W_poly6(0).
+    // zero, that of lapl c is m/rho_i lapl W_poly6(0). With SPLIT_PRESSURE the
+    // own splat carries p_i in place of p(x_c).
     Trilinear t = trilinear_at(p);
     float m_rho = u_mass / f.density;
     for (int c = 0; c < 8; ++c) {
@@ -50,7 +61,11 @@ Forces particle_forces(vec3 p, vec3 v) {
         float w = corner_weight(t, c);
         vec3 r = cell_center(cell) - p;
         float r2 = dot(r, r);
+#if defined(SPLIT_PRESSURE)
+        float p_cell = pressure_i;
+#else
         float p_cell = pressure_of(density_at_cell(cell));
+#endif
         F.xyz += w * (0.5 * m_rho * (p_cell + pressure_i)) * grad_spiky(r, sqrt(r2));
 #if defined(HAS_SURFACE_TENSION)
         C -= w * m_rho * vec4(grad_poly6(r, r2), lapl_poly6(r2));

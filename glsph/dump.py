@@ -57,6 +57,7 @@ PASSES = ("density", "color", "force", "integrate")
 PREREQUISITES = {"density": (), "color": ("density",), "force": ("density",),
                  "integrate": ("density", "color", "force")}
 FIELD_PASSES = ("density", "color", "force")
+WRITTEN_BY = {"pressure_weights": "force"}   # fields named otherwise than the pass that writes them
 
 # The field components of each pass's atlas: short names (for files and tables) and meanings.
 COMPONENTS = {
@@ -66,10 +67,15 @@ COMPONENTS = {
               ("grad_z", "z of grad c"),
               ("lapl", "lapl c: sum_j m/rho_j lapl W_poly6(|x_c - P_j|)")),
     "force": (("x", "x of F: sum_j -m (p(c) + p_j)/(2 rho_j) grad W_spiky(x_c - P_j) "
-                    "+ mu m v_j/rho_j lapl W_visc(|x_c - P_j|)"),
+                    "+ mu m v_j/rho_j lapl W_visc(|x_c - P_j|); p(c) = 0 with split_pressure"),
               ("y", "y of F (as x)"),
               ("z", "z of F (as x)"),
               ("w", "sum_j m/rho_j lapl W_visc(|x_c - P_j|) (the integrate pass subtracts mu v_i times it)")),
+    # written by the force pass too, with split_pressure (the integrate pass subtracts p_i times it)
+    "pressure_weights": (("x", "x of A: sum_j m/(2 rho_j) grad W_spiky(x_c - P_j)"),
+                         ("y", "y of A"),
+                         ("z", "z of A"),
+                         ("w", "unused (0)")),
 }
 
 
@@ -534,7 +540,8 @@ def _programs(pipe) -> list:
 
 
 def _atlas(pipe, name):
-    return {"density": pipe.density_atlas, "color": pipe.color_atlas, "force": pipe.force_atlas}[name]
+    return {"density": pipe.density_atlas, "color": pipe.color_atlas, "force": pipe.force_atlas,
+            "pressure_weights": pipe.weight_atlas}[name]
 
 
 def _download_sets(state):
@@ -640,6 +647,8 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
                 reference[name] = ref.density(x4, alive, params) + (walls[..., 3] if walls is not None else 0.0)
             elif name == "color":
                 reference[name] = ref.color(x4, alive, D, params)
+            elif name == "pressure_weights":
+                reference[name] = ref.pressure_weights(x4, alive, D, params)
             else:
                 reference[name] = ref.force(x4, v4, alive, D, params)
             index, offsets, _ = maps[name]
@@ -674,14 +683,14 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
         shapes = [r.shape for r in raws[name]]
         for a, raw in enumerate(raws[name]):
             writer.npy(f"{name}_attachment{a}.npy", raw, f"attachment {a} of the {name} atlas exactly as "
-                       "the GPU holds it: [y, x, channel], row 0 = GL's bottom row", pass_=name, kind="atlas")
+                       "the GPU holds it: [y, x, channel], row 0 = GL's bottom row", pass_=WRITTEN_BY.get(name, name), kind="atlas")
         writer.npy(f"{name}_field.npy", field, f"the {name} field reassembled, [z, y, x" +
                    (", component]" if field.ndim == 4 else "]") + " = cell (i, j, k) at [k, j, i]",
-                   pass_=name, kind="field", components=[c[0] for c in comps])
+                   pass_=WRITTEN_BY.get(name, name), kind="field", components=[c[0] for c in comps])
         if table is None:
             writer.npy(f"{name}_index.npy", index, "for each cell of the field, the flat index of its texel "
                        "in the attachments laid end to end (the layout is not one rectangle per slice)",
-                       pass_=name, kind="layout")
+                       pass_=WRITTEN_BY.get(name, name), kind="layout")
         covered = np.zeros(offsets[-1], bool)
         covered[index.reshape(-1)] = True
         flat = np.concatenate([r.reshape(-1) for r in raws[name]])
@@ -705,8 +714,8 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
         if name in reference:
             diff = np.asarray(field, np.float64) - reference[name]
             writer.npy(f"{name}_oracle.npy", reference[name], f"glsph.oracle's float64 {name} field, "
-                       "same indexing as the field", pass_=name, kind="oracle")
-            writer.npy(f"{name}_diff.npy", diff, f"{name} field minus the oracle's (float64)", pass_=name,
+                       "same indexing as the field", pass_=WRITTEN_BY.get(name, name), kind="oracle")
+            writer.npy(f"{name}_diff.npy", diff, f"{name} field minus the oracle's (float64)", pass_=WRITTEN_BY.get(name, name),
                        kind="difference")
             diff_atlas = np.zeros(offsets[-1])
             diff_atlas[index.reshape(-1)] = diff.reshape(-1)
@@ -772,7 +781,7 @@ def _step_field(writer, name, got, whole) -> dict:
     differ = np.abs(np.asarray(got, np.float64) - whole)
     differ = differ if differ.ndim == 3 else differ.max(axis=-1)
     writer.npy(f"{name}_step_field.npy", got, f"the {name} field as the step's own pass left it (the integrate "
-               "pass sampled this one): only some cells computed, the others 0", pass_=name, kind="field")
+               "pass sampled this one): only some cells computed, the others 0", pass_=WRITTEN_BY.get(name, name), kind="field")
     return {"identical_to_field": False, "cells_computed": int(cells.sum()), "cells": int(cells.size),
             "max_difference_where_computed": float(differ[cells].max()) if cells.any() else 0.0}
 
@@ -799,7 +808,7 @@ def _montages(writer, name, images, index, offsets, table, shapes, comps, steps_
         file = f"{name}_diff_ch{ch}.png" if diff else f"{name}_ch{ch}.png"
         lo, hi, _ = value_range(planes)
         writer.png(file, image, f"montage of channel {ch} of the {name} atlas ({kind}): {what}",
-                   pass_=name, kind="montage-difference" if diff else "montage", channel=ch,
+                   pass_=WRITTEN_BY.get(name, name), kind="montage-difference" if diff else "montage", channel=ch,
                    colour_range=[lo, hi])
 
 

@@ -23,12 +23,13 @@ GL_CLIP_DISTANCE0 = 0x3000
 # Texture units, fixed once so sampler uniforms are set once per program.
 UNIT_DENSITY, UNIT_FORCE, UNIT_COLOR, UNIT_VISC = 0, 4, 8, 12
 UNIT_POSITION, UNIT_VELOCITY, UNIT_PREV_POSITION, UNIT_EMIT_TIME = 16, 17, 18, 19
-UNIT_WALL, UNIT_BASE = 24, 28
+UNIT_WEIGHT, UNIT_WALL, UNIT_BASE = 20, 24, 28
 SAMPLER_UNITS = {
     **{f"u_density{a}": UNIT_DENSITY + a for a in range(ATTACHMENTS)},
     **{f"u_force{a}": UNIT_FORCE + a for a in range(ATTACHMENTS)},
     **{f"u_color{a}": UNIT_COLOR + a for a in range(ATTACHMENTS)},
     **{f"u_visc{a}": UNIT_VISC + a for a in range(ATTACHMENTS)},
+    **{f"u_weight{a}": UNIT_WEIGHT + a for a in range(ATTACHMENTS)},
     **{f"u_wall{a}": UNIT_WALL + a for a in range(ATTACHMENTS)},
     **{f"u_base{a}": UNIT_BASE + a for a in range(ATTACHMENTS)},
     "u_position": UNIT_POSITION, "u_velocity": UNIT_VELOCITY,
@@ -65,6 +66,12 @@ class Pipeline:
             self.mask = (depth, ctx.framebuffer(depth_attachment=depth))
         depth = self.mask[0] if self.mask else None
         self.force_atlas = SliceAtlas(ctx, grid, 4, dtype, linear, "force", depth=depth)
+        # split_pressure: the force pass also writes the pressure weights A, eight
+        # attachments in one draw (GL 4.5 guarantees eight draw buffers)
+        self.weight_atlas = self.force_target = None
+        if params.split_pressure:
+            self.weight_atlas = SliceAtlas(ctx, grid, 4, dtype, linear, "pressure weights", depth=depth)
+            self.force_target = FusedAtlases(ctx, [self.force_atlas, self.weight_atlas], "force+weights", depth)
         self.color_atlas = (SliceAtlas(ctx, grid, 4, dtype, linear, "color", depth=depth)
                             if self.has_surface_tension else None)
         self.masking = self.mask is not None   # read_fields() turns it off for whole fields
@@ -80,7 +87,7 @@ class Pipeline:
             self.density_base.write(self.walls[..., 3].astype("f4"))
         self.visc_atlas = None      # only evaluate() needs the viscosity part on its own
         self.fused = (FusedAtlases(ctx, [self.color_atlas, self.force_atlas], "color+force", depth)
-                      if self.color_atlas is not None and params.fuse_color_force
+                      if self.color_atlas is not None and params.fuse_color_force and not params.split_pressure
                       and (ctx.info.get("GL_MAX_DRAW_BUFFERS") or 0) >= 8 else None)
         self.eval_targets = None
         self.layout = self.force_atlas.layout
@@ -100,6 +107,8 @@ class Pipeline:
             d["SAMPLING_HARDWARE"] = True
         if self.params.self_correction:
             d["SELF_CORRECTION"] = True
+        if self.params.split_pressure:
+            d["SPLIT_PRESSURE"] = True
         if self.params.clamp_pressure:
             d["CLAMP_PRESSURE"] = True
         if self.params.packed_density:
@@ -171,8 +180,8 @@ class Pipeline:
 
     def release(self):
         park_framebuffer(self.ctx)
-        for atlas in (self.fused, self.density_atlas, self.force_atlas, self.color_atlas, self.visc_atlas,
-                      self.wall_atlas, self.density_base):
+        for atlas in (self.fused, self.force_target, self.density_atlas, self.force_atlas, self.weight_atlas,
+                      self.color_atlas, self.visc_atlas, self.wall_atlas, self.density_base):
             if atlas is not None:
                 atlas.release()
         if self.eval_targets is not None:
@@ -206,6 +215,8 @@ class Pipeline:
     def bind_fields(self):
         self.bind_density()
         self.force_atlas.bind(UNIT_FORCE)
+        if self.weight_atlas is not None:
+            self.weight_atlas.bind(UNIT_WEIGHT)
         if self.color_atlas is not None:
             self.color_atlas.bind(UNIT_COLOR)
         if self.visc_atlas is not None:
@@ -340,7 +351,7 @@ def color(pipe: Pipeline):
 def force(pipe: Pipeline, part: str = "all"):
     """part: "all" (the step), or "pressure" / "viscosity" for evaluate()."""
     defines = {"PASS_FORCE": True}
-    target = pipe.force_atlas
+    target = pipe.force_target or pipe.force_atlas
     if part == "pressure":
         defines["FORCE_PRESSURE_ONLY"] = True
     elif part == "viscosity":

@@ -198,8 +198,9 @@ class Simulation:
         return passes.evaluate(self.pipeline)
 
     def read_fields(self) -> dict:
-        """The density, colour (None without surface tension) and force fields of the
-        current state, as (nz, ny, nx[, 4]) arrays indexed [z, y, x]."""
+        """The density, colour (None without surface tension), force and pressure-weight
+        (None without split_pressure) fields of the current state, as (nz, ny, nx[, 4])
+        arrays indexed [z, y, x]."""
         pipe = self.pipeline
         masking, pipe.masking = pipe.masking, False   # whole fields, not only the cells sampled
         try:
@@ -208,7 +209,8 @@ class Simulation:
             pipe.masking = masking
         return {"density": pipe.density_atlas.read(),
                 "color": pipe.color_atlas.read() if pipe.color_atlas is not None else None,
-                "force": pipe.force_atlas.read()}
+                "force": pipe.force_atlas.read(),
+                "pressure_weights": pipe.weight_atlas.read() if pipe.weight_atlas is not None else None}
 
     def dump(self, directory, **options):
         """Write every intermediate texture of a step for debugging (glsph.dump)."""

@@ -91,7 +91,7 @@ def test_dump_holds_exactly_the_files_its_manifest_lists(full):
         elif name.endswith(".png"):
             with Image.open(d / name) as image:
                 assert image.format == "PNG" and list(image.size) == info["size"], name
-    for field in ("density", "color", "force"):
+    for field in ("density", "color", "force", "pressure_weights"):
         for a in range(4):
             assert f"{field}_attachment{a}.npy" in m["files"]
         assert {f"{field}_field.npy", f"{field}_oracle.npy", f"{field}_diff.npy", f"{field}_ch0.png",
@@ -152,7 +152,7 @@ def test_state_sets_and_which_is_current(full):
 def test_oracle_errors_are_float32_rounding(full):
     m, d = full["manifest"], full["dir"]
     errors = m["oracle"]["errors"]
-    assert set(errors) == {"density", "color", "force"}
+    assert set(errors) == {"density", "color", "force", "pressure_weights"}   # split_pressure by default
     for name, e in errors.items():
         assert e["max_abs_oracle"] > 0 and e["relative"] < FIELD_TOL, (name, e["relative"])
         assert len(e["slices"]) == 16 and max(s["relative"] for s in e["slices"]) == pytest.approx(e["relative"])
@@ -200,11 +200,11 @@ def test_dump_without_integrate_leaves_the_state(ctx, tmp_path):
     assert m["passes"]["added_as_prerequisites"] == ["density", "color"]
     assert sim.steps_done == STEPS and np.array_equal(sim.state.download()[0], state[0])
     fields = sim.read_fields()
-    for name in ("density", "color", "force"):
+    for name in ("density", "color", "force", "pressure_weights"):
         assert np.array_equal(np.load(d / f"{name}_field.npy"), fields[name])
     d = sim.dump(tmp_path / "b", passes="density")
     assert manifest_of(d)["passes"]["ran"] == ["density"]
-    assert not any(name.startswith(("color", "force")) for name in os.listdir(d))
+    assert not any(name.startswith(("color", "force", "pressure")) for name in os.listdir(d))
 
 
 def test_redump_replaces_an_old_dump_and_refuses_other_folders(ctx, tmp_path, monkeypatch):

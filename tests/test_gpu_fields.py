@@ -19,15 +19,19 @@ def oracle_fields(params, x, v, alive=None):
     D = oracle.density(x, alive, params)
     C = oracle.color(x, alive, D, params) if params.surface_tension > 0 else None
     F = oracle.force(x, v, alive, D, params)
-    return D, C, F
+    A = oracle.pressure_weights(x, alive, D, params) if params.split_pressure else None
+    return D, C, F, A
 
 
 def check_fields(sim, x, v, alive=None, tol=FIELD_TOL):
     got = sim.read_fields()
-    D, C, F = oracle_fields(sim.params, x, v, alive)
+    D, C, F, A = oracle_fields(sim.params, x, v, alive)
     errors = {"density": rel_err(got["density"], D), "force": rel_err(got["force"], F)}
     if C is not None:
         errors["color"] = rel_err(got["color"], C)
+    assert (got["pressure_weights"] is None) == (A is None)
+    if A is not None:
+        errors["pressure_weights"] = rel_err(got["pressure_weights"], A)
     assert all(e < tol for e in errors.values()), f"relative field errors {errors} (tolerance {tol})"
     print(f"fields {sim.params.grid} {sim.params.precision}: " + ", ".join(f"{k} {e:.2e}" for k, e in errors.items()))
     return errors
@@ -91,6 +95,15 @@ def test_hardware_sampling_and_self_correction_fields(ctx, rng):
     for kw in ({"sampling": "hardware"}, {"self_correction": True}):
         params = cloud_params(n=32, **kw)
         check_fields(make_sim(params, x, v), x, v)
+
+
+@pytest.mark.parametrize("split", [False, True])
+def test_split_pressure_fields(ctx, rng, split):
+    """p(x_c) in the force field, or p_i left out of it and the weights A beside it."""
+    x, v = cloud(rng, 400)
+    params = cloud_params(n=32, split_pressure=split)
+    errors = check_fields(make_sim(params, x, v), x, v)
+    assert ("pressure_weights" in errors) == split
 
 
 def test_float16_attachments(ctx, rng):

@@ -41,7 +41,8 @@ def test_evaluate_matches_grid_and_direct_oracle(ctx, rng, n):
 
 
 @pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"self_correction": True, "viscosity": 0.0},
-                                {"clamp_pressure": True, "surface_tension": 0.0}])
+                                {"clamp_pressure": True, "surface_tension": 0.0},
+                                {"split_pressure": False}, {"split_pressure": False, "self_correction": False}])
 def test_evaluate_variants_match_grid_oracle(ctx, rng, kw):
     params = cloud_params(n=32, **kw)
     x, v = cloud(rng, 500)
@@ -129,7 +130,8 @@ def test_step_collisions_and_emission_match_oracle(ctx, rng):
         assert not core.contains(got["position"][got["alive"]]).any()
 
 
-@pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"packed_density": False, "self_correction": True}])
+@pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"packed_density": False, "self_correction": True},
+                                {"split_pressure": False}])
 def test_walls_match_the_grid_oracle(ctx, rng, kw):
     """With walls the GPU adds the static wall density and -p_i G as the oracle does."""
     # a sparse cloud over the whole box, rest density below its own: p > 0 everywhere

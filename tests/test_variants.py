@@ -34,14 +34,19 @@ def run(params, x, v):
 
 
 @pytest.mark.parametrize("switch", ["packed_density", "sized_sprites", "cull_empty_slabs", "fuse_color_force",
-                                    "mask_cells", "all"])
+                                    "mask_cells", "all", "all_unsplit"])
 @pytest.mark.parametrize("scene", ["cloud", "sparse"])
 def test_speedup_equals_full_pipeline(ctx, rng, switch, scene):
     x, v = cloud(rng) if scene == "cloud" else sparse_cloud(rng)
-    on = dict(PLAIN, **({k: True for k in PLAIN} if switch == "all" else {switch: True}))
-    ref_f, ref_t, ref_s = run(cloud_params(n=32, **PLAIN), x, v)
+    # colour and force fuse only with p(x_c) in the force field (split_pressure off)
+    base = {"split_pressure": False} if switch in ("fuse_color_force", "all_unsplit") else {}
+    on = dict(PLAIN, **base, **({k: True for k in PLAIN} if switch.startswith("all") else {switch: True}))
+    if on["fuse_color_force"] and base:
+        assert make_sim(cloud_params(n=32, **on), x, v).pipeline.fused is not None, "nothing fused"
+    ref_f, ref_t, ref_s = run(cloud_params(n=32, **PLAIN, **base), x, v)
     got_f, got_t, got_s = run(cloud_params(n=32, **on), x, v)
-    errors = {k: rel_err(got_f[k], ref_f[k]) for k in ("density", "color", "force")}
+    names = ("density", "color", "force") + (() if base else ("pressure_weights",))
+    errors = {k: rel_err(got_f[k], ref_f[k]) for k in names}
     errors.update({k: rel_err(got_t[k], ref_t[k]) for k in ("density", "pressure_force", "acceleration")})
     errors["position after 2 steps"] = rel_err(got_s["position"] - x, ref_s["position"] - x)
     bad = {k: e for k, e in errors.items() if not e < TOL * (50 if "after" in k else 1)}
