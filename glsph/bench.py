@@ -77,7 +77,7 @@ BLOCK_SPACING = 0.04           # 2448 particles: 17 x 12 x 12 at 0.04 (0.68 x 0.
 H_REGIME_SPACINGS = 2.3        # issue 4's small-kernel regime: h = 2.3 spacings, about 46 neighbours
 
 COLUMNS = (["group", "state", "particles", "n", "h", "h_dx", "neighbours_mean", "neighbours_max",
-            "precision", "sampling", "self_correction", "speedups", "ms_step", "ms_step_min", "fps", "steps_timed"]
+            "precision", "sampling", "self_correction", "split_pressure", "speedups", "ms_step", "ms_step_min", "fps", "steps_timed"]
            + ["ms_" + p for p in ("density", "color", "force", "integrate", "other")] + ["passes"]
            + [f"{t}_{m}" for t, _ in TERMS for m in ("l2", "p99")]
            + ["nonfinite", "reference", "baseline_ms", "speedup", "load", "note"])
@@ -169,6 +169,7 @@ class Case:
     precision: str | None = None
     sampling: str | None = None
     self_correction: bool | None = None
+    split_pressure: bool | None = None
     speedups: bool = True      # False: the core's SPEED_SWITCHES off (the paper's scheme)
 
     @property
@@ -179,8 +180,9 @@ class Case:
 
 def sweep(quick: bool) -> dict:
     """Groups of cases (a case in several groups is measured once)."""
-    knobs = [dict(precision=p, sampling=s, self_correction=c)
-             for p in ("float32", "float16") for s in ("exact", "hardware") for c in (False, True)]
+    knobs = ([dict(precision=p, sampling=s, self_correction=c)
+              for p in ("float32", "float16") for s in ("exact", "hardware") for c in (False, True)]
+             + [dict(split_pressure=False, self_correction=c) for c in (False, True)])   # p(x_c) in F
     grids = (16, 32, 64) if quick else (16, 32, 64, 128)
     fs = {f.name for f in dataclasses.fields(Params)}
     has_speedups = any(s in fs for s in SPEED_SWITCHES)
@@ -189,7 +191,8 @@ def sweep(quick: bool) -> dict:
     if quick:
         groups["pareto"] = ([Case("cup", 32, **k) for k in knobs]
                             + [Case("cup", 16, self_correction=c) for c in (False, True)])
-        groups["states"] = [Case(s, 32, self_correction=c) for s in ("tank", "cloud") for c in (False, True)]
+        groups["states"] = ([Case(s, 32, self_correction=c) for s in ("tank", "cloud") for c in (False, True)]
+                            + [Case(s, 32, split_pressure=False) for s in ("tank", "cloud")])
         groups["h"] = [Case("cup", 32, h=h) for h in (0.1, 0.2, 0.3)]
         groups["count"] = [Case("block", 32, count=c) for c in (2448, 10108)]
         groups["regimes"] = [Case("block", 32, count=2448), Case("block", 32, h=small_h, count=2448),
@@ -201,7 +204,8 @@ def sweep(quick: bool) -> dict:
             groups["paper_scheme"] = [Case("cup", n, speedups=False) for n in (16, 32, 64)]
         groups["states"] = ([Case(s, n, self_correction=c) for s in ("tank", "cloud")
                              for n in (16, 32, 64) for c in (False, True)]
-                            + [Case(s, 32, precision="float16") for s in ("tank", "cloud")])
+                            + [Case(s, 32, precision="float16") for s in ("tank", "cloud")]
+                            + [Case(s, n, split_pressure=False) for s in ("tank", "cloud") for n in (32, 64)])
         groups["h"] = [Case("cup", 32, h=h) for h in (0.0625, 0.08, 0.1, 0.125, 0.15, 0.2, 0.25, 0.3, 0.4)]
         groups["count"] = [Case("block", 32, count=c) for c in (600, 1200, 2448, 5000, 10108, 20000, 50000)]
         groups["regimes"] = ([Case("block", n, count=2448) for n in (16, 32, 64)]
@@ -361,7 +365,7 @@ def _nonfinite(*arrays) -> int:
 
 def case_params(case: Case, state: State) -> Params:
     changes = {"n": case.n}
-    for name in ("h", "precision", "sampling", "self_correction"):
+    for name in ("h", "precision", "sampling", "self_correction", "split_pressure"):
         if getattr(case, name) is not None:
             changes[name] = getattr(case, name)
     if not case.speedups:
@@ -454,7 +458,7 @@ class Bench:
         alive = np.asarray(state.alive, bool)
         row.update(particles=int(alive.sum()), h=params.h, h_dx=params.h / params.dx,
                    precision=params.precision, sampling=params.sampling,
-                   self_correction=params.self_correction)
+                   self_correction=params.self_correction, split_pressure=params.split_pressure)
         ref, row["reference"] = self.reference(case, state, params)
         row["neighbours_mean"], row["neighbours_max"] = self.neighbour_stats[case.physical]
         try:
@@ -572,6 +576,7 @@ def describe(row: dict) -> str:
     if "ms_step" not in row:
         return f"{row['state']} n={row['n']}: {row.get('note', '')}"
     knobs = (f"{row['precision']} {row['sampling']} corr={'on' if row['self_correction'] else 'off'}"
+             + ("" if row.get("split_pressure", True) else " p(x_c)")
              + ("" if row["speedups"] else " paper-scheme"))
     text = (f"{row['state']} N={row['particles']} n={row['n']} h={row['h']:g} {knobs}: "
             f"{row['ms_step']:.1f} ms/step, accel L2 {_fmt(row.get('acceleration_l2'))}, "
@@ -649,8 +654,13 @@ def _in(row, group):
     return group in row.get("group", "").split("+") and "ms_step" in row
 
 
+def _split(row) -> bool:
+    return row.get("split_pressure", True)    # rows of runs before the switch: treat as the default
+
+
 def _knobs(row):
-    return (f"{row['precision']}, {row['sampling']}, corr {'on' if row['self_correction'] else 'off'}")
+    return (f"{row['precision']}, {row['sampling']}, corr {'on' if row['self_correction'] else 'off'}, "
+            f"{'p_i split' if _split(row) else 'p(x_c)'}")
 
 
 def pareto_front(rows: list, error="acceleration_l2") -> list:
@@ -754,12 +764,12 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
         md.append("\n## Error against time: the settled cup (2400 particles, h = 0.2), every knob\n")
         md.append("`*` marks the Pareto front of (ms/step, acceleration L2).\n")
         lines = []
-        for r in sorted(pareto, key=lambda r: (r["n"], r["precision"], r["sampling"], r["self_correction"])):
+        for r in sorted(pareto, key=lambda r: (r["n"], r["precision"], r["sampling"], _split(r), r["self_correction"])):
             lines.append([("* " if id(r) in front else "") + f"{r['n']}^3", _knobs(r), _ms(r["ms_step"]),
                           *(f"{_fmt(r.get(t + '_l2'))} / {_fmt(r.get(t + '_p99'))}"
                             for t in ("density", "pressure", "viscosity", "acceleration", "force")),
                           r.get("nonfinite", 0)])
-        md.append(_table(["grid", "precision, sampling, correction", "ms/step", "density L2 / p99",
+        md.append(_table(["grid", "precision, sampling, correction, pressure", "ms/step", "density L2 / p99",
                           "pressure L2 / p99", "viscosity L2 / p99", "accel L2 / p99", "force/mass L2 / p99",
                           "non-finite"], lines))
         md.append("\n" + summary(rows) + "\n")
@@ -768,11 +778,11 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
     if states:
         md.append("\n## The other states (defaults, correction off / on)\n")
         lines = []
-        for r in sorted(states, key=lambda r: (r["state"], r["n"], r["precision"], r["self_correction"])):
+        for r in sorted(states, key=lambda r: (r["state"], r["n"], r["precision"], _split(r), r["self_correction"])):
             lines.append([r["state"], r["particles"], f"{r['n']}^3", _knobs(r), _ms(r["ms_step"]),
                           *(f"{_fmt(r.get(t + '_l2'))} / {_fmt(r.get(t + '_p99'))}" for t, _ in TERMS),
                           r.get("nonfinite", 0)])
-        md.append(_table(["state", "particles", "grid", "precision, sampling, correction", "ms/step",
+        md.append(_table(["state", "particles", "grid", "precision, sampling, correction, pressure", "ms/step",
                           *(f"{t} L2 / p99" for t, _ in TERMS), "non-finite"], lines))
 
     skipped = [r for r in rows if "ms_step" not in r]
@@ -793,25 +803,34 @@ def summary(rows: list) -> str:
     """The sentences the issue asks for: the default's error at 32^3, what the correction
     buys, what float16 costs, which configurations are on the Pareto front."""
     pareto = [r for r in rows if _in(r, "pareto")]
-    by = {(r["n"], r["precision"], r["sampling"], r["self_correction"]): r for r in pareto}
+    by = {(r["n"], r["precision"], r["sampling"], r["self_correction"], _split(r)): r for r in pareto}
     defaults = Params()
     lines = []
-    d = by.get((32, defaults.precision, defaults.sampling, defaults.self_correction))
+    d = by.get((32, defaults.precision, defaults.sampling, defaults.self_correction, defaults.split_pressure))
     if d:
         lines.append(f"- Default configuration at 32^3 ({_knobs(d)}): acceleration error {_fmt(d['acceleration_l2'])} "
                      f"(L2), {_fmt(d['acceleration_p99'])} (p99); density {_fmt(d['density_l2'])}; "
                      f"{d['ms_step']:.1f} ms/step.")
     for n in sorted({r["n"] for r in pareto}):
-        off = by.get((n, "float32", "exact", False))
-        on = by.get((n, "float32", "exact", True))
+        off = by.get((n, "float32", "exact", False, True))
+        on = by.get((n, "float32", "exact", True, True))
         if off and on and on["acceleration_l2"] > 0:
-            lines.append(f"- Self-correction at {n}^3 (float32, exact): acceleration L2 {_fmt(off['acceleration_l2'])}"
+            lines.append(f"- Self-correction at {n}^3 (float32, exact, p_i split): acceleration L2 {_fmt(off['acceleration_l2'])}"
                          f" -> {_fmt(on['acceleration_l2'])}, {off['acceleration_l2'] / on['acceleration_l2']:.2f}x "
                          f"lower; pressure {_fmt(off['pressure_l2'])} -> {_fmt(on['pressure_l2'])}; "
                          f"time {off['ms_step']:.1f} -> {on['ms_step']:.1f} ms.")
     for n in sorted({r["n"] for r in pareto}):
         for corr in (False, True):
-            a, b = by.get((n, "float32", "exact", corr)), by.get((n, "float16", "exact", corr))
+            a, b = by.get((n, "float32", "exact", corr, False)), by.get((n, "float32", "exact", corr, True))
+            if a and b and b["acceleration_l2"] > 0:
+                lines.append(f"- p_i split out of the force field at {n}^3 (float32, exact, corr {'on' if corr else 'off'}): "
+                             f"acceleration L2 {_fmt(a['acceleration_l2'])} -> {_fmt(b['acceleration_l2'])}, "
+                             f"{a['acceleration_l2'] / b['acceleration_l2']:.2f}x lower; pressure {_fmt(a['pressure_l2'])}"
+                             f" -> {_fmt(b['pressure_l2'])}; time {a['ms_step']:.1f} -> {b['ms_step']:.1f} ms "
+                             f"({a['ms_step'] / b['ms_step']:.2f}x faster).")
+    for n in sorted({r["n"] for r in pareto}):
+        for corr in (False, True):
+            a, b = by.get((n, "float32", "exact", corr, True)), by.get((n, "float16", "exact", corr, True))
             if a and b:
                 lines.append(f"- float16 at {n}^3 (exact, corr {'on' if corr else 'off'}): acceleration L2 "
                              f"{_fmt(a['acceleration_l2'])} -> {_fmt(b['acceleration_l2'])}, density "
@@ -847,12 +866,12 @@ def plot_pareto(rows, path, info):
     ax.line([(r["ms_step"], r["acceleration_l2"]) for r in front], (120, 120, 120), width=3)
     for r in pts:
         ax.marker(r["ms_step"], r["acceleration_l2"], GRID_COLORS.get(r["n"], INK),
-                  SHAPES.get((r["precision"], r["sampling"]), "o"), filled=r["self_correction"])
+                  SHAPES.get((r["precision"], r["sampling"]), "o") if _split(r) else "x", filled=r["self_correction"])
     placed = []
     for r in front:
         px, py = ax.px(r["ms_step"], r["acceleration_l2"])
         ax.draw.ellipse((px - 9, py - 9, px + 9, py + 9), outline=INK, width=1)
-        label = (f"{r['n']}^3{' corr' if r['self_correction'] else ''}"
+        label = (f"{r['n']}^3{' corr' if r['self_correction'] else ''}{'' if _split(r) else ' p(x_c)'}"
                  f"{' f16' if r['precision'] == 'float16' else ''}{' hw' if r['sampling'] == 'hardware' else ''}")
         for dy in (-12, 16, -26, 30):        # first free spot beside the point, else no label
             box = ax.draw.textbbox((px + 12, py + dy), label, font=font(12), anchor="ld")
@@ -874,6 +893,9 @@ def plot_pareto(rows, path, info):
         y += 22
         shape_marker(ax.draw, x + 5, y, shape, INK, filled=False)
         ax.text((x + 18, y), f"{prec}, {samp}", anchor="lm")
+    y += 22
+    shape_marker(ax.draw, x + 5, y, "x", INK, filled=False)
+    ax.text((x + 18, y), "float32, exact, p(x_c) in F", anchor="lm")
     y += 34
     ax.text((x, y), "filled: self-correction on", anchor="lm")
     y += 20

@@ -45,13 +45,17 @@ def _tick_label(t):
 
 
 def shape_marker(draw, px, py, shape, color, filled=True, r=5):
-    """A marker drawn at pixel (px, py): o circle, s square, ^ triangle, else diamond."""
+    """A marker drawn at pixel (px, py): o circle, s square, ^ triangle, x cross (filled:
+    thick), else diamond."""
     fill = color if filled else (255, 255, 255)
     box = (px - r, py - r, px + r, py + r)
     if shape == "o":
         draw.ellipse(box, fill=fill, outline=color, width=2)
     elif shape == "s":
         draw.rectangle(box, fill=fill, outline=color, width=2)
+    elif shape == "x":
+        for a, b in (((px - r, py - r), (px + r, py + r)), ((px - r, py + r), (px + r, py - r))):
+            draw.line([a, b], fill=color, width=3 if filled else 1)
     elif shape == "^":
         draw.polygon([(px, py - r - 1), (px - r - 1, py + r), (px + r + 1, py + r)], fill=fill, outline=color, width=2)
     else:   # diamond
