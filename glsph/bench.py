@@ -79,6 +79,7 @@ H_REGIME_SPACINGS = 2.3        # issue 4's small-kernel regime: h = 2.3 spacings
 COLUMNS = (["group", "state", "particles", "n", "h", "h_dx", "neighbours_mean", "neighbours_max",
             "precision", "sampling", "self_correction", "split_pressure", "speedups", "ms_step", "ms_step_min", "fps", "steps_timed"]
            + ["ms_" + p for p in ("density", "color", "force", "integrate", "other")] + ["passes"]
+           + ["fenced_" + p for p in ("density", "color", "force", "integrate", "other")]
            + [f"{t}_{m}" for t, _ in TERMS for m in ("l2", "p99")]
            + ["nonfinite", "reference", "baseline_ms", "speedup", "load", "note"])
 
@@ -273,8 +274,12 @@ class PassTimer:
     in a GL timer query named after it, and a pass that only calls others is timed
     through them."""
 
-    def __init__(self, ctx):
+    def __init__(self, ctx, fenced=False):
         self.ctx = ctx
+        # fenced: each leaf by wall clock between two ctx.finish() instead of a timer query.
+        # A deferred renderer (llvmpipe) runs queued draws when something waits on them, so
+        # its timer queries can charge one pass for another's work; fencing cannot.
+        self.fenced = fenced
         self.pool = []
         self.pending = []          # (name, query) of the current step
         self.stack = []
@@ -293,6 +298,14 @@ class PassTimer:
                     return fn(*args, **kwargs)
                 finally:
                     self.stack.pop()
+            if self.fenced:
+                self.ctx.finish()
+                t0 = time.perf_counter()
+                try:
+                    return fn(*args, **kwargs)
+                finally:
+                    self.ctx.finish()
+                    self.pending.append((name, 1e3 * (time.perf_counter() - t0)))
             query = self.pool.pop() if self.pool else self.ctx.query(time=True)
             try:
                 with query:
@@ -326,6 +339,9 @@ class PassTimer:
         """Milliseconds per pass name for the passes run since the last collect."""
         ms = {}
         for name, query in self.pending:
+            if isinstance(query, float):
+                ms[name] = ms.get(name, 0.0) + query
+                continue
             ms[name] = ms.get(name, 0.0) + query.elapsed / 1e6
             self.pool.append(query)
         self.pending.clear()
@@ -348,15 +364,18 @@ def time_simulation(sim, settings: Settings) -> dict:
         sim.step(1)
         ctx.finish()
         wall.append(1e3 * (time.perf_counter() - t0))
-    per_pass = {}
-    with PassTimer(ctx) as timer:
-        timer.trace(lambda: sim.step(1))
-        for _ in range(max(3, steps // 2)):
-            sim.step(1)
-            for name, ms in timer.collect().items():
-                per_pass.setdefault(name, []).append(ms)
+    medians = {}
+    for fenced in (False, True):
+        per_pass = {}
+        with PassTimer(ctx, fenced) as timer:
+            timer.trace(lambda: sim.step(1))
+            for _ in range(max(3, steps // 2)):
+                sim.step(1)
+                for name, ms in timer.collect().items():
+                    per_pass.setdefault(name, []).append(ms)
+        medians[fenced] = {name: statistics.median(v) for name, v in per_pass.items()}
     return {"ms_step": statistics.median(wall), "ms_step_min": min(wall), "steps_timed": steps,
-            "passes": {name: statistics.median(v) for name, v in per_pass.items()}}
+            "passes": medians[False], "fenced": medians[True]}
 
 
 def _nonfinite(*arrays) -> int:
@@ -486,9 +505,10 @@ class Bench:
         row["fps"] = 1e3 / timing["ms_step"]
         row["steps_timed"] = timing["steps_timed"]
         known = ("density", "color", "force", "integrate")
-        for name in known:
-            row["ms_" + name] = timing["passes"].get(name, math.nan)
-        row["ms_other"] = sum(ms for name, ms in timing["passes"].items() if name not in known)
+        for prefix, ms in (("ms_", timing["passes"]), ("fenced_", timing["fenced"])):
+            for name in known:
+                row[prefix + name] = ms.get(name, math.nan)
+            row[prefix + "other"] = sum(t for name, t in ms.items() if name not in known)
         row["passes"] = " ".join(f"{name}={ms:.3g}" for name, ms in timing["passes"].items())
         if any(name not in known for name in timing["passes"]):
             notes.append("other passes: " + ", ".join(sorted(set(timing["passes"]) - set(known))))
@@ -688,7 +708,9 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
                   f"({info['cpus']} CPUs: above {info['cpus']}, other work competed for them and the "
                   "times are inflated; `min` columns are the fastest step).\n")
     md.append("Times: median ms per step by wall clock (`step(1)` + `ctx.finish()`); per pass the median of "
-              "GL timer queries. Errors: per particle against the float64 direct sums on the same state; "
+              "GL timer queries, and (`fenced`, the pass tables) of wall clock between two `ctx.finish()`: "
+              "llvmpipe runs queued draws when something waits on them, so its timer queries can charge "
+              "one pass with another's work. Errors: per particle against the float64 direct sums on the same state; "
               "L2 = relative L2 over particles, p99 = 99th percentile of |g - r| / max(|r|, rms |r|). "
               "`numpy` = glsph.baseline (cell list, float64) on the same state; `x` = its time / glsph's.\n")
 
@@ -700,14 +722,16 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
             paper = PAPER_FPS.get(r["n"])
             goal = GOAL_FACTOR.get(r["n"])
             met = "-" if paper is None else ("yes" if r["fps"] >= goal * paper else "no")
-            lines.append([f"{r['n']}^3", _ms(r.get("ms_density")), _ms(r.get("ms_color")), _ms(r.get("ms_force")),
-                          _ms(r.get("ms_integrate")), _ms(r["ms_step"]), _ms(r.get("ms_step_min")),
+            lines.append([f"{r['n']}^3", *(f"{_ms(r.get('ms_' + p))} / {_ms(r.get('fenced_' + p))}"
+                                           for p in ("density", "color", "force", "integrate", "other")),
+                          _ms(r["ms_step"]), _ms(r.get("ms_step_min")),
                           f"{r['fps']:.1f}",
                           paper if paper else "-", f"{r['fps'] / paper:.1f}x" if paper else "-",
                           f"{goal:g}x: {met}" if paper else "-", _fmt(r.get("acceleration_l2")),
                           _fmt(r.get("force_l2")),
                           _ms(r.get("baseline_ms")), f"{r['speedup']:.1f}x" if "speedup" in r else "-"])
-        md.append(_table(["grid", "density", "color", "force", "integrate", "full step ms", "min", "FPS",
+        md.append(_table(["grid", *(f"{p} query / fenced" for p in ("density", "color", "force", "integrate",
+                                                                     "other")), "full step ms", "min", "FPS",
                           f"paper FPS ({PAPER_CARD})", "ratio", "goal", "accel L2", "force/mass L2", "numpy ms", "x"],
                          lines))
         paper_scheme = {r["n"]: r for r in rows if _in(r, "paper_scheme")}

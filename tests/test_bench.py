@@ -108,6 +108,8 @@ def test_bench_tiny_sweep(ctx, tmp_path):
     for r in measured:
         where = f"{r['state']} n={r['n']} {r['precision']}"
         assert r["ms_step"] > 0 and r["fps"] > 0 and r["passes"], where
+        # fenced per-pass wall clock: every pass of the step ran and took time
+        assert all(r[f"fenced_{p}"] > 0 for p in ("density", "force", "integrate")), where
         assert r["baseline_ms"] > 0 and r["speedup"] > 0, where
         assert r["nonfinite"] == 0, where
         for term in ("density", "acceleration", "force"):
