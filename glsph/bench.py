@@ -66,7 +66,9 @@ PEERS = {
                                   "numpy + cKDTree": 4650},
 }
 # the core's switches that change speed but not the result; off = the paper's scheme
-SPEED_SWITCHES = ("packed_density", "sized_sprites", "cull_empty_slabs", "fuse_color_force")
+SPEED_SWITCHES = ("packed_density", "sized_sprites", "cull_empty_slabs", "mask_cells", "fuse_color_force")
+# the paper's scheme = these off and its own summands: p(x_c) in the force field
+PAPER_SUMMANDS = {"split_pressure": False}
 ORACLE_MAX = 5000
 SEED = 20050104
 TERMS = (("density", "density"), ("pressure", "pressure_force"), ("viscosity", "viscosity_force"),
@@ -171,7 +173,7 @@ class Case:
     sampling: str | None = None
     self_correction: bool | None = None
     split_pressure: bool | None = None
-    speedups: bool = True      # False: the core's SPEED_SWITCHES off (the paper's scheme)
+    speedups: bool = True      # False: the paper's scheme (SPEED_SWITCHES off, PAPER_SUMMANDS)
 
     @property
     def physical(self) -> tuple:
@@ -390,6 +392,7 @@ def case_params(case: Case, state: State) -> Params:
     if not case.speedups:
         fields = {f.name for f in dataclasses.fields(Params)}
         changes.update({s: False for s in SPEED_SWITCHES if s in fields})
+        changes.update({k: v for k, v in PAPER_SUMMANDS.items() if k in fields})
     return state.params.replace(**changes)
 
 
@@ -736,8 +739,8 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
                          lines))
         paper_scheme = {r["n"]: r for r in rows if _in(r, "paper_scheme")}
         if paper_scheme:
-            md.append("\nThe same with the core's speed switches off (" + ", ".join(SPEED_SWITCHES)
-                      + " where present: the paper's scheme):\n")
+            md.append("\nThe paper's scheme: its summands (p(x_c) in the force field) and the core's speed "
+                      "switches off (" + ", ".join(SPEED_SWITCHES) + " where present):\n")
             lines = [[f"{n}^3", _ms(r["ms_step"]), f"{r['fps']:.1f}",
                       next((f"{r['ms_step'] / g['ms_step']:.1f}x" for g in grid if g["n"] == n), "-"),
                       _fmt(r.get("acceleration_l2"))] for n, r in sorted(paper_scheme.items())]

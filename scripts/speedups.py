@@ -5,8 +5,11 @@
 States: `cup` settled (900 steps: 2400 particles in the cup), `tank` after
 200 steps, `spray` after 400 steps (a sparse jet). For every state and grid
 the step is timed (median wall clock over --steps steps with ctx.finish(),
-after a warm-up step) with all speed-ups off (the paper's scheme), with each
-one alone, and with all on (the default), in one run so the ratios compare.
+after a warm-up step) with all speed-ups off (the paper's scheme, p(x_c) in
+the force field), with each one alone, with split_pressure alone (not a pure
+speed-up: it changes f_p to Müller's own p_i, see docs/bench.md for its
+error), with all speed-ups but p(x_c), and with all on (the default), in one
+run so the ratios compare.
 """
 import argparse
 import statistics
@@ -15,7 +18,7 @@ import time
 import glsph
 
 SWITCHES = ("packed_density", "sized_sprites", "cull_empty_slabs", "mask_cells", "fuse_color_force")
-PLAIN = {k: False for k in SWITCHES}
+PLAIN = dict({k: False for k in SWITCHES}, split_pressure=False)
 STATES = {"cup": 900, "tank": 200, "spray": 400}
 
 
@@ -41,8 +44,9 @@ def main():
     grids = [int(g) for g in args.grids.split(",")]
     ctx = glsph.context.get_context()
     print(f"renderer: {ctx.info['GL_RENDERER']}; median ms per step over {args.steps} steps\n")
-    configs = [("paper scheme (all off)", PLAIN)] + [(f"+ {k}", dict(PLAIN, **{k: True})) for k in SWITCHES] \
-        + [("all on (default)", {})]
+    configs = ([("paper scheme (all off)", PLAIN)] + [(f"+ {k}", dict(PLAIN, **{k: True})) for k in SWITCHES]
+               + [("+ split_pressure", dict(PLAIN, split_pressure=True)),
+                  ("all but split_pressure", {"split_pressure": False}), ("all on (default)", {})])
     print("| scene | grid | " + " | ".join(name for name, _ in configs) + " | speed-up |")
     print("|---|---|" + "---|" * (len(configs) + 1))
     for scene_name, settle in STATES.items():
