@@ -13,9 +13,13 @@ run so the ratios compare.
 """
 import argparse
 import statistics
+import sys
 import time
+from pathlib import Path
 
-import glsph
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))   # this checkout's glsph, not an installed one
+
+import glsph  # noqa: E402
 
 SWITCHES = ("packed_density", "sized_sprites", "cull_empty_slabs", "mask_cells", "fuse_color_force")
 PLAIN = dict({k: False for k in SWITCHES}, split_pressure=False)
