@@ -627,7 +627,7 @@ def _csv(value):
     if value is None:
         return ""
     if isinstance(value, float):
-        return "nan" if math.isnan(value) else f"{value:.6g}"
+        return "nan" if math.isnan(value) else float.__repr__(value)   # round-trips exactly: --report-only == the run
     return value
 
 
@@ -826,6 +826,15 @@ def _regime(r) -> str:
     return f"h = {H_REGIME_SPACINGS:g} spacings ({r['particles']} particles)"
 
 
+def _versus(a: dict, b: dict) -> str:
+    """What changing configuration a into b does to the errors and the time."""
+    ea, eb = a["acceleration_l2"], b["acceleration_l2"]
+    change = (f"{ea / eb:.2f}x lower" if eb <= ea else f"{eb / ea:.2f}x higher") if ea > 0 and eb > 0 else "-"
+    return (f"acceleration L2 {_fmt(ea)} -> {_fmt(eb)} ({change}), "
+            f"pressure {_fmt(a['pressure_l2'])} -> {_fmt(b['pressure_l2'])}, density {_fmt(a['density_l2'])} -> "
+            f"{_fmt(b['density_l2'])}; time {a['ms_step']:.1f} -> {b['ms_step']:.1f} ms")
+
+
 def summary(rows: list) -> str:
     """The sentences the issue asks for: the default's error at 32^3, what the correction
     buys, what float16 costs, which configurations are on the Pareto front."""
@@ -839,30 +848,21 @@ def summary(rows: list) -> str:
                      f"(L2), {_fmt(d['acceleration_p99'])} (p99); density {_fmt(d['density_l2'])}; "
                      f"{d['ms_step']:.1f} ms/step.")
     for n in sorted({r["n"] for r in pareto}):
-        off = by.get((n, "float32", "exact", False, True))
-        on = by.get((n, "float32", "exact", True, True))
-        if off and on and on["acceleration_l2"] > 0:
-            lines.append(f"- Self-correction at {n}^3 (float32, exact, p_i split): acceleration L2 {_fmt(off['acceleration_l2'])}"
-                         f" -> {_fmt(on['acceleration_l2'])}, {off['acceleration_l2'] / on['acceleration_l2']:.2f}x "
-                         f"lower; pressure {_fmt(off['pressure_l2'])} -> {_fmt(on['pressure_l2'])}; "
-                         f"time {off['ms_step']:.1f} -> {on['ms_step']:.1f} ms.")
+        off, on = by.get((n, "float32", "exact", False, True)), by.get((n, "float32", "exact", True, True))
+        if off and on:
+            lines.append(f"- Self-correction at {n}^3 (float32, exact, p_i split): " + _versus(off, on) + ".")
     for n in sorted({r["n"] for r in pareto}):
         for corr in (False, True):
             a, b = by.get((n, "float32", "exact", corr, False)), by.get((n, "float32", "exact", corr, True))
-            if a and b and b["acceleration_l2"] > 0:
-                lines.append(f"- p_i split out of the force field at {n}^3 (float32, exact, corr {'on' if corr else 'off'}): "
-                             f"acceleration L2 {_fmt(a['acceleration_l2'])} -> {_fmt(b['acceleration_l2'])}, "
-                             f"{a['acceleration_l2'] / b['acceleration_l2']:.2f}x lower; pressure {_fmt(a['pressure_l2'])}"
-                             f" -> {_fmt(b['pressure_l2'])}; time {a['ms_step']:.1f} -> {b['ms_step']:.1f} ms "
-                             f"({a['ms_step'] / b['ms_step']:.2f}x faster).")
+            if a and b:
+                lines.append(f"- p_i split out of the force field at {n}^3 (float32, exact, corr "
+                             f"{'on' if corr else 'off'}): " + _versus(a, b) + ".")
     for n in sorted({r["n"] for r in pareto}):
         for corr in (False, True):
             a, b = by.get((n, "float32", "exact", corr, True)), by.get((n, "float16", "exact", corr, True))
             if a and b:
-                lines.append(f"- float16 at {n}^3 (exact, corr {'on' if corr else 'off'}): acceleration L2 "
-                             f"{_fmt(a['acceleration_l2'])} -> {_fmt(b['acceleration_l2'])}, density "
-                             f"{_fmt(a['density_l2'])} -> {_fmt(b['density_l2'])}, {b.get('nonfinite', 0)} "
-                             f"non-finite values, {a['ms_step']:.1f} -> {b['ms_step']:.1f} ms.")
+                lines.append(f"- float16 at {n}^3 (exact, corr {'on' if corr else 'off'}): " + _versus(a, b)
+                             + f", {b.get('nonfinite', 0)} non-finite values.")
     front = pareto_front(pareto)
     if front:
         lines.append("- Pareto front (ms/step, acceleration L2): " + "; ".join(
