@@ -11,7 +11,9 @@ import os
 from .errors import ContextError
 
 REQUIRED_VERSION = 430          # compute-free GL 4.3 core is enough; llvmpipe gives 4.5
-REQUIRED_DRAW_BUFFERS = 4       # the paper's four MRT slice atlases
+REQUIRED_DRAW_BUFFERS = 8       # the paper's four MRT slice atlases, twice: split_pressure writes F and A
+                                # in one draw (8 is GL 4.3's own minimum, so every 4.3 driver has them)
+REQUIRED_TEXTURE_UNITS = 32     # integrate's evaluate variant samples 26 textures in one fragment stage
 REQUIRED_CLIP_DISTANCES = 2     # two user clip planes per slice group
 
 EGL_HELP = (
@@ -92,6 +94,8 @@ def missing_capabilities(ctx) -> list:
         missing.append(f"GL {ctx.version_code / 100:.1f} < 4.3 core")
     if (lim["max_draw_buffers"] or 0) < REQUIRED_DRAW_BUFFERS:
         missing.append(f"GL_MAX_DRAW_BUFFERS = {lim['max_draw_buffers']} < {REQUIRED_DRAW_BUFFERS}")
+    if (lim["max_texture_units"] or 0) < REQUIRED_TEXTURE_UNITS:
+        missing.append(f"GL_MAX_TEXTURE_IMAGE_UNITS = {lim['max_texture_units']} < {REQUIRED_TEXTURE_UNITS}")
     if (lim["max_clip_distances"] or 0) < REQUIRED_CLIP_DISTANCES:
         missing.append(f"GL_MAX_CLIP_DISTANCES = {lim['max_clip_distances']} < {REQUIRED_CLIP_DISTANCES}")
     if lim["point_size_range"][1] < 16:
