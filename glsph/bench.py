@@ -213,7 +213,8 @@ def sweep(quick: bool) -> dict:
         groups["count"] = [Case("block", 32, count=c) for c in (600, 1200, 2448, 5000, 10108, 20000, 50000)]
         groups["regimes"] = ([Case("block", n, count=2448) for n in (16, 32, 64)]
                              + [Case("block", n, h=small_h, count=2448) for n in (32, 64)]
-                             + [Case("block", n, count=10108) for n in (16, 32, 64)])
+                             + [Case("block", n, count=10108) for n in (16, 32, 64)]
+                             + [Case("block", 32, count=10108, split_pressure=False)])   # the split's gain
     return groups
 
 
@@ -771,7 +772,7 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
         lines = []
         for r in sorted(regimes, key=lambda r: (r["particles"], -r["h"], r["n"])):
             name = _regime(r)
-            peers = PEERS.get(name, {})
+            peers = PEERS.get(_regime(r, form=False), {})
             fastest = min(peers.items(), key=lambda kv: kv[1]) if peers else None
             lines.append([name, f"{r['neighbours_mean']:.0f} / {r['neighbours_max']:.0f}", f"{r['n']}^3",
                           f"{r['h_dx']:.1f}", _ms(r["ms_step"]), _fmt(r.get("density_l2")),
@@ -818,12 +819,14 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
     return "\n".join(md)
 
 
-def _regime(r) -> str:
+def _regime(r, form=True) -> str:
+    """The regime's name as PEERS keys it; form: add ", p(x_c)" to rows without the split."""
+    form = "" if _split(r) or not form else ", p(x_c)"
     if r["particles"] > 5000:
-        return f"{r['particles']:,}".replace(",", " ") + f" particles, h = {r['h']:g}"
+        return f"{r['particles']:,}".replace(",", " ") + f" particles, h = {r['h']:g}" + form
     if abs(r["h"] - 0.2) < 1e-9:
-        return f"h = 0.2 ({r['particles']} particles)"
-    return f"h = {H_REGIME_SPACINGS:g} spacings ({r['particles']} particles)"
+        return f"h = 0.2 ({r['particles']} particles){form}"
+    return f"h = {H_REGIME_SPACINGS:g} spacings ({r['particles']} particles){form}"
 
 
 def _versus(a: dict, b: dict) -> str:
