@@ -600,7 +600,7 @@ def describe(row: dict) -> str:
     if "ms_step" not in row:
         return f"{row['state']} n={row['n']}: {row.get('note', '')}"
     knobs = (f"{row['precision']} {row['sampling']} corr={'on' if row['self_correction'] else 'off'}"
-             + ("" if row.get("split_pressure", True) else " p(x_c)")
+             + ("" if _split(row) else " p(x_c)")
              + ("" if row["speedups"] else " paper-scheme"))
     text = (f"{row['state']} N={row['particles']} n={row['n']} h={row['h']:g} {knobs}: "
             f"{row['ms_step']:.1f} ms/step, accel L2 {_fmt(row.get('acceleration_l2'))}, "
@@ -712,7 +712,7 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
                   f"({info['cpus']} CPUs: above {info['cpus']}, other work competed for them and the "
                   "times are inflated; `min` columns are the fastest step).\n")
     md.append("Times: median ms per step by wall clock (`step(1)` + `ctx.finish()`); per pass the median of "
-              "GL timer queries, and (`fenced`, the pass tables) of wall clock between two `ctx.finish()`: "
+              "GL timer queries and (`fenced_*` columns; the grid table shows both) of wall clock between two `ctx.finish()`: "
               "llvmpipe runs queued draws when something waits on them, so its timer queries can charge "
               "one pass with another's work. Errors: per particle against the float64 direct sums on the same state; "
               "L2 = relative L2 over particles, p99 = 99th percentile of |g - r| / max(|r|, rms |r|). "
@@ -804,7 +804,7 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
 
     states = [r for r in rows if _in(r, "states")]
     if states:
-        md.append("\n## The other states (defaults, correction off / on)\n")
+        md.append("\n## The other states (defaults, correction off / on, p(x_c) in F)\n")
         lines = []
         for r in sorted(states, key=lambda r: (r["state"], r["n"], r["precision"], _split(r), r["self_correction"])):
             lines.append([r["state"], r["particles"], f"{r['n']}^3", _knobs(r), _ms(r["ms_step"]),
