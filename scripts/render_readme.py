@@ -2,7 +2,7 @@
 
     python3 scripts/render_readme.py            # docs/images/cup_{particles,surface,both}.png
 
-after --steps (default 550: t = 1.1 s, the jet still falling into a filling
+after --steps (default 733: t = 1.1 s at the cup's dt = 0.0015, the jet still falling into a filling
 cup) at 480x360 per panel, so `both` is 960x360. The PNGs stay lossless RGB
 (a 256-colour palette would make them 3x smaller but bands the colour bar and
 the shading) and are written with pillow's slowest, smallest compression.
@@ -23,7 +23,7 @@ from glsph.render import Camera, Renderer  # noqa: E402
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--steps", type=int, default=550)
+    parser.add_argument("--steps", type=int, default=733)
     parser.add_argument("--panel", default="480x360", help="size of one panel, WxH")
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "images")
     args = parser.parse_args(argv)
