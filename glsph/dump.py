@@ -198,7 +198,9 @@ class Writer:
     def _add(self, name: str, data: bytes, info: dict):
         if name in self.files:
             raise GlsphError(f"dump file {name} written twice")
-        info = {("pass" if key == "pass_" else key): value for key, value in info.items()}
+        # pass_ names the field's pass; a field the pass writes beside its own is filed under it
+        info = {("pass" if key == "pass_" else key): (WRITTEN_BY.get(value, value) if key == "pass_" else value)
+                for key, value in info.items()}
         with open(self.directory / JOURNAL, "a") as journal:   # named before it exists
             journal.write(name + "\n")
         self._atomic(name, data)
@@ -683,14 +685,14 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
         shapes = [r.shape for r in raws[name]]
         for a, raw in enumerate(raws[name]):
             writer.npy(f"{name}_attachment{a}.npy", raw, f"attachment {a} of the {name} atlas exactly as "
-                       "the GPU holds it: [y, x, channel], row 0 = GL's bottom row", pass_=WRITTEN_BY.get(name, name), kind="atlas")
+                       "the GPU holds it: [y, x, channel], row 0 = GL's bottom row", pass_=name, kind="atlas")
         writer.npy(f"{name}_field.npy", field, f"the {name} field reassembled, [z, y, x" +
                    (", component]" if field.ndim == 4 else "]") + " = cell (i, j, k) at [k, j, i]",
-                   pass_=WRITTEN_BY.get(name, name), kind="field", components=[c[0] for c in comps])
+                   pass_=name, kind="field", components=[c[0] for c in comps])
         if table is None:
             writer.npy(f"{name}_index.npy", index, "for each cell of the field, the flat index of its texel "
                        "in the attachments laid end to end (the layout is not one rectangle per slice)",
-                       pass_=WRITTEN_BY.get(name, name), kind="layout")
+                       pass_=name, kind="layout")
         covered = np.zeros(offsets[-1], bool)
         covered[index.reshape(-1)] = True
         flat = np.concatenate([r.reshape(-1) for r in raws[name]])
@@ -714,8 +716,8 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
         if name in reference:
             diff = np.asarray(field, np.float64) - reference[name]
             writer.npy(f"{name}_oracle.npy", reference[name], f"glsph.oracle's float64 {name} field, "
-                       "same indexing as the field", pass_=WRITTEN_BY.get(name, name), kind="oracle")
-            writer.npy(f"{name}_diff.npy", diff, f"{name} field minus the oracle's (float64)", pass_=WRITTEN_BY.get(name, name),
+                       "same indexing as the field", pass_=name, kind="oracle")
+            writer.npy(f"{name}_diff.npy", diff, f"{name} field minus the oracle's (float64)", pass_=name,
                        kind="difference")
             diff_atlas = np.zeros(offsets[-1])
             diff_atlas[index.reshape(-1)] = diff.reshape(-1)
@@ -781,7 +783,7 @@ def _step_field(writer, name, got, whole) -> dict:
     differ = np.abs(np.asarray(got, np.float64) - whole)
     differ = differ if differ.ndim == 3 else differ.max(axis=-1)
     writer.npy(f"{name}_step_field.npy", got, f"the {name} field as the step's own pass left it (the integrate "
-               "pass sampled this one): only some cells computed, the others 0", pass_=WRITTEN_BY.get(name, name), kind="field")
+               "pass sampled this one): only some cells computed, the others 0", pass_=name, kind="field")
     return {"identical_to_field": False, "cells_computed": int(cells.sum()), "cells": int(cells.size),
             "max_difference_where_computed": float(differ[cells].max()) if cells.any() else 0.0}
 
@@ -808,7 +810,7 @@ def _montages(writer, name, images, index, offsets, table, shapes, comps, steps_
         file = f"{name}_diff_ch{ch}.png" if diff else f"{name}_ch{ch}.png"
         lo, hi, _ = value_range(planes)
         writer.png(file, image, f"montage of channel {ch} of the {name} atlas ({kind}): {what}",
-                   pass_=WRITTEN_BY.get(name, name), kind="montage-difference" if diff else "montage", channel=ch,
+                   pass_=name, kind="montage-difference" if diff else "montage", channel=ch,
                    colour_range=[lo, hi])
 
 

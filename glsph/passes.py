@@ -88,7 +88,7 @@ class Pipeline:
         self.visc_atlas = None      # only evaluate() needs the viscosity part on its own
         self.fused = (FusedAtlases(ctx, [self.color_atlas, self.force_atlas], "color+force", depth)
                       if self.color_atlas is not None and params.fuse_color_force and not params.split_pressure
-                      and (ctx.info.get("GL_MAX_DRAW_BUFFERS") or 0) >= 8 else None)
+                      else None)   # eight draw buffers: required by context.py
         self.eval_targets = None
         self.layout = self.force_atlas.layout
         self.vao_cache = {}

@@ -42,7 +42,10 @@ def test_speedup_equals_full_pipeline(ctx, rng, switch, scene):
     base = {"split_pressure": False} if switch in ("fuse_color_force", "all_unsplit") else {}
     on = dict(PLAIN, **base, **({k: True for k in PLAIN} if switch.startswith("all") else {switch: True}))
     if on["fuse_color_force"] and base:
-        assert make_sim(cloud_params(n=32, **on), x, v).pipeline.fused is not None, "nothing fused"
+        probe = make_sim(cloud_params(n=32, **on), x, v)
+        fused = probe.pipeline.fused is not None
+        probe.release()
+        assert fused, "nothing fused"
     ref_f, ref_t, ref_s = run(cloud_params(n=32, **PLAIN, **base), x, v)
     got_f, got_t, got_s = run(cloud_params(n=32, **on), x, v)
     names = ("density", "color", "force") + (() if base else ("pressure_weights",))
