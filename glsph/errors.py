@@ -8,8 +8,26 @@ class GlsphError(Exception):
 class ParameterError(GlsphError, ValueError):
     """A parameter, scene field or particle array is out of its allowed range.
 
-    The message always names the field and the range it must lie in.
+    The message always names the field and the range it must lie in; `key`
+    (when known) is the field, so a scene loader can add the file and line.
     """
+
+    def __init__(self, message, key=None):
+        super().__init__(message)
+        self.key = key
+
+
+class ResourceError(ParameterError):
+    """A run that would not fit the context's limits or the memory allowed;
+    the message gives the estimate and the limit."""
+
+
+class CheckpointError(GlsphError, ValueError):
+    """A checkpoint file that is truncated, corrupted or not glsph's."""
+
+
+class OutputError(GlsphError):
+    """An output file could not be written (folder full, read-only, gone)."""
 
 
 class ContextError(GlsphError, RuntimeError):

@@ -10,9 +10,9 @@ nx x ny x nz cubic cells of edge dx = Lx / nx (= Ly / ny = Lz / nz).
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
+from . import inputs
 from .errors import ParameterError
 
 INTEGRATORS = ("symplectic_euler", "verlet")
@@ -21,13 +21,7 @@ PRECISIONS = ("float32", "float16")
 
 
 def _vec3(name, value):
-    try:
-        vec = tuple(float(c) for c in value)
-    except TypeError:
-        raise ParameterError(f"{name} must be a sequence of 3 numbers, got {value!r}") from None
-    if len(vec) != 3 or not all(math.isfinite(c) for c in vec):
-        raise ParameterError(f"{name} must be 3 finite numbers, got {value!r}")
-    return vec
+    return inputs.vector(name, value)
 
 
 @dataclass(frozen=True)
@@ -63,12 +57,7 @@ class Params:
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
-        try:
-            grid = tuple(int(c) for c in self.grid)
-        except (TypeError, ValueError):
-            raise ParameterError(f"grid must be 3 integers (nx, ny, nz), got {self.grid!r}") from None
-        if len(grid) != 3 or any(c != g for c, g in zip(grid, self.grid)):
-            raise ParameterError(f"grid must be 3 integers (nx, ny, nz), got {self.grid!r}")
+        grid = inputs.vector("grid", self.grid, integer=True)
         for axis, c in zip("xyz", grid):
             if not 4 <= c <= 1024 or c % 4:
                 raise ParameterError(
@@ -85,10 +74,7 @@ class Params:
         set_("gravity", _vec3("gravity", self.gravity))
         for name in ("h", "mass", "rest_density", "gas_constant", "viscosity",
                      "surface_tension", "surface_threshold", "dt", "restitution"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ParameterError(f"{name} must be a finite number, got {value!r}")
-            set_(name, float(value))
+            set_(name, inputs.number(name, getattr(self, name)))
         positive = ("h", "mass", "rest_density", "dt")
         for name in positive:
             if getattr(self, name) <= 0:
@@ -109,13 +95,11 @@ class Params:
                 f"h = {self.h:g} must be at most half the smallest domain side ({0.5 * min(self.domain):g})")
         for name, allowed in (("integrator", INTEGRATORS), ("sampling", SAMPLINGS),
                               ("precision", PRECISIONS)):
-            if getattr(self, name) not in allowed:
-                raise ParameterError(f"{name} = {getattr(self, name)!r} must be one of {allowed}")
+            inputs.choice(name, getattr(self, name), allowed)
         for name in ("self_correction", "split_pressure", "clamp_pressure", "walls", "packed_density", "sized_sprites",
                      "cull_empty_slabs", "fuse_color_force", "adaptive_dt",
                      "mask_cells"):
-            if not isinstance(getattr(self, name), bool):
-                raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
+            inputs.boolean(name, getattr(self, name))
 
     @classmethod
     def create(cls, n=None, **fields):
@@ -129,8 +113,7 @@ class Params:
             domain = _vec3("domain", fields.get("domain", cls.domain))
             if len(set(domain)) != 1:
                 raise ParameterError(f"n = {n} needs a cubic domain, got {domain}; set grid = (nx, ny, nz)")
-            if isinstance(n, bool) or not isinstance(n, int):
-                raise ParameterError(f"n must be an integer, got {n!r}")
+            n = inputs.number("n", n, integer=True)
             fields["grid"] = (n, n, n)
         return cls(**fields)
 

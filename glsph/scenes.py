@@ -41,9 +41,12 @@ from pathlib import Path
 
 import numpy as np
 
+from . import inputs
 from .errors import ParameterError
+from .inputs import Key
 from .obstacles import Annulus, cup
 from .params import Params, names as param_names
+from .tomlwrite import dump_toml
 
 SEED = 20050101  # lattice jitter is seeded: a scene is the same every time
 
@@ -65,7 +68,7 @@ class Scene:
         """The scene as a TOML file that loads back to the same scene."""
         spec = copy.deepcopy(self.spec)
         spec["params"] = self.params.to_dict()
-        return _dump_toml(spec)
+        return dump_toml(spec)
 
 
 # ---- built-in scenes ----
@@ -177,64 +180,46 @@ def describe() -> dict:
 # ---- loading ----
 
 def load_scene(name_or_path, **overrides) -> Scene:
-    """A built-in name or a TOML file; overrides replace [params] entries."""
+    """A built-in name or a TOML file; overrides replace [params] entries.
+    An error in a file names the file and the line of the key."""
     key = str(name_or_path)
     if key in SCENES:
-        spec = SCENES[key]()
-    else:
-        path = Path(key)
-        if not path.is_file():
-            raise ParameterError(f"scene {key!r} is neither a built-in scene ({', '.join(SCENES)}) nor a file")
-        try:
-            spec = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"{path}: not valid TOML: {exc}") from None
-        spec.setdefault("name", path.stem)
-    return build_scene(spec, **overrides)
+        return build_scene(SCENES[key](), **overrides)
+    path = Path(key)
+    if not path.is_file():
+        raise ParameterError(f"scene {key!r} is neither a built-in scene ({', '.join(SCENES)}) nor a file")
+    try:
+        text = path.read_text()
+        spec = tomllib.loads(text)
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"{path}: not a text file ({exc.reason})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+    spec.setdefault("name", path.stem)
+    source = inputs.Source(path, text)
+    try:
+        return build_scene(spec, **overrides)
+    except ParameterError as exc:
+        raise source.locate(exc) from None
 
 
 def scene_from_toml(text: str) -> Scene:
-    return build_scene(tomllib.loads(text))
+    try:
+        spec = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"scene text is not valid TOML: {exc}") from None
+    return build_scene(spec)
 
 
 _TOP_KEYS = {"name", "description", "params", "block", "emitter", "obstacle", "camera"}
 _BLOCK_KEYS = {"lo", "hi", "spacing", "velocity", "jitter"}
 _EMITTER_KEYS = {"center", "radius", "velocity", "spacing", "count", "jitter", "start"}
 _CAMERA_KEYS = {"eye", "target", "fov"}
+MIN_SPACING = 1e-6
 
 
-def _check_keys(where, table, allowed):
-    if not isinstance(table, dict):
-        raise ParameterError(f"{where} must be a table, got {type(table).__name__}")
-    unknown = set(table) - set(allowed)
-    if unknown:
-        raise ParameterError(f"unknown key(s) {sorted(unknown)} in {where}; allowed: {sorted(allowed)}")
-
-
-def _vector(where, value, length=3):
-    try:
-        vec = [float(c) for c in value]
-    except (TypeError, ValueError):
-        vec = []
-    if len(vec) != length or not all(math.isfinite(c) for c in vec):
-        raise ParameterError(f"{where} must be {length} finite numbers, got {value!r}")
-    return vec
-
-
-def _number(where, value, lo=None, hi=None, integer=False):
-    ok = isinstance(value, int if integer else (int, float)) and not isinstance(value, bool)
-    if not ok or not math.isfinite(value) or (lo is not None and value < lo) or (hi is not None and value > hi):
-        kind = "an integer" if integer else "a number"
-        bounds = f" in [{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"
-        raise ParameterError(f"{where} must be {kind}{bounds}, got {value!r}")
-    return value
-
-
-def build_scene(spec: dict, **overrides) -> Scene:
-    spec = copy.deepcopy(spec)
-    _check_keys("the scene", spec, _TOP_KEYS)
-    raw = dict(spec.get("params", {}))
-    _check_keys("[params]", raw, param_names())
+def _params(spec, overrides) -> Params:
+    raw = dict(inputs.known_keys(Key("params"), spec.get("params", {}), param_names()))
     bad = set(overrides) - param_names()
     if bad:
         raise ParameterError(f"unknown parameter override(s) {sorted(bad)}; allowed: {sorted(param_names())}")
@@ -243,28 +228,44 @@ def build_scene(spec: dict, **overrides) -> Scene:
     if "grid" in overrides:
         raw.pop("n", None)
     raw.update(overrides)
-    blocks = spec.get("block", [])
+    if "mass" not in raw:
+        # a lattice at the first block's (or the emitter's) spacing sits at the rest density
+        first = spec["block"][0] if spec.get("block") else spec["emitter"]
+        where = Key("block", "spacing", 0) if spec.get("block") else Key("emitter", "spacing")
+        spacing = inputs.number(where, first.get("spacing"), lo=MIN_SPACING)
+        rest = inputs.number(Key("params", "rest_density"), raw.get("rest_density", Params.rest_density))
+        raw["mass"] = rest * spacing ** 3
+    try:
+        return Params.create(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
+    except ParameterError as exc:
+        key = exc.key if exc.key is not None else next((k for k in raw if str(exc).startswith(k)), None)
+        from_file = key is not None and str(key) not in overrides     # an override has no line in the file
+        raise ParameterError(str(exc), key=Key("params", str(key)) if from_file else None) from None
+
+
+def build_scene(spec: dict, **overrides) -> Scene:
+    spec = copy.deepcopy(inputs.known_keys("the scene", spec, _TOP_KEYS))
+    blocks = inputs.tables(Key("block"), spec.get("block", []))
     emitter = spec.get("emitter")
+    if emitter is not None:
+        inputs.known_keys(Key("emitter"), emitter, _EMITTER_KEYS)
+    for b, block in enumerate(blocks):
+        inputs.known_keys(Key("block", None, b), block, _BLOCK_KEYS)
     if not blocks and emitter is None:
         raise ParameterError("a scene needs at least one [[block]] or an [emitter]")
-    first_spacing = blocks[0].get("spacing") if blocks else emitter.get("spacing")
-    rest = raw.get("rest_density", Params.rest_density)
-    if "mass" not in raw:
-        _number("spacing", first_spacing, lo=1e-6)
-        raw["mass"] = float(rest) * float(first_spacing) ** 3
-    params = Params.create(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
+    params = _params(spec, overrides)
     rng = np.random.default_rng(SEED)
 
     pos, vel, emit = [], [], []
+    budget = inputs.MAX_PARTICLES
     for b, block in enumerate(blocks):
-        where = f"[[block]] {b + 1}"
-        _check_keys(where, block, _BLOCK_KEYS)
-        p, v = _lattice_block(where, block, params, rng)
+        p, v = _lattice_block(Key("block", None, b), block, params, rng, budget)
+        budget -= len(p)
         pos.append(p)
         vel.append(v)
         emit.append(np.full(len(p), -np.inf))
     if emitter is not None:
-        p, v, t = _emitter_particles(emitter, params, rng)
+        p, v, t = _emitter_particles(emitter, params, rng, budget)
         pos.append(p)
         vel.append(v)
         emit.append(t)
@@ -272,31 +273,47 @@ def build_scene(spec: dict, **overrides) -> Scene:
     velocity = np.concatenate(vel)
     emit_time = np.concatenate(emit)
     alive = np.isneginf(emit_time)
-    obstacles = _obstacles(spec.get("obstacle", []))
-    camera = spec.get("camera", {})
-    _check_keys("[camera]", camera, _CAMERA_KEYS)
-    L = params.domain
-    camera = {"eye": _vector("camera.eye", camera.get("eye", [0.5 * L[0], 1.1 * L[1], 0.5 * L[2] + 2.2 * max(L)])),
-              "target": _vector("camera.target", camera.get("target", [0.5 * c for c in L])),
-              "fov": float(_number("camera.fov", camera.get("fov", 40.0), 5.0, 150.0))}
+    obstacles = _obstacles(inputs.tables(Key("obstacle"), spec.get("obstacle", [])))
+    camera = _camera(spec.get("camera", {}), params.domain)
     spec["camera"] = camera
-    return Scene(name=str(spec.get("name", "scene")), description=str(spec.get("description", "")),
+    return Scene(name=inputs.string("name", spec.get("name", "scene")),
+                 description=inputs.string("description", spec.get("description", "")),
                  params=params, position=position, velocity=velocity, alive=alive,
                  emit_time=None if emitter is None else emit_time, obstacles=obstacles, camera=camera, spec=spec)
 
 
-def _lattice_block(where, block, params, rng):
-    lo = np.array(_vector(f"{where} lo", block.get("lo")))
-    hi = np.array(_vector(f"{where} hi", block.get("hi")))
-    s = float(_number(f"{where} spacing", block.get("spacing"), lo=1e-6))
-    jitter = float(_number(f"{where} jitter", block.get("jitter", 0.0), 0.0, 0.5))
-    v = np.array(_vector(f"{where} velocity", block.get("velocity", [0, 0, 0])))
+def _camera(camera, L):
+    key = Key("camera")
+    inputs.known_keys(key, camera, _CAMERA_KEYS)
+    out = {"eye": inputs.vector(key.sub("eye"), camera.get("eye", [0.5 * L[0], 1.1 * L[1], 0.5 * L[2] + 2.2 * max(L)])),
+           "target": inputs.vector(key.sub("target"), camera.get("target", [0.5 * c for c in L])),
+           "fov": inputs.number(key.sub("fov"), camera.get("fov", 40.0), 5.0, 150.0)}
+    if max(abs(a - b) for a, b in zip(out["eye"], out["target"])) < 1e-9 * max(1.0, *map(abs, out["eye"])):
+        inputs.fail(key.sub("target"), list(out["target"]), "a point away from camera.eye")
+    return {"eye": list(out["eye"]), "target": list(out["target"]), "fov": out["fov"]}
+
+
+def _lattice_block(key, block, params, rng, budget):
+    lo = np.array(inputs.vector(key.sub("lo"), block.get("lo")))
+    hi = np.array(inputs.vector(key.sub("hi"), block.get("hi")))
+    s = inputs.number(key.sub("spacing"), block.get("spacing"), lo=MIN_SPACING)
+    jitter = inputs.number(key.sub("jitter"), block.get("jitter", 0.0), 0.0, 0.5)
+    v = np.array(inputs.vector(key.sub("velocity"), block.get("velocity", [0, 0, 0])))
     L = np.array(params.domain)
     if (lo < 0).any() or (hi > L).any() or (hi <= lo).any():
-        raise ParameterError(f"{where}: need 0 <= lo < hi <= domain {params.domain}, got lo={lo.tolist()}, hi={hi.tolist()}")
-    counts = np.floor((hi - lo) / s + 1e-9).astype(int)
+        raise ParameterError(f"{key}: need 0 <= lo < hi <= domain {params.domain}, got lo={lo.tolist()}, "
+                             f"hi={hi.tolist()}", key=key.sub("hi"))
+    counts = np.floor((hi - lo) / s + 1e-9)
     if (counts < 1).any():
-        raise ParameterError(f"{where}: spacing {s} is larger than the block {(hi - lo).tolist()}")
+        raise ParameterError(f"{key}: spacing {s} is larger than the block {(hi - lo).tolist()}",
+                             key=key.sub("spacing"))
+    total = float(np.prod(counts))      # before any allocation: a tiny spacing means ~1e18 points
+    if total > budget:
+        raise ParameterError(f"{key} spacing = {s:g} gives {total:.3g} particles "
+                             f"({' x '.join(f'{c:.0f}' for c in counts)}); a scene holds at most "
+                             f"{inputs.MAX_PARTICLES:.0e} particles in all; use a larger spacing",
+                             key=key.sub("spacing"))
+    counts = counts.astype(int)
     axes = [lo[a] + (np.arange(counts[a]) + 0.5) * s for a in range(3)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     grid += rng.uniform(-jitter, jitter, grid.shape) * s
@@ -304,85 +321,79 @@ def _lattice_block(where, block, params, rng):
     return grid, np.tile(v, (len(grid), 1))
 
 
-def _emitter_particles(emitter, params, rng):
-    _check_keys("[emitter]", emitter, _EMITTER_KEYS)
-    c = np.array(_vector("emitter.center", emitter.get("center")))
-    r = float(_number("emitter.radius", emitter.get("radius"), lo=1e-6))
-    v = np.array(_vector("emitter.velocity", emitter.get("velocity")))
-    s = float(_number("emitter.spacing", emitter.get("spacing"), lo=1e-6))
-    count = int(_number("emitter.count", emitter.get("count"), 1, 10_000_000, integer=True))
-    jitter = float(_number("emitter.jitter", emitter.get("jitter", 0.0), 0.0, 0.5))
-    start = float(_number("emitter.start", emitter.get("start", 0.0), 0.0))
+def _emitter_particles(emitter, params, rng, budget):
+    key = Key("emitter")
+    c = np.array(inputs.vector(key.sub("center"), emitter.get("center")))
+    r = inputs.number(key.sub("radius"), emitter.get("radius"), lo=MIN_SPACING)
+    v = np.array(inputs.vector(key.sub("velocity"), emitter.get("velocity")))
+    s = inputs.number(key.sub("spacing"), emitter.get("spacing"), lo=MIN_SPACING)
+    count = inputs.number(key.sub("count"), emitter.get("count"), 1, budget, integer=True)
+    jitter = inputs.number(key.sub("jitter"), emitter.get("jitter", 0.0), 0.0, 0.5)
+    start = inputs.number(key.sub("start"), emitter.get("start", 0.0), 0.0)
     speed = float(np.linalg.norm(v))
-    if speed <= 0:
-        raise ParameterError("emitter.velocity must be non-zero: layers leave the nozzle one spacing apart")
+    if not speed > 0:
+        raise ParameterError("[emitter] velocity must be non-zero: layers leave the nozzle one spacing apart",
+                             key=key.sub("velocity"))
+    L = np.array(params.domain)
+    if r > max(L):
+        raise ParameterError(f"[emitter] radius = {r:g} is wider than the domain {params.domain}",
+                             key=key.sub("radius"))
+    k = int(math.floor(r / s))
+    if (2 * k + 1) ** 2 > 4 * inputs.MAX_PARTICLES:
+        raise ParameterError(f"[emitter] radius / spacing = {r / s:.3g} makes a nozzle of ~{math.pi * k * k:.3g} "
+                             f"points; at most {inputs.MAX_PARTICLES:.0e}", key=key.sub("spacing"))
     # a disc of lattice points across the jet, layers one spacing apart in time
     axis = v / speed
     helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
     e1 = np.cross(axis, helper)
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(axis, e1)
-    k = int(math.floor(r / s))
-    disc = [(i * s, j * s) for i in range(-k, k + 1) for j in range(-k, k + 1) if (i * i + j * j) * s * s <= r * r]
-    disc = np.array(disc)
+    i, j = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
+    inside = (i * i + j * j) * s * s <= r * r
+    disc = np.column_stack([i[inside], j[inside]]) * s
     layers = math.ceil(count / len(disc))
     offsets = np.tile(disc, (layers, 1))[:count]
     layer = np.repeat(np.arange(layers), len(disc))[:count]
     pos = c + offsets[:, :1] * e1 + offsets[:, 1:] * e2
     pos += rng.uniform(-jitter, jitter, pos.shape) * s
-    L = np.array(params.domain)
     if (pos < 0).any() or (pos > L).any():
-        raise ParameterError(f"emitter nozzle (center {c.tolist()}, radius {r}) reaches outside the domain {params.domain}")
+        raise ParameterError(f"emitter nozzle (center {c.tolist()}, radius {r}) reaches outside the domain "
+                             f"{params.domain}", key=key.sub("center"))
     # emit each layer in the middle of the step that reaches its time, so float32
     # rounding of the time cannot move a layer to a neighbouring step
     t = start + layer * (s / speed)
     step_index = np.maximum(np.ceil(t / params.dt - 1e-9), 1.0)
     emit_time = (step_index - 0.5) * params.dt
+    if not np.isfinite(emit_time).all():
+        raise ParameterError(f"[emitter] start = {start:g} s is too late to represent (emit times overflow)",
+                             key=key.sub("start"))
     return pos, np.tile(v, (count, 1)), emit_time
 
 
 def _obstacles(entries):
     out = []
     for o, entry in enumerate(entries):
-        where = f"[[obstacle]] {o + 1}"
-        kind = entry.get("type") if isinstance(entry, dict) else None
+        key = Key("obstacle", None, o)
+        kind = entry.get("type")
         if kind == "cup":
-            _check_keys(where, entry, {"type", "center", "r_in", "r_out", "height", "base", "floor"})
-            kw = {k: entry[k] for k in ("r_in", "r_out", "height", "base", "floor") if k in entry}
-            for k, value in kw.items():
-                _number(f"{where} {k}", value)
-            out.extend(cup(center=tuple(_vector(f"{where} center", entry.get("center", [0.5, 0.5]), 2)), **kw))
+            inputs.known_keys(key, entry, {"type", "center", "r_in", "r_out", "height", "base", "floor"})
+            kw = {k: inputs.number(key.sub(k), entry[k]) for k in ("r_in", "r_out", "height", "base", "floor")
+                  if k in entry}
+            center = inputs.vector(key.sub("center"), entry.get("center", [0.5, 0.5]), 2)
+            out.extend(_located(key, cup, center=center, **kw))
         elif kind == "annulus":
-            _check_keys(where, entry, {"type", "center", "r_in", "r_out", "y0", "y1"})
-            out.append(Annulus(tuple(_vector(f"{where} center", entry.get("center"), 2)),
-                               *(_number(f"{where} {k}", entry.get(k)) for k in ("r_in", "r_out", "y0", "y1"))))
+            inputs.known_keys(key, entry, {"type", "center", "r_in", "r_out", "y0", "y1"})
+            center = inputs.vector(key.sub("center"), entry.get("center"), 2)
+            out.append(_located(key, Annulus, center, *(inputs.number(key.sub(k), entry.get(k))
+                                                         for k in ("r_in", "r_out", "y0", "y1"))))
         else:
-            raise ParameterError(f"{where}: type must be \"cup\" or \"annulus\", got {kind!r}")
+            inputs.fail(key.sub("type"), kind, '"cup" or "annulus"')
     return tuple(out)
 
 
-# ---- TOML writing (the stdlib reads TOML but does not write it) ----
-
-def _toml_value(v):
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(float(v)) if isinstance(v, float) else str(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {v!r} as TOML")
-
-
-def _dump_toml(spec: dict) -> str:
-    lines = [f"{k} = {_toml_value(v)}" for k, v in spec.items() if not isinstance(v, (dict, list))]
-    for k, v in spec.items():
-        if isinstance(v, dict):
-            lines.append(f"\n[{k}]")
-            lines.extend(f"{kk} = {_toml_value(vv)}" for kk, vv in v.items())
-        elif isinstance(v, list):
-            for item in v:
-                lines.append(f"\n[[{k}]]")
-                lines.extend(f"{kk} = {_toml_value(vv)}" for kk, vv in item.items())
-    return "\n".join(lines) + "\n"
+def _located(key, make, *args, **kw):
+    """Obstacles check themselves; their errors get the [[obstacle]] key."""
+    try:
+        return make(*args, **kw)
+    except ParameterError as exc:
+        raise ParameterError(f"{key}: {exc}", key=key) from None
