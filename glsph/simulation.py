@@ -10,17 +10,19 @@ from __future__ import annotations
 
 import os
 import tempfile
+import zipfile
+import zlib
 import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import passes
-from .atlas import TileLayout
+from . import inputs, resources
 from .context import get_context, park_framebuffer
-from .errors import ParameterError
+from .errors import CheckpointError, ParameterError
 from .obstacles import MAX_OBSTACLES, Annulus
-from .params import Params
+from .params import Params, names
 from .state import ParticleState
 from . import timestep
 from .errors import GlsphWarning
@@ -31,34 +33,33 @@ ADAPT_EVERY = 10   # steps between dt updates with adaptive_dt
 CHECKPOINT_VERSION = 1
 
 
-def _particle_array(name, value, count=None, columns=3):
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[1] != columns or (count is not None and arr.shape[0] != count):
-        want = f"({count if count is not None else 'N'}, {columns})"
-        raise ParameterError(f"{name} must have shape {want}, got {arr.shape}")
-    bad = ~np.isfinite(arr).all(axis=1)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise ParameterError(f"{name} of particle {i} is not finite ({arr[i].tolist()}); "
-                             f"{int(bad.sum())} particle(s) have NaN or infinite {name}")
-    return arr
+def _rows(name, value, count=None):
+    """A checkpoint's raw (N, 4) float32 state rows, finite."""
+    if value.dtype != np.float32 or value.ndim != 2 or value.shape[1] != 4 or \
+            (count is not None and len(value) != count) or not np.isfinite(value).all():
+        raise CheckpointError(f"its {name} is not a finite (N, 4) float32 array "
+                              f"(got {value.dtype} {value.shape})")
+    return value
 
 
 class Simulation:
     def __init__(self, params: Params, positions, velocities=None, alive=None, obstacles=(),
                  emit_times=None, scene=None, ctx=None, debug=None, health_every=100,
-                 max_density_ratio=100.0, warn_dt=True):
+                 max_density_ratio=100.0, warn_dt=True, max_memory=None):
         if not isinstance(params, Params):
             raise ParameterError(f"params must be a glsph.Params, got {type(params).__name__}")
         self.params = params
         self.scene = scene
         self.obstacles = tuple(obstacles)
-        positions = _particle_array("position", positions)
+        positions = inputs.particle_array("position", positions)
         count = positions.shape[0]
         if count == 0:
             raise ParameterError("a simulation needs at least one particle")
-        velocities = np.zeros_like(positions) if velocities is None else _particle_array("velocity", velocities, count)
-        alive = np.ones(count, bool) if alive is None else np.asarray(alive, bool).reshape(count)
+        if count > inputs.MAX_PARTICLES:
+            raise ParameterError(f"{count} particles: at most {inputs.MAX_PARTICLES:.0e}")
+        velocities = (np.zeros_like(positions) if velocities is None
+                      else inputs.particle_array("velocity", velocities, count))
+        alive = np.ones(count, bool) if alive is None else inputs.flags("alive", alive, count)
         domain = np.asarray(params.domain)
         outside = ((positions < 0) | (positions > domain)).any(axis=1)
         if outside.any():
@@ -69,12 +70,15 @@ class Simulation:
         if len(self.obstacles) > MAX_OBSTACLES or not all(isinstance(o, Annulus) for o in self.obstacles):
             raise ParameterError(f"obstacles must be at most {MAX_OBSTACLES} glsph.obstacles.Annulus")
         if emit_times is not None:
-            emit_times = np.asarray(emit_times, np.float64).reshape(count)
-            if np.isnan(emit_times).any():
-                raise ParameterError("emit_times must not be NaN (use inf for never)")
+            emit_times = inputs.times("emit_times", emit_times, count)
+        if not isinstance(health_every, int) or health_every < 0:
+            raise ParameterError(f"health_every = {health_every!r}: expected an integer >= 0")
+        self.warnings = []                # what a render also records in frames.json
+        self._warn_inside_obstacles(positions)
 
         self.ctx = ctx or get_context()
-        self._check_limits()
+        self.estimate = resources.estimate(params, count, emit_times is not None)
+        resources.check(self.estimate, self.ctx.info, max_memory)
         # creating a framebuffer rebinds the bound one: make sure that one is alive
         park_framebuffer(self.ctx)
         sets = 3 if params.integrator == "verlet" else 2
@@ -102,31 +106,36 @@ class Simulation:
             self.dt = min(params.dt, self.dt_bound)   # until the first measurement
             self.pipeline.set_dt(self.dt)
         elif params.dt > self.dt_bound and warn_dt:
-            warnings.warn(f"dt = {params.dt:g} exceeds the stability bound {self.dt_bound:.3g} s "
-                          f"({', '.join(f'{k} {v:.3g}' for k, v in self.dt_limits.items())}); "
-                          "expect trouble, or set adaptive_dt", GlsphWarning, stacklevel=2)
+            self._warn(f"dt = {params.dt:g} exceeds the stability bound {self.dt_bound:.3g} s "
+                       f"({', '.join(f'{k} {v:.3g}' for k, v in self.dt_limits.items())}); "
+                       "expect trouble, or set adaptive_dt")
 
-    def _check_limits(self):
-        p, info = self.params, self.ctx.info
-        lo, hi = info.get("GL_POINT_SIZE_RANGE") or (1.0, 64.0)
-        if p.point_size > hi:
-            raise ParameterError(
-                f"h = {p.h:g} needs point sprites of {p.point_size:.1f} px (2h/dx + 1) but this context "
-                f"allows at most {hi:g} px: h must be at most {(hi - 1) * p.dx / 2:g} at dx = {p.dx:g}")
-        size = TileLayout(p.grid).size
-        limit = info.get("GL_MAX_TEXTURE_SIZE", 16384)
-        if max(size) > limit:
-            raise ParameterError(f"grid {p.grid} needs {size[0]}x{size[1]} atlas textures, over the "
-                                 f"context's GL_MAX_TEXTURE_SIZE {limit}")
+    def _warn(self, message):
+        self.warnings.append(message)
+        warnings.warn(message, GlsphWarning, stacklevel=3)
+
+    def _warn_inside_obstacles(self, positions):
+        for o, obstacle in enumerate(self.obstacles):
+            inside = obstacle.contains(positions)
+            if inside.any():
+                i = int(np.flatnonzero(inside)[0])
+                self._warn(f"{int(inside.sum())} particle(s) start inside obstacle {o + 1} (first: particle {i} "
+                           f"at {positions[i].round(6).tolist()}); the first step moves them onto its surface")
 
     # ---- construction from scenes and checkpoints ----
 
     @classmethod
-    def from_scene(cls, name_or_path, debug=None, **overrides):
-        from .scenes import load_scene
-        scene = load_scene(name_or_path, **overrides)
+    def from_scene(cls, name_or_path, debug=None, max_memory=None, **overrides):
+        """A built-in name, a TOML file or a loaded glsph.scenes.Scene."""
+        from .scenes import Scene, load_scene
+        if isinstance(name_or_path, Scene):
+            if overrides:
+                raise ParameterError("overrides apply to a scene name or file, not to a loaded Scene")
+            scene = name_or_path
+        else:
+            scene = load_scene(name_or_path, **overrides)
         return cls(scene.params, scene.position, scene.velocity, scene.alive, scene.obstacles,
-                   scene.emit_time, scene=scene, debug=debug)
+                   scene.emit_time, scene=scene, debug=debug, max_memory=max_memory)
 
     @property
     def count(self) -> int:
@@ -251,28 +260,62 @@ class Simulation:
 
     @classmethod
     def load_checkpoint(cls, path):
+        """Continue a checkpoint bit for bit; a truncated, corrupted or foreign file
+        raises CheckpointError naming the file and what is wrong with it."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                fields = {k: data[k] for k in data.files}
+        except OSError as exc:
+            if not path.exists():
+                raise
+            raise CheckpointError(f"{path}: not a readable checkpoint ({exc})") from None
+        except (ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+            raise CheckpointError(f"{path}: not a glsph checkpoint, or truncated or corrupted "
+                                  f"({type(exc).__name__}: {exc})") from None
+        try:
+            return cls._from_checkpoint(fields)
+        except CheckpointError as exc:
+            raise CheckpointError(f"{path}: {exc}") from None
+        except ParameterError as exc:
+            raise CheckpointError(f"{path}: the checkpoint holds invalid values: {exc}") from None
+
+    @classmethod
+    def _from_checkpoint(cls, data):
         import ast
         from .scenes import scene_from_toml
-        with np.load(path, allow_pickle=False) as data:
-            if int(data["version"]) != CHECKPOINT_VERSION:
-                raise ParameterError(f"{path}: checkpoint version {int(data['version'])} is not {CHECKPOINT_VERSION}")
-            params = Params(**{k: tuple(v) if isinstance(v, list) else v
-                               for k, v in ast.literal_eval(str(data["params"])).items()})
-            scene_text = str(data["scene"])
-            scene = scene_from_toml(scene_text) if scene_text else None
-            obstacles = tuple(Annulus((r[0], r[1]), r[2], r[3], r[4], r[5]) for r in data["obstacles"])
-            pos, vel = data["position"], data["velocity"]
-            emit = data["emit_time"] if "emit_time" in data else None
-            # the run was checked against the bound when it started
-            sim = cls(params, pos[:, :3], vel[:, :3], pos[:, 3] > 0.5, obstacles, emit, scene=scene, warn_dt=False)
-            # exact bits back, density in velocity.w included
-            sim.state.upload_rows(pos, vel)
-            if "prev_position" in data:
-                sim.state.upload_rows(data["prev_position"], which=sim.state.previous)
-            sim.time = float(data["time"])
-            sim.dt = float(data["dt"])
-            sim.pipeline.set_dt(sim.dt)
-            sim.steps_done = int(data["steps_done"])
+        missing = {"version", "position", "velocity", "time", "steps_done", "dt", "params", "scene",
+                   "obstacles"} - set(data)
+        if missing:
+            raise CheckpointError(f"not a glsph checkpoint: no {', '.join(sorted(missing))}")
+        if data["version"].shape != () or int(data["version"]) != CHECKPOINT_VERSION:
+            raise CheckpointError(f"checkpoint version {data['version']!r} is not {CHECKPOINT_VERSION}")
+        try:
+            raw = ast.literal_eval(str(data["params"]))
+        except (ValueError, SyntaxError, MemoryError, RecursionError):
+            raise CheckpointError("its params entry is not a parameter table") from None
+        if not isinstance(raw, dict) or set(raw) - names():
+            raise CheckpointError("its params entry is not a parameter table")
+        params = Params(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
+        scene_text = str(data["scene"])
+        scene = scene_from_toml(scene_text) if scene_text else None
+        obstacles = inputs.particle_array("obstacles", data["obstacles"], columns=8)
+        obstacles = tuple(Annulus((r[0], r[1]), r[2], r[3], r[4], r[5]) for r in obstacles)
+        pos = _rows("position", data["position"])
+        vel = _rows("velocity", data["velocity"], len(pos))
+        emit = inputs.times("emit_time", data["emit_time"], len(pos)) if "emit_time" in data else None
+        time = inputs.number("time", data["time"].item() if data["time"].shape == () else data["time"])
+        dt = inputs.number("dt", data["dt"].item() if data["dt"].shape == () else data["dt"], lo=0, lo_open=True)
+        steps = inputs.number("steps_done", data["steps_done"].item() if data["steps_done"].shape == ()
+                              else data["steps_done"], lo=0, integer=True)
+        # the run was checked against the bound when it started
+        sim = cls(params, pos[:, :3], vel[:, :3], pos[:, 3] > 0.5, obstacles, emit, scene=scene, warn_dt=False)
+        # exact bits back, density in velocity.w included
+        sim.state.upload_rows(pos, vel)
+        if "prev_position" in data:
+            sim.state.upload_rows(_rows("prev_position", data["prev_position"], len(pos)), which=sim.state.previous)
+        sim.time, sim.dt, sim.steps_done = time, dt, steps
+        sim.pipeline.set_dt(sim.dt)
         return sim
 
     def release(self):
