@@ -30,6 +30,7 @@ DEFAULT_FRAMES = 80
 DEFAULT_FRAME_INTERVAL = 0.05       # simulated seconds between frames
 DEFAULT_SIZE = (640, 480)
 DEFAULT_CHECKPOINT_EVERY = 10
+DT_REFUSE_FACTOR = 10.0     # a render with dt over this many times the CFL bound needs --force
 
 
 class Command(NamedTuple):
@@ -71,6 +72,23 @@ def image_size(text: str) -> tuple:
     return int(parts[0]), int(parts[1])
 
 
+def memory_size(text: str) -> int:
+    from .resources import parse_size
+    try:
+        return parse_size(text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--max-memory = ")) from None
+
+
+def add_run_limits(p):
+    """--set and --max-memory: shared by render and info."""
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a parameter; the value is TOML (repeatable): --set h=0.15 --set n=64")
+    p.add_argument("--max-memory", type=memory_size, metavar="SIZE",
+                   help="refuse a run whose estimated GPU + host memory exceeds SIZE (8G, 512M); default: "
+                        "the memory available (GPU textures included on llvmpipe)")
+
+
 def positive_int(text: str) -> int:
     if not text.isdigit() or int(text) < 1:
         raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
@@ -84,6 +102,8 @@ def parse_override(text: str) -> tuple:
     key, raw = key.strip(), raw.strip()
     if not sep or not key or not raw:
         raise ParameterError(f"--set expects key=value, got {text!r}")
+    if "\n" in raw or "\r" in raw:     # a second line would be a second, silently ignored, TOML key
+        raise ParameterError(f"--set {key}: the value must be one line, got {raw!r}")
     try:
         value = tomllib.loads(f"value = {raw}")["value"]
     except tomllib.TOMLDecodeError:
@@ -127,8 +147,9 @@ def add_render_parser(subparsers):
     p.add_argument("--camera-eye", type=vec3, metavar="X,Y,Z", help="camera position (default: the scene's)")
     p.add_argument("--camera-target", type=vec3, metavar="X,Y,Z", help="point looked at (default: the scene's)")
     p.add_argument("--camera-fov", type=float, metavar="DEG", help="vertical field of view for a 4:3 image")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a parameter; the value is TOML (repeatable): --set h=0.15 --set n=64")
+    add_run_limits(p)
+    p.add_argument("--force", action="store_true",
+                   help=f"run even with dt over {DT_REFUSE_FACTOR:g}x the stability bound")
     p.add_argument("--export", choices=FORMATS, help="also write each frame's particles as PLY or legacy VTK")
     p.add_argument("--checkpoint-every", type=positive_int, metavar="N",
                    help=f"checkpoint every N frames (default {DEFAULT_CHECKPOINT_EVERY}; also at the end and on Ctrl-C)")
@@ -146,13 +167,31 @@ def _camera(args, scene_camera: dict) -> dict:
     return {k: (list(v) if isinstance(v, (tuple, list)) else v) for k, v in camera.items()}
 
 
+def _check_dt(scene, force: bool):
+    """Refuse a fixed dt far over the CFL bound: its frames would be meaningless."""
+    from .timestep import scene_bound
+    p = scene.params
+    if p.adaptive_dt or force:
+        return
+    moving = scene.velocity[scene.alive] if scene.alive.any() else scene.velocity
+    bound, limits = scene_bound(p, moving)
+    if p.dt > DT_REFUSE_FACTOR * bound:
+        raise ParameterError(
+            f"dt = {p.dt:g} is {p.dt / bound:.3g}x the stability bound {bound:.3g} s "
+            f"({', '.join(f'{k} {v:.3g}' for k, v in limits.items())}); refused above {DT_REFUSE_FACTOR:g}x: "
+            f"lower dt, set adaptive_dt=true, or pass --force")
+
+
 def _new_job(args):
     from .render.job import RenderJob, RenderSettings
+    from .scenes import load_scene
     from .simulation import Simulation
     if args.scene is None:
         raise ParameterError("render needs a SCENE (a built-in name or a TOML file) unless --resume is given")
     overrides = dict(parse_override(text) for text in args.set)
-    sim = Simulation.from_scene(args.scene, **overrides)
+    scene = load_scene(args.scene, **overrides)
+    _check_dt(scene, args.force)
+    sim = Simulation.from_scene(scene, max_memory=args.max_memory)
     steps = args.steps_per_frame or max(1, round(DEFAULT_FRAME_INTERVAL / sim.params.dt))
     settings = RenderSettings(
         frames=args.frames or DEFAULT_FRAMES, steps_per_frame=steps, size=args.size or DEFAULT_SIZE,
@@ -164,8 +203,9 @@ def _new_job(args):
 
 def _resumed_job(args):
     from .render.job import RenderJob
-    if args.set:
-        raise ParameterError("--set cannot be combined with --resume: the checkpoint fixes the parameters")
+    if args.set or args.force:
+        raise ParameterError("--set and --force cannot be combined with --resume: the checkpoint fixes "
+                             "the parameters")
     job = RenderJob.resume(args.out, args.frames)
     stored, header = job.settings, job.log.header
     mismatched = [name for name in RENDER_OPTIONS[1:]
@@ -184,7 +224,7 @@ def _resumed_job(args):
 
 
 def run_render(args) -> int:
-    from .render.progress import Progress, duration
+    from .render.progress import Progress
     job = _resumed_job(args) if args.resume else _new_job(args)
     s = job.settings
     if job.first_frame >= s.frames:
@@ -202,17 +242,13 @@ def run_render(args) -> int:
     previous = signal.signal(signal.SIGINT, request_stop)
     try:
         completed = job.run(progress)
+    except BaseException:
+        job.release()
+        raise
     finally:
         signal.signal(signal.SIGINT, previous)
         progress.close()
-    t = job.timing
-    rendered = job.last_frame + 1 - job.first_frame
-    if rendered:
-        per_step = f", {1000 * t['simulation'] / t['steps']:.1f} ms/step" if t["steps"] else ""
-        print(f"glsph: {rendered} frames at {s.size[0]}x{s.size[1]} in {duration(sum(t[k] for k in ('simulation', 'rendering', 'output')))}: "
-              f"simulation {t['simulation'] / rendered:.3f} s/frame ({s.steps_per_frame} steps{per_step}), "
-              f"rendering {t['rendering'] / rendered:.3f} s/frame, output {t['output'] / rendered:.3f} s/frame",
-              file=sys.stderr)
+    _report_timing(job)
     if not completed:
         scene = args.scene or job.log.header["source"]
         print(f"glsph: stopped after {job.last_frame + 1} of {s.frames} frames (checkpoint saved); continue with:\n"
@@ -223,6 +259,21 @@ def run_render(args) -> int:
     job.release()
     print(f"wrote {s.frames} frames to {args.out} ({gif + ', ' if gif else ''}frames.json)")
     return 0
+
+
+def _report_timing(job):
+    from .render.progress import duration
+    s, t = job.settings, job.timing
+    rendered = job.last_frame + 1 - job.first_frame
+    if not rendered:
+        return
+    # the steps actually run: frame 0 takes none, a resumed run skips those before its checkpoint
+    per_step = f", {1000 * t['simulation'] / t['steps']:.1f} ms/step" if t["steps"] else ""
+    total = duration(sum(t[k] for k in ("simulation", "rendering", "output")))
+    print(f"glsph: {rendered} frames at {s.size[0]}x{s.size[1]} in {total}: "
+          f"simulation {t['simulation'] / rendered:.3f} s/frame ({t['steps']} steps in all{per_step}), "
+          f"rendering {t['rendering'] / rendered:.3f} s/frame, output {t['output'] / rendered:.3f} s/frame",
+          file=sys.stderr)
 
 
 # ---- glsph scenes / glsph info ----
@@ -242,18 +293,34 @@ def run_scenes(args) -> int:
 
 
 def add_info_parser(subparsers):
-    return subparsers.add_parser("info", help="show the OpenGL renderer, version and limits in use",
-                                 description="Create the headless context and print what glsph will run on "
-                                             "(llvmpipe means software rendering on the CPU).")
+    p = subparsers.add_parser("info", help="show the OpenGL renderer and limits, and what a scene would need",
+                              description="Create the headless context and print what glsph will run on "
+                                          "(llvmpipe means software rendering on the CPU). With SCENE, also "
+                                          "the scene's estimated memory and time per step, and whether it fits.")
+    p.add_argument("scene", nargs="?", metavar="SCENE", help="a built-in scene or a TOML scene file")
+    add_run_limits(p)
+    return p
 
 
 def run_info(args) -> int:
-    from . import __version__
+    from . import __version__, resources
     from .context import get_context, limits
     ctx = get_context()
     print(f"glsph {__version__}")
     for key, value in limits(ctx).items():
         print(f"{key}: {value}")
+    if args.scene is None:
+        if args.set:
+            raise ParameterError("--set needs a SCENE")
+        return 0
+    from .scenes import load_scene
+    scene = load_scene(args.scene, **dict(parse_override(text) for text in args.set))
+    est = resources.estimate(scene.params, len(scene.position), scene.emit_time is not None)
+    print(f"scene: {scene.name}")
+    for line in est.lines():
+        print(line)
+    resources.check(est, ctx.info, args.max_memory)     # refused: the error line, exit status 1
+    print("fits: yes")
     return 0
 
 

@@ -38,6 +38,16 @@ def write_atomic(path, data: bytes):
         raise
 
 
+def remove_stale_temporaries(folder):
+    """Delete the temporaries a killed run left (".NAME.XXXX.tmp", "NAME.XXXX.tmp")."""
+    for tmp in Path(folder).glob("*.tmp"):
+        if _TEMPORARY.match(tmp.name):
+            tmp.unlink(missing_ok=True)
+
+
+_TEMPORARY = re.compile(r"^\.?[\w.-]+\.(png|gif|json|ply|vtk|npz)\.\w+\.tmp$")
+
+
 def write_png(path, image: Image.Image):
     buffer = io.BytesIO()
     image.save(buffer, format="PNG", optimize=False)

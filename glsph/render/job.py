@@ -17,7 +17,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from .. import export, frames
-from ..errors import ParameterError
+from ..errors import OutputError, ParameterError
+from ..health import HealthError
 from .camera import Camera
 from .progress import Progress
 from .renderer import Renderer
@@ -75,13 +76,19 @@ class RenderJob:
     @classmethod
     def start(cls, sim, settings: RenderSettings, out, source: str):
         out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        # a checkpoint left by an earlier run in this folder belongs to other frames
-        (out / CHECKPOINT_NAME).unlink(missing_ok=True)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            # a checkpoint left by an earlier run in this folder belongs to other frames
+            (out / CHECKPOINT_NAME).unlink(missing_ok=True)
+            frames.remove_stale_temporaries(out)
+        except OSError as exc:
+            raise OutputError(f"cannot use {out} for output: {exc.strerror or exc}") from None
         header = {"scene": sim.scene.name if sim.scene else source, "source": source,
                   "params": sim.params.to_dict(), "render": settings.to_dict(),
-                  "frame_pattern": frames.FRAME_PATTERN}
-        return cls(sim, settings, out, frames.FrameLog(out, header), 0)
+                  "frame_pattern": frames.FRAME_PATTERN, "warnings": list(sim.warnings)}
+        job = cls(sim, settings, out, frames.FrameLog(out, header), 0)
+        job._write(out / frames.LOG_NAME, job.log.write)    # fails now, not after the first frame's steps
+        return job
 
     @classmethod
     def resume(cls, out, frames_total: int | None = None):
@@ -91,6 +98,7 @@ class RenderJob:
             raise ParameterError(f"{out} holds no {frames.LOG_NAME} and {CHECKPOINT_NAME} to resume from; "
                                  "render without --resume first")
         log = frames.FrameLog.read(out)
+        frames.remove_stale_temporaries(out)     # a killed run may leave a half-written temporary
         stored = dict(log.header["render"])
         if frames_total is not None:
             stored["frames"] = frames_total
@@ -110,42 +118,74 @@ class RenderJob:
         return {"file": CHECKPOINT_NAME, "frame": frame, "time": sim.time, "steps_done": sim.steps_done}
 
     def run(self, progress: Progress | None = None) -> bool:
-        """Render the remaining frames; False when a stop request ended the run early."""
+        """Render the remaining frames; False when a stop request ended the run early.
+        A state that fails the health check is never drawn: HealthError, with the
+        last good checkpoint left in place."""
         s, sim = self.settings, self.sim
-        name = self.log.header["scene"]
         for index in range(self.first_frame, s.frames):
             t0 = time.perf_counter()
             steps = index * s.steps_per_frame - sim.steps_done
-            sim.step(steps)
+            try:
+                sim.step(steps)
+                sim.check_health()          # every frame: no picture of a bad state
+            except HealthError as exc:
+                self._fail(index, exc)
             sim.ctx.finish()                # so the split below charges the GPU work where it belongs
             t1 = time.perf_counter()
-            image = self.renderer.render(sim.state.current.position, sim.state.current.velocity, sim.count,
-                                         caption=f"{name}  t = {sim.time:.3f} s")
-            t2 = time.perf_counter()
-            entry = {"index": index, "file": frames.FRAME_PATTERN.format(index),
-                     "time": sim.time, "steps_done": sim.steps_done}
-            frames.write_png(self.out / entry["file"], image)
-            if s.export:
-                entry["export"] = f"particles_{index:05d}.{s.export}"
-                export.write(s.export, self.out / entry["export"], sim.read_particles(),
-                             f"glsph {name} frame {index} t = {sim.time:.6f}")
-            self.log.add(entry)
-            last = index == s.frames - 1
-            stopping = self.stop_requested and not last   # read once: a signal may set it any time
-            if last or stopping or (index + 1) % s.checkpoint_every == 0:
-                sim.save_checkpoint(self.out / CHECKPOINT_NAME)
-                self.log.checkpoint = self._checkpoint_entry(sim, index)
-            self.log.write()
-            t3 = time.perf_counter()
+            stopping = self._write_frame(index)
             self.last_frame = index
-            for key, seconds in (("simulation", t1 - t0), ("rendering", t2 - t1), ("output", t3 - t2)):
-                self.timing[key] += seconds
+            self.timing["simulation"] += t1 - t0
             self.timing["steps"] += steps
             if progress is not None:
                 progress.frame(index, steps, t1 - t0)
             if stopping:
                 return False
         return True
+
+    def _write_frame(self, index) -> bool:
+        """Draw and write frame `index`, checkpoint when due; True when a stop request ends the run."""
+        s, sim = self.settings, self.sim
+        name = self.log.header["scene"]
+        t1 = time.perf_counter()
+        image = self.renderer.render(sim.state.current.position, sim.state.current.velocity, sim.count,
+                                     caption=f"{name}  t = {sim.time:.3f} s")
+        t2 = time.perf_counter()
+        entry = {"index": index, "file": frames.FRAME_PATTERN.format(index),
+                 "time": sim.time, "steps_done": sim.steps_done}
+        self._write(self.out / entry["file"], frames.write_png, self.out / entry["file"], image)
+        if s.export:
+            entry["export"] = f"particles_{index:05d}.{s.export}"
+            self._write(self.out / entry["export"], export.write, s.export, self.out / entry["export"], sim.read_particles(),
+                        f"glsph {name} frame {index} t = {sim.time:.6f}")
+        self.log.add(entry)
+        last = index == s.frames - 1
+        stopping = self.stop_requested and not last   # read once: a signal may set it any time
+        if last or stopping or (index + 1) % s.checkpoint_every == 0:
+            self._write(self.out / CHECKPOINT_NAME, sim.save_checkpoint, self.out / CHECKPOINT_NAME)
+            self.log.checkpoint = self._checkpoint_entry(sim, index)
+        self._write(self.out / frames.LOG_NAME, self.log.write)
+        self.timing["rendering"] += t2 - t1
+        self.timing["output"] += time.perf_counter() - t2
+        return stopping
+
+    def _write(self, path, write, *args):
+        """Run one file write; an OSError (folder full, read-only, removed) becomes an
+        OutputError that names the file. Writes are atomic: nothing partial stays."""
+        try:
+            write(*args)
+        except OSError as exc:
+            kept = self.log.checkpoint["frame"] if self.log.checkpoint else None
+            raise OutputError(f"cannot write {path}: {exc.strerror or exc} (is {self.out} full or read-only?); "
+                              "nothing partial was left" + (f"; the checkpoint of frame {kept} is kept"
+                                                            if kept is not None else "")) from None
+
+    def _fail(self, index, exc):
+        kept = self.log.checkpoint
+        where = (f"the last good checkpoint (frame {kept['frame']}, step {kept['steps_done']}) is kept"
+                 if kept else "no checkpoint was written")
+        self.log.header["failure"] = {"frame": index, "message": str(exc)}
+        self._write(self.out / frames.LOG_NAME, self.log.write)
+        raise HealthError(f"{exc}; frame {index} and later were not written, {where}", exc.report) from None
 
     @property
     def gif_name(self) -> str:
