@@ -53,8 +53,8 @@ class Key(str):
 
 
 def show(value, limit=60) -> str:
-    """repr() cut to a readable length (a value may be a huge array)."""
-    text = repr(value)
+    """repr() on one line, cut to a readable length (a value may be a huge array)."""
+    text = " ".join(repr(value).split())
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 

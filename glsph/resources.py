@@ -56,8 +56,10 @@ def _wall_fft_bytes(params) -> int:
     conv = [f + kernel - 1 for f in fine]
     n_fine, n_conv = math.prod(fine), math.prod(conv)
     # three fine grids (solid fraction and temporaries), seven kernel-sized
-    # arrays, two half spectra, their product and the real result
-    return 8 * 3 * n_fine + 8 * 7 * kernel ** 3 + 16 * 3 * n_conv // 2 + 8 * n_conv
+    # arrays, two half spectra, their product and the real result; numpy's FFT
+    # work space on top: the cup's measured peaks at 64^3 and 128^3 were 1.15
+    # and 1.17 times this sum
+    return int(1.2 * (8 * 3 * n_fine + 8 * 7 * kernel ** 3 + 16 * 3 * n_conv // 2 + 8 * n_conv))
 
 
 @dataclass

@@ -1,0 +1,197 @@
+"""The input layer (glsph/inputs.py) and every bad input the CLI used to crash on,
+or run with silently: each gives one `glsph: error:` line naming the key, the
+value and what was expected (and for TOML the file and line), or a warning
+that frames.json keeps."""
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+
+from glsph import GlsphWarning, ParameterError, Params, cli, inputs, resources
+from glsph.errors import ResourceError
+from glsph.scenes import load_scene
+
+TANK = "[params]\nn = 16\ndt = 0.0015\n[[block]]\nlo = [0, 0, 0]\nhi = [1, 0.3, 1]\nspacing = 0.05\n"
+TINY = ["--size", "48x36", "--no-gif", "--set", "n=16"]
+
+
+def main(capsys, *argv):
+    """Run the glsph command in this process: (exit status, stderr lines)."""
+    rc = cli.main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    return rc, err.strip().splitlines()
+
+
+def one_error(capsys, *argv):
+    rc, lines = main(capsys, *argv)
+    assert rc == 1 and lines and lines[-1].startswith("glsph: error: "), lines
+    return lines[-1]
+
+
+# ---- one rule per kind of value ----
+
+@pytest.mark.parametrize("value", ["abc", "000", [0, "x", 0], [0, 1], [0, 1, 2, 3], [0, math.nan, 0],
+                                   [0, 10 ** 400, 0], {"x": 1}, None, [True, 0, 0], np.zeros((3, 1))])
+def test_vector_refuses(value):
+    with pytest.raises(ParameterError, match=r"^gravity = .*: expected 3 finite numbers"):
+        inputs.vector("gravity", value)
+
+
+def test_vector_accepts_lists_tuples_and_arrays():
+    assert inputs.vector("v", [1, 2.5, -3]) == (1.0, 2.5, -3.0)
+    assert inputs.vector("v", np.array([1.0, 2.0])  , 2) == (1.0, 2.0)
+    assert inputs.vector("grid", (4, 8.0, 12), integer=True) == (4, 8, 12)
+    with pytest.raises(ParameterError, match="3 integers"):
+        inputs.vector("grid", (4, 8.5, 12), integer=True)
+
+
+@pytest.mark.parametrize("value", [True, "1", None, math.inf, math.nan, 10 ** 400, -1.0, 2.5, [1]])
+def test_number_refuses(value):
+    with pytest.raises(ParameterError, match=r"^count = .*: expected an integer in \[0, 10\]"):
+        inputs.number("count", value, 0, 10, integer=True)
+
+
+def test_tables_and_arrays_of_tables_are_told_apart():
+    with pytest.raises(ParameterError, match=r"single table \[block\].*write|written \[\[block\]\]"):
+        inputs.tables(inputs.Key("block"), {"lo": [0, 0, 0]})
+    with pytest.raises(ParameterError, match=r"array of tables \[\[emitter\]\].*written \[emitter\]"):
+        inputs.table(inputs.Key("emitter"), [{"radius": 1}])
+
+
+def test_particle_arrays():
+    assert inputs.particle_array("position", [[0, 0, 0]]).dtype == np.float64
+    for bad, words in ((np.zeros((4, 2)), r"shape \(N, 3\)"), ([["a", "b", "c"]], "shape"),
+                       ([[0, 0], [0, 0, 0]], "shape"), ([[0, np.inf, 0]], "not finite")):
+        with pytest.raises(ParameterError, match=words):
+            inputs.particle_array("position", bad)
+    with pytest.raises(ParameterError, match="2 booleans"):
+        inputs.flags("alive", [0, 2], 2)
+
+
+def test_a_toml_error_names_file_and_line(tmp_path):
+    path = tmp_path / "s.toml"
+    text = TANK.replace("n = 16\n", 'n = 16\ngravity = "000"\n')
+    path.write_text(text)
+    line = text.splitlines().index('gravity = "000"') + 1
+    with pytest.raises(ParameterError, match=rf"^{path}:{line}: gravity = '000': expected 3 finite numbers"):
+        load_scene(path)
+    text = TANK + "[[block]]\nlo = [0, 0, 0]\nhi = [1, 0.3, 1]\nspacing = -1\n"
+    path.write_text(text)
+    line = text.splitlines().index("spacing = -1") + 1
+    with pytest.raises(ParameterError, match=rf"^{path}:{line}: \[\[block\]\] 2 spacing = -1"):
+        load_scene(path)
+
+
+# ---- the cases that used to crash or run silently ----
+
+@pytest.mark.parametrize("setting, words", [
+    ('domain="abc"', "domain = 'abc'"),
+    ('gravity=[0,"x",0]', "gravity = (0, 'x', 0)"),
+    ('gravity="000"', "gravity = '000'"),          # read char by char, it was gravity (0, 0, 0)
+    ("n=1e400", "n = inf"),
+])
+def test_bad_set_values(capsys, tmp_path, setting, words):
+    line = one_error(capsys, "render", "cup", "--out", tmp_path, "--set", setting)
+    assert words in line and "expected" in line
+
+
+@pytest.mark.parametrize("body, at, words", [
+    (TANK.replace("[[block]]", "[block]"), "[block]", ["[[block]]"]),
+    ("[params]\nn = 16\n[[emitter]]\nradius = 0.1\n", "[[emitter]]", ["[emitter]"]),
+    (TANK + '[obstacle]\ntype = "cup"\n', "[obstacle]", ["[[obstacle]]"]),
+    (TANK.replace("0.05", "1e-6"), "spacing = 1e-6", ["spacing", "particles"]),
+    (TANK + '[[obstacle]]\ntype = "cone"\n', 'type = "cone"', ["type = 'cone'", '"cup" or "annulus"']),
+])
+def test_bad_scene_files(capsys, tmp_path, body, at, words):
+    """`at` is the line the error must point to."""
+    path = tmp_path / "s.toml"
+    path.write_text(body)
+    start = time.monotonic()
+    line = one_error(capsys, "render", path, "--out", tmp_path / "out")
+    assert time.monotonic() - start < 5
+    assert f"s.toml:{body.splitlines().index(at) + 1}: " in line, line
+    for word in words:
+        assert word in line, line
+    assert not (tmp_path / "out").exists()
+
+
+def test_particles_inside_an_obstacle_are_reported(capsys, tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(TANK + '[[obstacle]]\ntype = "annulus"\ncenter = [0.5, 0.5]\nr_in = 0.0\n'
+                           'r_out = 0.2\ny0 = 0.0\ny1 = 0.2\n')
+    with pytest.warns(GlsphWarning, match=r"particle\(s\) start inside obstacle 1"):
+        rc, _ = main(capsys, "render", path, "--out", tmp_path / "out", "--frames", 1, *TINY)
+    assert rc == 0
+    warnings = json.loads((tmp_path / "out" / "frames.json").read_text())["warnings"]
+    assert len(warnings) == 1 and "inside obstacle 1" in warnings[0]
+
+
+def test_dt_far_over_the_bound_is_refused_unless_forced(capsys, tmp_path):
+    line = one_error(capsys, "render", "tank", "--out", tmp_path / "a", "--set", "dt=5", *TINY)
+    assert "dt = 5" in line and "stability bound" in line and "--force" in line
+    assert not list((tmp_path).glob("a/frame_*"))
+    with pytest.warns(GlsphWarning, match="exceeds the stability bound"):
+        rc, _ = main(capsys, "render", "tank", "--out", tmp_path / "b", "--set", "dt=0.02", "--force",
+                     "--frames", 1, *TINY)
+    assert rc == 0
+    log = json.loads((tmp_path / "b" / "frames.json").read_text())
+    assert any("exceeds the stability bound" in w for w in log["warnings"])
+
+
+def test_one_frame_reports_no_steps(capsys, tmp_path):
+    rc, lines = main(capsys, "render", "tank", "--out", tmp_path, "--frames", 1, *TINY)
+    assert rc == 0
+    assert any("(0 steps in all)" in line for line in lines), lines
+
+
+# ---- resources: refused within a second, with the estimate ----
+
+@pytest.mark.parametrize("limit", [[], ["--max-memory", "16G"]])
+@pytest.mark.parametrize("n", [512, 1024])
+def test_an_oversized_grid_is_refused_within_a_second(capsys, tmp_path, n, limit):
+    """The cup at 512^3 needs about 40 GiB (its wall field's FFT most), at 1024^3
+    over 300 GiB: refused before anything is allocated, on a machine of any size
+    with --max-memory 16G."""
+    if not limit and n == 512 and (resources.host_available() or 0) > 64 * 2 ** 30:
+        pytest.skip("this machine holds the 512^3 cup; the --max-memory case covers it")
+    start = time.monotonic()
+    line = one_error(capsys, "render", "cup", "--out", tmp_path, "--set", f"n={n}", *limit)
+    assert time.monotonic() - start < 1.0
+    for words in ("needs about", "GiB", "GPU textures", "ms/step"):
+        assert words in line
+    assert not list(tmp_path.iterdir())
+
+
+def test_max_memory_and_info(capsys, tmp_path):
+    line = one_error(capsys, "render", "tank", "--out", tmp_path, "--max-memory", "1M", *TINY)
+    assert "--max-memory" in line and "MiB" in line
+    rc, _ = main(capsys, "info", "tank", "--set", "n=16")
+    assert rc == 0
+
+
+def test_estimate_counts_what_the_pipeline_allocates():
+    """Textures by hand from CONVENTIONS.md's layout: at 32^3 the force atlas has
+    8 tiles in 3 x 3, (96 x 96) texels, RGBA32F, four attachments."""
+    p = Params.create(n=32)
+    est = resources.estimate(p, 2400)
+    assert est.textures["force atlas"] == (96, 96)
+    assert est.gpu["force atlas"] == 4 * 96 * 96 * 16
+    # packed density: 2 tiles of 16 slices -> 2 x 1 tiles of 32 x 32, four channels
+    assert est.textures["density atlas"] == (64, 32)
+    assert est.gpu["particle state"] == 2 * 2 * 49 * 49 * 16
+    # the estimate is the README's measured 32.4 ms/step for the cup at 32^3 within 2x
+    assert 16 < resources.estimate(load_scene("cup").params, 2400).ms_per_step < 65
+
+
+def test_context_limits_refuse_with_the_numbers():
+    est = resources.estimate(Params.create(n=256, h=0.05), 1000)
+    with pytest.raises(ResourceError, match=r"force atlas texture would be 2048x2048 texels, over .* 1024"):
+        resources.check(est, {"GL_MAX_TEXTURE_SIZE": 1024, "GL_POINT_SIZE_RANGE": (1, 255)}, None)
+    with pytest.raises(ResourceError, match="more than --max-memory"):
+        resources.check(est, {"GL_MAX_TEXTURE_SIZE": 16384, "GL_POINT_SIZE_RANGE": (1, 255)}, 2 ** 20)
+    assert resources.parse_size("1.5G") == int(1.5 * 2 ** 30)
+    with pytest.raises(ParameterError, match="--max-memory"):
+        resources.parse_size("lots")
