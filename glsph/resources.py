@@ -170,7 +170,8 @@ def check(est: Estimate, info: dict, max_memory: int | None = None):
     lo, hi = info.get("GL_POINT_SIZE_RANGE") or (1.0, 64.0)
     if est.point_size > hi:
         raise ResourceError(f"point sprites of {est.point_size:.1f} px (2h/dx + 1) exceed the context's "
-                            f"largest point size {hi:g} px: h must be at most {(hi - 1) * est.dx / 2:g} at dx = {est.dx:g}")
+                            f"largest point size {hi:g} px: h must be at most {(hi - 1) * est.dx / 2:g} at dx = {est.dx:g} "
+                            f"({est.summary()})")
     shared = software_renderer(info)
     need = est.host_bytes + (est.gpu_bytes if shared else 0)
     if max_memory is not None:

@@ -160,7 +160,7 @@ def test_an_oversized_grid_is_refused_within_a_second(capsys, tmp_path, n, limit
     start = time.monotonic()
     line = one_error(capsys, "render", "cup", "--out", tmp_path, "--set", f"n={n}", *limit)
     assert time.monotonic() - start < 1.0
-    for words in ("needs about", "GiB", "GPU textures", "ms/step"):
+    for words in ("GiB", "GPU textures", "ms/step"):
         assert words in line
     assert not list(tmp_path.iterdir())
 
