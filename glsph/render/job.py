@@ -99,6 +99,7 @@ class RenderJob:
                                  "render without --resume first")
         log = frames.FrameLog.read(out)
         frames.remove_stale_temporaries(out)     # a killed run may leave a half-written temporary
+        log.header.pop("failure", None)
         stored = dict(log.header["render"])
         if frames_total is not None:
             stored["frames"] = frames_total
@@ -111,7 +112,24 @@ class RenderJob:
                                  f"frames of {settings.steps_per_frame} steps")
         log.truncate(frame)
         log.checkpoint = cls._checkpoint_entry(sim, frame)
+        if not (out / frames.FRAME_PATTERN.format(frame)).is_file():
+            # the run failed to write frames.json after the checkpoint and took the
+            # frame back: draw it again (zero steps from the checkpoint)
+            log.truncate(frame - 1)
+            return cls(sim, settings, out, log, frame)
+        if not any(f["index"] == frame for f in log.frames):
+            # killed between writing the checkpoint and frames.json: its frame's
+            # picture is on disk (written first), only the entry is missing
+            log.add(cls._frame_entry(sim, frame, settings))
         return cls(sim, settings, out, log, frame + 1)
+
+    @staticmethod
+    def _frame_entry(sim, index: int, settings) -> dict:
+        entry = {"index": index, "file": frames.FRAME_PATTERN.format(index),
+                 "time": sim.time, "steps_done": sim.steps_done}
+        if settings.export:
+            entry["export"] = f"particles_{index:05d}.{settings.export}"
+        return entry
 
     @staticmethod
     def _checkpoint_entry(sim, frame: int) -> dict:
@@ -150,20 +168,25 @@ class RenderJob:
         image = self.renderer.render(sim.state.current.position, sim.state.current.velocity, sim.count,
                                      caption=f"{name}  t = {sim.time:.3f} s")
         t2 = time.perf_counter()
-        entry = {"index": index, "file": frames.FRAME_PATTERN.format(index),
-                 "time": sim.time, "steps_done": sim.steps_done}
-        self._write(self.out / entry["file"], frames.write_png, self.out / entry["file"], image)
-        if s.export:
-            entry["export"] = f"particles_{index:05d}.{s.export}"
-            self._write(self.out / entry["export"], export.write, s.export, self.out / entry["export"], sim.read_particles(),
-                        f"glsph {name} frame {index} t = {sim.time:.6f}")
-        self.log.add(entry)
+        entry = self._frame_entry(sim, index, s)
+        written = [self.out / entry["file"]] + ([self.out / entry["export"]] if s.export else [])
         last = index == s.frames - 1
         stopping = self.stop_requested and not last   # read once: a signal may set it any time
-        if last or stopping or (index + 1) % s.checkpoint_every == 0:
-            self._write(self.out / CHECKPOINT_NAME, sim.save_checkpoint, self.out / CHECKPOINT_NAME)
-            self.log.checkpoint = self._checkpoint_entry(sim, index)
-        self._write(self.out / frames.LOG_NAME, self.log.write)
+        try:
+            self._write(written[0], frames.write_png, written[0], image)
+            if s.export:
+                self._write(written[1], export.write, s.export, written[1], sim.read_particles(),
+                            f"glsph {name} frame {index} t = {sim.time:.6f}")
+            self.log.add(entry)
+            if last or stopping or (index + 1) % s.checkpoint_every == 0:
+                self._write(self.out / CHECKPOINT_NAME, sim.save_checkpoint, self.out / CHECKPOINT_NAME)
+                self.log.checkpoint = self._checkpoint_entry(sim, index)
+            self._write(self.out / frames.LOG_NAME, self.log.write)
+        except OutputError:
+            # a frame is on disk only together with its frames.json entry
+            for path in written:
+                path.unlink(missing_ok=True)
+            raise
         self.timing["rendering"] += t2 - t1
         self.timing["output"] += time.perf_counter() - t2
         return stopping
