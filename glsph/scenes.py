@@ -232,7 +232,7 @@ def _params(spec, overrides) -> Params:
         # a lattice at the first block's (or the emitter's) spacing sits at the rest density
         first = spec["block"][0] if spec.get("block") else spec["emitter"]
         where = Key("block", "spacing", 0) if spec.get("block") else Key("emitter", "spacing")
-        spacing = inputs.number(where, first.get("spacing"), lo=MIN_SPACING)
+        spacing = inputs.number(where, first.get("spacing"), lo=MIN_SPACING, hi=1e100)   # cubed below
         rest = inputs.number(Key("params", "rest_density"), raw.get("rest_density", Params.rest_density))
         raw["mass"] = rest * spacing ** 3
     try:

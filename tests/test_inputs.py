@@ -103,6 +103,8 @@ def test_bad_set_values(capsys, tmp_path, setting, words):
     ("[params]\nn = 16\n[[emitter]]\nradius = 0.1\n", "[[emitter]]", ["[emitter]"]),
     (TANK + '[obstacle]\ntype = "cup"\n', "[obstacle]", ["[[obstacle]]"]),
     (TANK.replace("0.05", "1e-6"), "spacing = 1e-6", ["spacing", "particles"]),
+    (TANK.replace("dt = 0.0015\n", "").replace("0.05", "1e200"), "spacing = 1e200",
+     ["spacing = 1e+200", "1e+100"]),          # cubed for the mass: it overflowed
     (TANK + '[[obstacle]]\ntype = "cone"\n', 'type = "cone"', ["type = 'cone'", '"cup" or "annulus"']),
 ])
 def test_bad_scene_files(capsys, tmp_path, body, at, words):
