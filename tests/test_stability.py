@@ -108,15 +108,28 @@ def test_particles_at_one_position(ctx):
     assert clean(sim)
 
 
+def rms_radius(x):
+    return float(np.sqrt(((x - x.mean(axis=0)) ** 2).sum(axis=1).mean()))
+
+
 def test_all_particles_in_one_cell(ctx, rng):
+    """300 particles in one cell sit at about 11 rest densities (300 m W(0) / rho_0),
+    under the health check's limit of 100: the pressure, positive everywhere,
+    must blow the cluster apart, checked healthy every 10 steps. Within 50 steps
+    (0.05 s) the cluster's rms radius must grow at least 3x: the gas's energy
+    k (ln(rho/rho_0) + rho_0/rho - 1) = 31 J/kg at rho = 12 rho_0 gives 7.9 m/s,
+    0.4 m in 0.05 s, against a start of 0.03 m.
+    Mutation caught: the pressure's sign flipped (u_gas_constant = -k in
+    passes.py) pulls the cluster in (its radius falls to 0.6x) and fails the spread."""
     params = cloud_params(n=16)
     x = 0.5 + rng.uniform(0, params.dx, (300, 3))
     sim = make_sim(params, x)
-    try:
-        sim.step(50)
-        assert clean(sim)
-    except HealthError as exc:      # a clean error is allowed, a NaN is not
-        assert "step" in str(exc)
+    sim.health_every = 10
+    sim.step(50)                    # a HealthError here fails the test: this input must run clean
+    assert sim.last_health.step == 50 and sim.last_health.ok
+    assert clean(sim)
+    r = sim.read_particles()
+    assert rms_radius(r["position"]) > 3 * rms_radius(x)
 
 
 def test_particles_on_faces_and_corners(ctx):
@@ -138,12 +151,17 @@ def test_faster_than_a_cell_per_step(ctx, rng):
 
 
 def test_zero_viscosity_high_stiffness(ctx):
+    """No viscosity and ten times the stiffness, at dt under the acoustic bound
+    (5e-4 against 5.9e-4): nothing damps the large kernel's spurious currents,
+    but the state must stay finite and inside the box through the health
+    checks at steps 100, 200 and 300.
+    Mutation caught: the box clamp removed from glsl/collide.glsl lets particles
+    through the floor: HealthError (escaped) at step 100."""
     sim = glsph.Simulation.from_scene("tank", viscosity=0.0, gas_constant=4000.0, dt=5e-4, **TINY)
-    try:
-        sim.step(300)
-        assert clean(sim)
-    except HealthError as exc:
-        assert "step" in str(exc)
+    assert sim.dt < sim.dt_bound
+    sim.step(300)                   # the health check runs at 100, 200, 300: a HealthError fails
+    assert sim.last_health.step == 300 and sim.last_health.ok
+    assert clean(sim)
 
 
 def test_float16_overflow_is_caught(ctx, rng):
