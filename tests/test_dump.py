@@ -7,7 +7,6 @@ numbers alone, independently of glsph.atlas.
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import shutil
@@ -122,8 +121,6 @@ def test_attachments_reassemble_through_the_manifest(full, ctx, tmp_path, packed
     if packed:
         d, m, fields = full["dir"], full["manifest"], full["fields"]
     else:
-        if "packed_density" not in {f.name for f in dataclasses.fields(glsph.Params)}:
-            pytest.skip("Params has no packed_density switch")
         sim = cup(packed_density=False)
         fields = sim.read_fields()
         d = dumps.dump(sim, tmp_path, passes="density")

@@ -10,8 +10,6 @@ from glsph import oracle
 from glsph.obstacles import Annulus
 from glsph.params import Params
 
-HAS_CLAMP = "clamp_pressure" in Params.__dataclass_fields__
-needs_clamp = pytest.mark.skipif(not HAS_CLAMP, reason="Params has no clamp_pressure")
 
 
 # ---------------------------------------------------------------- independent kernels (DESIGN.md 1)
@@ -161,7 +159,6 @@ def test_two_particles_beyond_h_do_not_interact():
         np.testing.assert_array_equal(out[key], 0.0)
 
 
-@needs_clamp
 def test_clamp_pressure_cuts_suction():
     h, m, r = 0.2, 0.01, 0.125
     base = Params.create(n=16, h=h, mass=m, gas_constant=3.0, rest_density=3.0)   # rho 2.40 < rho_0
@@ -196,7 +193,7 @@ def test_direct_matches_double_loop(monkeypatch):
 # ---------------------------------------------------------------- grid fields against brute force
 
 @pytest.mark.parametrize("self_correction, clamp, split", [
-    (False, False, False), (True, False, False), pytest.param(True, True, False, marks=needs_clamp),
+    (False, False, False), (True, False, False), (True, True, False),
     (False, False, True), (True, True, True)])
 def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp, split):
     monkeypatch.setattr(oracle, "_PAIR_BUDGET", 200)      # exercise the chunking
