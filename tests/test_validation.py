@@ -1,4 +1,6 @@
-"""Short versions of the validation cases of glsph.validation, with stated tolerances.
+"""Short versions of the validation cases of glsph.validation. Every bound is
+derived in its test's docstring from the data's resolution, theory or a stated
+error budget, never from the code's own output.
 
 The full runs are scripts/validate.py (docs/validation.md). Here each case is
 cut to a few seconds of llvmpipe time; the whole file takes about a minute.
@@ -68,39 +70,76 @@ def test_direct_reference_is_the_oracle():
 
 
 def test_dambreak_front_follows_martin_moyce(ctx):
-    """Up to T = 2.1 on the scene's grid: the front within 20% of the data at
-    T = 1.22 and T = 2.0 (measured: -5% and +6%), and the density within a few
-    percent (99th percentile of rho / rho_0 under 1.10; measured 1.077)."""
+    """Up to T = 2.1 on the scene's grid. Bounds from resolution and theory:
+    - the front (foremost particle + s/2) is resolved to a kernel radius h plus
+      half a spacing s: |Z_sim - Z_data| < (h + s/2) / a = 0.24 at every data point;
+    - rho / rho_0 (99th percentile) < 1 + 2 g 2a / c^2 (hydrostatic, doubled by
+      Müller's force) + U^2 / 2c^2 (stagnation at Ritter's front speed U =
+      2 sqrt(g 2a)) + 2.33 x 3.3% (the 99th percentile of the grid's density
+      error, rms 3.3% at h = 3.2 dx in the README): 1.097.
+    Mutation caught: the pressure force quartered (u_spiky_grad / 4 in
+    passes.py's constants) compresses the column past the density bound."""
     r = V.run_dambreak(T_end=2.1)
     e = V.front_error(r)
     assert e["points"] == 3
+    h, a, s = r["h"], r["a"], r["spacing"]
     for T, zd, zs in zip(e["T"], e["Z_data"], e["Z_sim"]):
-        if T > 1.0:
-            assert abs(zs - zd) < 0.2 * zd, f"front {zs:.3f} a at T = {T}, data {zd:.3f} a"
-    assert np.nanmax(r["rho_p99"]) < 1.10
+        assert abs(zs - zd) < (h + s / 2) / a, f"front {zs:.3f} a at T = {T}, data {zd:.3f} a"
+    c2, g = r["gas_constant"], r["g"]
+    U = 2 * math.sqrt(g * 2 * a)
+    assert np.nanmax(r["rho_p99"]) < 1 + 2 * g * 2 * a / c2 + U * U / (2 * c2) + 2.33 * 0.033
     assert r["Z"][-1] > 2.0
 
 
 def test_hydrostatic_tank(ctx):
-    """The tank scene (walls on) after 0.5 s: the pool stands (its top within 15% of
-    the nominal depth H: without the wall field it falls to half), the SPH density
-    within h of the floor within 5% of rest, and the pressure, halved as Müller's
-    force needs (hydrostatic_errors), within 25% rms of rho_0 g (H - y) over the
-    depth (measured: top 0.91 H, floor 1.013, 17%). The pool is only 1.5 h deep:
-    every layer is within a kernel of the floor or the free surface."""
+    """The tank scene (walls on) after 0.5 s, against bounds from the kernel:
+    - the top h of the pool reads low and, with clamp_pressure, is squeezed to
+      rest: at most by int_0^h f(d) dd = E[z+] of W_poly6 = 0.123 h (f(d) the
+      kernel's share beyond a plane at depth d); the top particle layer sits s/2
+      under H: top / H > 1 - (0.123 h + s/2) / H;
+    - the SPH density within h of the floor is at rest within 2 g H / c^2
+      (hydrostatic, doubled by Müller's force) + 0.83% (the grid's density
+      error at h = 6.4 dx, README) + 0.3% (trilinear sampling of the wall field,
+      (dx/h)^2 / 8): 2.6%, bound 3%;
+    - Müller's force carries the weight at twice the pressure, so p / 2 follows
+      rho_0 g (H - y) far better than p does (p_half_all < p_all / 2), and at
+      worst the clamped top h carries none: rms sqrt((h/H)^3 / 3);
+    - the squeeze's potential energy bounds the motion: v_rms < sqrt(2 g 0.123 h).
+    Mutation caught: the pressure force quartered (u_spiky_grad / 4 in
+    passes.py's constants) pushes the pressure profile past the clamp's bound."""
     r = V.run_tank(0.5, 0.1, samples=3, scene="tank")
-    assert r["top_over_H"] > 0.85
-    assert abs(r["rho_sph_floor"] - 1) < 0.05
-    assert r["p_half_all"] < 0.25
-    assert r["v_rms"][-1] < 0.2
+    spec = V.SCENES["tank"]()
+    H, s, h = spec["block"][0]["hi"][1], spec["block"][0]["spacing"], spec["params"]["h"]
+    c2, g = spec["params"]["gas_constant"], 9.81
+    assert r["top_over_H"] > 1 - (0.123 * h + s / 2) / H
+    assert abs(r["rho_sph_floor"] - 1) < 0.03 and 2 * g * H / c2 + 0.0083 + 0.003 < 0.03
+    assert r["p_half_all"] < r["p_all"] / 2
+    assert r["p_half_all"] < math.sqrt((h / H) ** 3 / 3)
+    assert r["v_rms"][-1] < math.sqrt(2 * g * 0.123 * h)
+
+
+def rayleigh_a4_bound(r, t):
+    """|a4(t)| / |a4(0)| at most: the l = 4 mode a4(0) cos(2 pi t / T) exp(-t / tau)
+    with Rayleigh's damped period T within 10% (the drop's measured period is
+    1.06x on the GPU, README) and Lamb's decay time tau, plus the lattice
+    ball's own |a4| < 0.08 (test_shape_measures_on_lattice_shapes)."""
+    ray = r["rayleigh"][4]
+    worst = max(abs(math.cos(2 * math.pi * t / (f * ray["damped_period"]))) for f in np.linspace(0.9, 1.1, 41))
+    return worst * math.exp(-t / ray["decay_time"]) + 0.08 / abs(r["a4"][0])
 
 
 def test_drop_becomes_round(ctx):
-    """Surface tension rounds the cube within 12 ms (sphericity from 0.88 above 0.93;
-    measured 0.977); without it the cube stays a cube (within 0.01 over 5 ms;
-    measured +0.006)."""
+    """Surface tension pulls the cube's l = 4 deformation down as Rayleigh's mode
+    does: after 12 ms (past the quarter period, 10.7 ms) |a4| is within
+    rayleigh_a4_bound of its start; without surface tension it is not (a cube
+    with no restoring force keeps its shape). The start is the lattice cube
+    (sphericity < 0.9: test_shape_measures_on_lattice_shapes).
+    Mutation caught: the surface force quartered (u_surface_tension / 4 in
+    passes.py's constants; period 2x) leaves |a4| above the bound."""
     r = V.run_drop(t_end=0.012, every=40)
     assert r["sphericity"][0] < 0.9
-    assert r["sphericity"].max() > 0.93
-    still = V.run_drop(t_end=0.005, every=50, surface_tension=0.0)
-    assert abs(still["sphericity"][-1] - still["sphericity"][0]) < 0.01
+    bound = rayleigh_a4_bound(r, r["t"][-1])
+    assert abs(r["a4"][-1]) < bound * abs(r["a4"][0])
+    assert r["sphericity"][-1] > r["sphericity"][0]
+    still = V.run_drop(t_end=0.012, every=120, surface_tension=0.0)
+    assert abs(still["a4"][-1]) > bound * abs(still["a4"][0])
