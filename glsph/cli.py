@@ -183,6 +183,7 @@ def _check_dt(scene, force: bool):
 
 
 def _new_job(args):
+    from . import resources
     from .render.job import RenderJob, RenderSettings
     from .scenes import load_scene
     from .simulation import Simulation
@@ -191,6 +192,9 @@ def _new_job(args):
     overrides = dict(parse_override(text) for text in args.set)
     scene = load_scene(args.scene, **overrides)
     _check_dt(scene, args.force)
+    # refuse what cannot fit before the GL context starts (Simulation checks the rest)
+    resources.check_memory(resources.estimate(scene.params, len(scene.position), scene.emit_time is not None),
+                           None, args.max_memory)
     sim = Simulation.from_scene(scene, max_memory=args.max_memory)
     steps = args.steps_per_frame or max(1, round(DEFAULT_FRAME_INTERVAL / sim.params.dt))
     settings = RenderSettings(

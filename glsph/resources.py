@@ -172,7 +172,14 @@ def check(est: Estimate, info: dict, max_memory: int | None = None):
         raise ResourceError(f"point sprites of {est.point_size:.1f} px (2h/dx + 1) exceed the context's "
                             f"largest point size {hi:g} px: h must be at most {(hi - 1) * est.dx / 2:g} at dx = {est.dx:g} "
                             f"({est.summary()})")
-    shared = software_renderer(info)
+    check_memory(est, info, max_memory)
+
+
+def check_memory(est: Estimate, info: dict | None, max_memory: int | None = None):
+    """The memory part of check(). Without a context's info (before creating one)
+    only the host bytes are known to count, so a run refused here is refused
+    before the context costs its start-up."""
+    shared = info is not None and software_renderer(info)
     need = est.host_bytes + (est.gpu_bytes if shared else 0)
     if max_memory is not None:
         need, allowed, what = est.host_bytes + est.gpu_bytes, max_memory, "--max-memory"

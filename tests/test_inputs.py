@@ -170,8 +170,12 @@ def test_an_oversized_grid_is_refused_within_a_second(capsys, tmp_path, n, limit
 def test_max_memory_and_info(capsys, tmp_path):
     line = one_error(capsys, "render", "tank", "--out", tmp_path, "--max-memory", "1M", *TINY)
     assert "--max-memory" in line and "MiB" in line
-    rc, _ = main(capsys, "info", "tank", "--set", "n=16")
-    assert rc == 0
+    assert cli.main(["info", "tank", "--set", "n=16"]) == 0
+    out = capsys.readouterr().out
+    est = resources.estimate(load_scene("tank", n=16).params, 2400)
+    assert f"GPU total: {resources.size_text(est.gpu_bytes)}" in out and "fits: yes" in out
+    line = one_error(capsys, "info", "tank", "--set", "n=16", "--max-memory", "1K")
+    assert "more than --max-memory" in line
 
 
 def test_estimate_counts_what_the_pipeline_allocates():
