@@ -10,7 +10,6 @@ import math
 import warnings
 
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import glsph
@@ -20,9 +19,9 @@ from glsph.params import names
 from glsph.scenes import build_scene, load_scene, scene_from_toml
 from glsph.tomlwrite import _toml_value as toml_value, dump_toml
 
-FAST = settings(deadline=None, max_examples=300, suppress_health_check=[HealthCheck.too_slow])
-SCENES = settings(deadline=None, max_examples=150, suppress_health_check=[HealthCheck.too_slow])
-GL = settings(deadline=None, max_examples=10, suppress_health_check=[HealthCheck.too_slow])
+FAST = settings(deadline=None, max_examples=300, database=None, suppress_health_check=[HealthCheck.too_slow])
+SCENES = settings(deadline=None, max_examples=150, database=None, suppress_health_check=[HealthCheck.too_slow])
+GL = settings(deadline=None, max_examples=10, database=None, suppress_health_check=[HealthCheck.too_slow])
 
 PARAM_NAMES = sorted(names())
 scalars = st.one_of(
