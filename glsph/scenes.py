@@ -238,7 +238,7 @@ def _params(spec, overrides) -> Params:
     try:
         return Params.create(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
     except ParameterError as exc:
-        key = exc.key if exc.key is not None else next((k for k in raw if str(exc).startswith(k)), None)
+        key = exc.key if exc.key is not None else next((k for k in raw if str(exc).startswith(f"{k} ")), None)
         from_file = key is not None and str(key) not in overrides     # an override has no line in the file
         raise ParameterError(str(exc), key=Key("params", str(key)) if from_file else None) from None
 

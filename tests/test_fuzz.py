@@ -1,5 +1,6 @@
 """Property-based fuzzing of every way in: `--set` parsing, Params.create, the
-scene loader (dicts and TOML text) and Simulation(...). Whatever comes in,
+scene loader (dicts and TOML text), Simulation(...) and checkpoint files.
+Whatever comes in,
 glsph either accepts it or raises one of its own errors (glsph/errors.py),
 and what it accepts is finite: no NaN parameter, particle or state.
 
@@ -10,11 +11,13 @@ import math
 import warnings
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import glsph
 from glsph import GlsphError, Params
 from glsph.cli import parse_override
+from glsph.errors import CheckpointError
 from glsph.params import names
 from glsph.scenes import build_scene, load_scene, scene_from_toml
 from glsph.tomlwrite import _toml_value as toml_value, dump_toml
@@ -188,3 +191,35 @@ def test_simulation(ctx, positions, speed, p, alive):
             assert ((r["position"][on] >= 0) & (r["position"][on] <= 1.0)).all()
     finally:
         sim.release()
+
+
+@pytest.fixture(scope="module")
+def checkpoint_bytes(ctx, tmp_path_factory):
+    path = tmp_path_factory.mktemp("ckpt") / "c.npz"
+    sim = glsph.Simulation.from_scene("tank", n=16)
+    sim.step(2)
+    sim.save_checkpoint(path)
+    sim.release()
+    return path.read_bytes()
+
+
+@GL
+@given(cut=st.integers(0, 10 ** 6), flips=st.lists(st.tuples(st.integers(0, 10 ** 6), st.integers(1, 255)),
+                                                   max_size=3))
+def test_checkpoint_files(checkpoint_bytes, tmp_path_factory, cut, flips):
+    """A checkpoint cut short or with bytes changed anywhere is refused with
+    CheckpointError, or (a change the format does not cover) loads a finite state."""
+    data = bytearray(checkpoint_bytes[:cut] if cut < len(checkpoint_bytes) else checkpoint_bytes)
+    for where, mask in flips:
+        if data:
+            data[where % len(data)] ^= mask
+    path = tmp_path_factory.mktemp("bad") / "c.npz"
+    path.write_bytes(bytes(data))
+    try:
+        sim = glsph.Simulation.load_checkpoint(path)
+    except CheckpointError as exc:
+        assert str(exc).startswith(str(path))
+        return
+    r = sim.read_particles()
+    sim.release()
+    assert np.isfinite(r["position"]).all() and np.isfinite(r["velocity"]).all()
