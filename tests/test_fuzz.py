@@ -1,11 +1,11 @@
 """Property-based fuzzing of every way in: `--set` parsing, Params.create, the
 scene loader (dicts and TOML text), Simulation(...) and checkpoint files.
-Whatever comes in,
-glsph either accepts it or raises one of its own errors (glsph/errors.py),
-and what it accepts is finite: no NaN parameter, particle or state.
+Whatever comes in, glsph either accepts it or raises one of its own errors
+(glsph/errors.py), and what it accepts is finite: no NaN parameter, particle
+or state.
 
 Example counts are modest so the suite stays fast: pure-Python properties
-run 150-300 examples, the GL one 10.
+run 150-300 examples, the GL ones 10.
 """
 import math
 import warnings
