@@ -323,6 +323,9 @@ def run_info(args) -> int:
     print(f"scene: {scene.name}")
     for line in est.lines():
         print(line)
+    available = resources.host_available()
+    if available is not None:
+        print(f"memory available: {resources.size_text(available)} (MemAvailable)")
     resources.check(est, ctx.info, args.max_memory)     # refused: the error line, exit status 1
     print("fits: yes")
     return 0
