@@ -1,6 +1,9 @@
 // Shared by every simulation pass: Müller's kernels, the slice-atlas
-// addressing and trilinear sampling (CONVENTIONS.md). Constants arrive as
+// addressing and field sampling (CONVENTIONS.md). Constants arrive as
 // uniforms computed once on the CPU (glsph/kernels.py, glsph/passes.py).
+//
+// Macros read: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND
+// (pressure_kernel), CLAMP_PRESSURE (clamp_pressure).
 
 uniform float u_h;             // kernel radius
 uniform float u_h2;            // h^2
@@ -8,6 +11,7 @@ uniform float u_poly6;         // 315 / (64 pi h^9)
 uniform float u_poly6_grad;    // -945 / (32 pi h^9)
 uniform float u_poly6_lapl;    // -945 / (32 pi h^9)
 uniform float u_spiky_grad;    // -45 / (pi h^6)
+uniform float u_wendland_grad; // -210 / (pi h^5)
 uniform float u_visc_lapl;     // 45 / (pi h^6)
 uniform float u_mass;
 uniform float u_rest_density;
@@ -15,7 +19,8 @@ uniform float u_gas_constant;
 uniform float u_viscosity;
 
 uniform float u_dx;            // cell edge
-uniform ivec3 u_grid;          // (nx, ny, nz)
+uniform ivec3 u_grid;          // the field grid: (nx, ny, nz) + 2 margin
+uniform int u_margin;          // field cell c has its centre at (c - margin + 0.5) dx
 uniform int u_tile_cols;       // tiles per atlas row
 uniform vec2 u_atlas_size;     // atlas texture size in texels
 
@@ -40,6 +45,22 @@ vec3 grad_spiky(vec3 r, float len) {
     return len > 0.0 ? (u_spiky_grad * d * d / len) * r : vec3(0.0);
 }
 
+// Wendland C2's gradient, -20 C/h^2 (1 - r/h)^3 r_vec: linear through r = 0,
+// so the field it splats has no kink at a particle for the sampling to miss.
+vec3 grad_wendland(vec3 r, float len) {
+    float d = max(1.0 - len / u_h, 0.0);
+    return (u_wendland_grad * d * d * d) * r;
+}
+
+// grad W of the pressure force (Params.pressure_kernel)
+vec3 grad_pressure(vec3 r, float len) {
+#if defined(PRESSURE_WENDLAND)
+    return grad_wendland(r, len);
+#else
+    return grad_spiky(r, len);
+#endif
+}
+
 float lapl_visc(float len) {
     return u_visc_lapl * max(u_h - len, 0.0);
 }
@@ -62,11 +83,9 @@ ivec2 tile_origin(int tile) {
 }
 
 vec3 cell_center(ivec3 cell) {
-    return (vec3(cell) + 0.5) * u_dx;
+    return (vec3(cell - u_margin) + 0.5) * u_dx;
 }
 
-// Picks the attachment with a branch: indexing a sampler array with a
-// non-uniform index is undefined in GLSL.
 vec4 atlas_fetch(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, ivec3 cell) {
     ivec2 texel = tile_origin(cell.z >> 2) + cell.xy;
     int a = cell.z & 3;
@@ -76,50 +95,66 @@ vec4 atlas_fetch(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, ivec3 c
     return texelFetch(a3, texel, 0);
 }
 
-// ---- trilinear sampling on cell centres, indices clamped to the grid ----
+// ---- sampling on cell centres: a stencil of STENCIL^3 cells ----
+// Trilinear (2 per axis) or Catmull-Rom (4 per axis: it reproduces quadratics,
+// so its error falls as dx^3 where trilinear's falls as dx^2).
+// The field's margin holds the whole stencil of any particle in the domain;
+// the clamp only guards a position rounded a hair outside.
 
-struct Trilinear {
-    ivec3 i0;
-    ivec3 i1;
-    vec3 f;
+#if defined(SAMPLING_CUBIC)
+#define STENCIL 4
+#else
+#define STENCIL 2
+#endif
+#define STENCIL_CELLS (STENCIL * STENCIL * STENCIL)
+
+struct Stencil {
+    ivec3 base;      // lowest cell of the stencil
+    vec4 wx, wy, wz; // weights per axis (the first STENCIL used)
 };
 
-Trilinear trilinear_at(vec3 p) {
-    vec3 u = p / u_dx - 0.5;
+vec4 axis_weights(float f) {
+#if STENCIL == 4
+    float f2 = f * f, f3 = f2 * f;
+    return 0.5 * vec4(2.0 * f2 - f - f3, 2.0 - 5.0 * f2 + 3.0 * f3, f + 4.0 * f2 - 3.0 * f3, f3 - f2);
+#else
+    return vec4(1.0 - f, f, 0.0, 0.0);
+#endif
+}
+
+Stencil stencil_at(vec3 p) {
+    vec3 u = p / u_dx - 0.5 + float(u_margin);
     vec3 fl = floor(u);
-    ivec3 i = ivec3(fl);
-    Trilinear t;
-    t.f = u - fl;
-    t.i0 = clamp(i, ivec3(0), u_grid - 1);
-    t.i1 = clamp(i + 1, ivec3(0), u_grid - 1);
+    vec3 f = u - fl;
+    Stencil t;
+    t.base = ivec3(fl) - (STENCIL / 2 - 1);
+    t.wx = axis_weights(f.x);
+    t.wy = axis_weights(f.y);
+    t.wz = axis_weights(f.z);
     return t;
 }
 
-ivec3 corner_cell(Trilinear t, int c) {
-    return ivec3((c & 1) != 0 ? t.i1.x : t.i0.x,
-                 (c & 2) != 0 ? t.i1.y : t.i0.y,
-                 (c & 4) != 0 ? t.i1.z : t.i0.z);
+ivec3 stencil_cell(Stencil t, int c) {
+    ivec3 o = ivec3(c % STENCIL, (c / STENCIL) % STENCIL, c / (STENCIL * STENCIL));
+    return clamp(t.base + o, ivec3(0), u_grid - 1);
 }
 
-float corner_weight(Trilinear t, int c) {
-    vec3 w = vec3((c & 1) != 0 ? t.f.x : 1.0 - t.f.x,
-                  (c & 2) != 0 ? t.f.y : 1.0 - t.f.y,
-                  (c & 4) != 0 ? t.f.z : 1.0 - t.f.z);
-    return w.x * w.y * w.z;
+float stencil_weight(Stencil t, int c) {
+    return t.wx[c % STENCIL] * t.wy[(c / STENCIL) % STENCIL] * t.wz[c / (STENCIL * STENCIL)];
 }
 
 vec4 sample_exact(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, vec3 p) {
-    Trilinear t = trilinear_at(p);
+    Stencil t = stencil_at(p);
     vec4 s = vec4(0.0);
-    for (int c = 0; c < 8; ++c)
-        s += corner_weight(t, c) * atlas_fetch(a0, a1, a2, a3, corner_cell(t, c));
+    for (int c = 0; c < STENCIL_CELLS; ++c)
+        s += stencil_weight(t, c) * atlas_fetch(a0, a1, a2, a3, stencil_cell(t, c));
     return s;
 }
 
 // Bilinear filtering by the texture unit inside one slice; clamped half a
 // texel inside the tile so that neighbouring tiles never bleed in.
 vec4 sample_slice_hw(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, int k, vec2 xy) {
-    vec2 texel = vec2(tile_origin(k >> 2)) + clamp(xy / u_dx, vec2(0.5), vec2(u_grid.xy) - 0.5);
+    vec2 texel = vec2(tile_origin(k >> 2)) + clamp(xy / u_dx + float(u_margin), vec2(0.5), vec2(u_grid.xy) - 0.5);
     vec2 uv = texel / u_atlas_size;
     int a = k & 3;
     if (a == 0) return textureLod(a0, uv, 0.0);
@@ -129,10 +164,10 @@ vec4 sample_slice_hw(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, int
 }
 
 vec4 sample_hardware(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, vec3 p) {
-    Trilinear t = trilinear_at(p);
-    vec4 s0 = sample_slice_hw(a0, a1, a2, a3, t.i0.z, p.xy);
-    vec4 s1 = sample_slice_hw(a0, a1, a2, a3, t.i1.z, p.xy);
-    return mix(s0, s1, t.f.z);
+    Stencil t = stencil_at(p);
+    vec4 s0 = sample_slice_hw(a0, a1, a2, a3, stencil_cell(t, 0).z, p.xy);
+    vec4 s1 = sample_slice_hw(a0, a1, a2, a3, stencil_cell(t, 4).z, p.xy);
+    return mix(s0, s1, t.wz.y);
 }
 
 vec4 sample_field(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, vec3 p) {

@@ -1,6 +1,9 @@
 // Reading the density field: at a particle (rho_j, optionally with its own
 // splat's interpolation error removed) and at a cell (for p(P)). With
 // HAS_WALLS the field starts from the static wall density (glsph/walls.py).
+//
+// Macros read: PACKED_DENSITY, SAMPLING_HARDWARE, SELF_CORRECTION, HAS_WALLS
+// (and common.glsl's sampling stencil).
 
 uniform sampler2D u_density0;
 uniform sampler2D u_density1;
@@ -39,7 +42,7 @@ vec4 density_group(ivec2 cell_xy, int group) {
 }
 
 float density_slice_hw(int k, vec2 xy) {
-    vec2 texel = vec2(density_tile_origin(k >> 4)) + clamp(xy / u_dx, vec2(0.5), vec2(u_grid.xy) - 0.5);
+    vec2 texel = vec2(density_tile_origin(k >> 4)) + clamp(xy / u_dx + float(u_margin), vec2(0.5), vec2(u_grid.xy) - 0.5);
     vec2 uv = texel / u_density_atlas_size;
     int a = (k >> 2) & 3;
     vec4 four;
@@ -51,13 +54,13 @@ float density_slice_hw(int k, vec2 xy) {
 }
 
 float sample_density(vec3 p) {
-    Trilinear t = trilinear_at(p);
+    Stencil t = stencil_at(p);
 #if defined(SAMPLING_HARDWARE)
-    return mix(density_slice_hw(t.i0.z, p.xy), density_slice_hw(t.i1.z, p.xy), t.f.z);
+    return mix(density_slice_hw(stencil_cell(t, 0).z, p.xy), density_slice_hw(stencil_cell(t, 4).z, p.xy), t.wz.y);
 #else
     float s = 0.0;
-    for (int c = 0; c < 8; ++c)
-        s += corner_weight(t, c) * density_at_cell(corner_cell(t, c));
+    for (int c = 0; c < STENCIL_CELLS; ++c)
+        s += stencil_weight(t, c) * density_at_cell(stencil_cell(t, c));
     return s;
 #endif
 }
@@ -92,15 +95,16 @@ vec3 sample_wall_gradient(vec3 p) {
 #endif
 
 // rho_i = S_D(P_i); with SELF_CORRECTION the interpolated own splat is
-// replaced by its exact value m W(0) (DESIGN.md section 2).
+// replaced by its exact value m W(0): the own splat is the sharpest part of
+// the field at P_i, the one the sampling would get most wrong.
 float particle_density(vec3 p) {
     float rho = sample_density(p);
 #if defined(SELF_CORRECTION)
-    Trilinear t = trilinear_at(p);
+    Stencil t = stencil_at(p);
     float own = 0.0;
-    for (int c = 0; c < 8; ++c) {
-        vec3 r = cell_center(corner_cell(t, c)) - p;
-        own += corner_weight(t, c) * w_poly6(dot(r, r));
+    for (int c = 0; c < STENCIL_CELLS; ++c) {
+        vec3 r = cell_center(stencil_cell(t, c)) - p;
+        own += stencil_weight(t, c) * w_poly6(dot(r, r));
     }
     rho += u_mass * (w_poly6(0.0) - own);
 #endif

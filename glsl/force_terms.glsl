@@ -1,11 +1,13 @@
 // The force field's summand of particle j at the fragment's cells:
-//   xyz: -m (p_c + p_j)/(2 rho_j) grad W_spiky + mu m v_j/rho_j lapl W_visc
+//   xyz: -m (p_c + p_j)/(2 rho_j) grad W_p + mu m v_j/rho_j lapl W_visc
 //   w:    m/rho_j lapl W_visc
 // p_c is p(x_c), the pressure at the cell; with SPLIT_PRESSURE it is 0 and
 // the particle's own p_i joins at the particle instead, through the pressure
-// weights A = m/(2 rho_j) grad W_spiky (pressure_weight below).
+// weights A = m/(2 rho_j) grad W_p (pressure_weight below).
 // FORCE_PRESSURE_ONLY / FORCE_VISCOSITY_ONLY split xyz for sim.evaluate().
+// W_p is the pressure kernel (common.glsl's grad_pressure).
 // Shared by force.frag and color_force.frag; needs v_mass_over_rho declared.
+// Macros read: SPLIT_PRESSURE, HAS_VISCOSITY, FORCE_PRESSURE_ONLY, FORCE_VISCOSITY_ONLY.
 
 flat in float v_pressure;
 flat in vec3 v_velocity;
@@ -20,7 +22,7 @@ vec4 force_term(SplatCells s, int a, float cell_pressure) {
     float visc = 0.0;   // no viscosity: F.w is never read
 #endif
 #if !defined(FORCE_VISCOSITY_ONLY)
-    f -= (0.5 * v_mass_over_rho * (cell_pressure + v_pressure)) * grad_spiky(r, len);
+    f -= (0.5 * v_mass_over_rho * (cell_pressure + v_pressure)) * grad_pressure(r, len);
 #endif
 #if !defined(FORCE_PRESSURE_ONLY) && defined(HAS_VISCOSITY)
     f += (u_viscosity * visc) * v_velocity;
@@ -31,7 +33,7 @@ vec4 force_term(SplatCells s, int a, float cell_pressure) {
 #if defined(SPLIT_PRESSURE)
 vec4 pressure_weight(SplatCells s, int a) {
     vec3 r = vec3(s.rxy, s.rz[a]);
-    return vec4((0.5 * v_mass_over_rho) * grad_spiky(r, sqrt(s.r2xy + s.rz[a] * s.rz[a])), 0.0);
+    return vec4((0.5 * v_mass_over_rho) * grad_pressure(r, sqrt(s.r2xy + s.rz[a] * s.rz[a])), 0.0);
 }
 #endif
 

@@ -1,6 +1,9 @@
 // The per-particle terms of CONVENTIONS.md: sample the fields at P_i, take
 // out the particle's own interpolated splat if asked, add the parts that are
 // not separable (viscosity's -mu v_i F.w, the surface force's normalisation).
+//
+// Macros read: SPLIT_PRESSURE, FORCE_SPLIT, HAS_SURFACE_TENSION, SELF_CORRECTION,
+// HAS_WALLS, HAS_VISCOSITY (and those of density_field.glsl and common.glsl).
 #include "density_field.glsl"
 
 uniform sampler2D u_force0;
@@ -54,11 +57,11 @@ Forces particle_forces(vec3 p, vec3 v) {
     // Own splat as the sampler saw it; the exact self terms of f_p and n are
     // zero, that of lapl c is m/rho_i lapl W_poly6(0). With SPLIT_PRESSURE the
     // own splat carries p_i in place of p(x_c).
-    Trilinear t = trilinear_at(p);
+    Stencil t = stencil_at(p);
     float m_rho = u_mass / f.density;
-    for (int c = 0; c < 8; ++c) {
-        ivec3 cell = corner_cell(t, c);
-        float w = corner_weight(t, c);
+    for (int c = 0; c < STENCIL_CELLS; ++c) {
+        ivec3 cell = stencil_cell(t, c);
+        float w = stencil_weight(t, c);
         vec3 r = cell_center(cell) - p;
         float r2 = dot(r, r);
 #if defined(SPLIT_PRESSURE)
@@ -66,7 +69,7 @@ Forces particle_forces(vec3 p, vec3 v) {
 #else
         float p_cell = pressure_of(density_at_cell(cell));
 #endif
-        F.xyz += w * (0.5 * m_rho * (p_cell + pressure_i)) * grad_spiky(r, sqrt(r2));
+        F.xyz += w * (0.5 * m_rho * (p_cell + pressure_i)) * grad_pressure(r, sqrt(r2));
 #if defined(HAS_SURFACE_TENSION)
         C -= w * m_rho * vec4(grad_poly6(r, r2), lapl_poly6(r2));
 #endif

@@ -1,9 +1,10 @@
 #version 430 core
-// Marks the cells the integrate pass will read: the 2 x 2 x 2 trilinear
-// corners of every alive particle. One draw per slice group; a particle takes
-// part if one of its two corner slices is in the group, and covers its two
-// columns and rows with a 2-pixel point centred between them. mask.frag
-// writes depth 0 there; the colour and force passes then test against it.
+// Marks the cells the integrate pass will read: the STENCIL^3 sampling cells
+// of every alive particle (common.glsl). One draw per slice group; a particle
+// takes part if one of its stencil's slices is in the group, and covers its
+// stencil's columns and rows with a STENCIL-pixel point centred on them.
+// mask.frag writes depth 0 there; the colour and force passes then test
+// against it.
 #include "common.glsl"
 #include "state.glsl"
 
@@ -17,12 +18,11 @@ out gl_PerVertex {
 
 void main() {
     vec4 position = texelFetch(u_position, state_texel(gl_VertexID), 0);
-    Trilinear t = trilinear_at(position.xyz);
-    bool in_group = (t.i0.z >> 2) == u_group || (t.i1.z >> 2) == u_group;
+    Stencil t = stencil_at(position.xyz);
+    bool in_group = t.base.z <= 4 * u_group + 3 && t.base.z + STENCIL - 1 >= 4 * u_group;
     gl_ClipDistance[0] = (is_alive(position) && in_group) ? 1.0 : -1.0;
-    // unclamped lower corner + 1: the point's centre sits between the two cells
-    vec2 corner = floor(position.xy / u_dx - 0.5) + 1.0;
+    vec2 centre = vec2(t.base.xy) + 0.5 * float(STENCIL);
     // (clamped: rounding must not push a centre on the edge out of the clip volume)
-    gl_Position = vec4(clamp(corner / vec2(u_grid.xy) * 2.0 - 1.0, -1.0, 1.0), -1.0, 1.0);  // depth 0
-    gl_PointSize = 2.0;
+    gl_Position = vec4(clamp(centre / vec2(u_grid.xy) * 2.0 - 1.0, -1.0, 1.0), -1.0, 1.0);  // depth 0
+    gl_PointSize = float(STENCIL);
 }

@@ -1,5 +1,6 @@
 #version 430 core
 // One point sprite per particle, drawn once per slice group (four slices).
+// Macros read: PASS_DENSITY (no density read), SIZED_SPRITES.
 // The two clip distances drop a particle whose kernel sphere reaches none of
 // the group's slices; a particle not alive is dropped the same way.
 #include "common.glsl"
@@ -10,7 +11,6 @@
 
 uniform int u_group;              // slice group g: slices S g .. S g + S - 1
 uniform int u_slices_per_group;   // S: 4, or 16 for the packed density field
-uniform vec3 u_domain;            // (Lx, Ly, Lz)
 uniform float u_point_size;       // 2h/dx + 1 guard pixel
 
 out gl_PerVertex {
@@ -32,14 +32,15 @@ void main() {
     vec4 position = texelFetch(u_position, texel, 0);
     v_center = position.xyz;
 
-    float z_first = (float(u_slices_per_group * u_group) + 0.5) * u_dx;
-    float z_last = (float(u_slices_per_group * (u_group + 1)) - 0.5) * u_dx;
+    float z_first = (float(u_slices_per_group * u_group - u_margin) + 0.5) * u_dx;
+    float z_last = (float(u_slices_per_group * (u_group + 1) - u_margin) - 0.5) * u_dx;
     gl_ClipDistance[0] = is_alive(position) ? (position.z + u_h) - z_first : -1.0;
     gl_ClipDistance[1] = z_last - (position.z - u_h);
 
     // A point whose centre leaves the clip volume is dropped whole, so the
     // centre is kept on the domain even if rounding pushes it a hair outside.
-    vec2 ndc = clamp(position.xy / u_domain.xy * 2.0 - 1.0, -1.0, 1.0);
+    // (the viewport is the group's tile: the field grid, margin included)
+    vec2 ndc = clamp((position.xy / u_dx + float(u_margin)) / vec2(u_grid.xy) * 2.0 - 1.0, -1.0, 1.0);
     gl_Position = vec4(ndc, 0.0, 1.0);
 #if defined(SIZED_SPRITES)
     // The particle reaches the group only through the circle where its kernel

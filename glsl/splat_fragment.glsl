@@ -21,14 +21,14 @@ struct SplatCells {
 
 // z of slice s of this group minus the particle's z
 float slice_dz(int s) {
-    return (float(u_slices_per_group * u_group + s) + 0.5) * u_dx - v_center.z;
+    return (float(u_slices_per_group * u_group + s - u_margin) + 0.5) * u_dx - v_center.z;
 }
 
 SplatCells splat_cells() {
     SplatCells s;
     s.pixel = ivec2(gl_FragCoord.xy);
     s.cell_xy = s.pixel - u_tile_origin;
-    s.rxy = (vec2(s.cell_xy) + 0.5) * u_dx - v_center.xy;
+    s.rxy = (vec2(s.cell_xy - u_margin) + 0.5) * u_dx - v_center.xy;
     s.r2xy = dot(s.rxy, s.rxy);
     for (int a = 0; a < 4; ++a)
         s.rz[a] = slice_dz(a);

@@ -4,7 +4,7 @@ This is what a user would write without a GPU pipeline, made as fast as plain
 numpy allows, so that `glsph bench` can report glsph's speed as a ratio to it
 on the same particle states. It computes exactly the direct sums of
 `glsph.oracle.evaluate` (DESIGN.md section 1, same keys, same conventions:
-self pair included, pairs at r >= h skipped, grad W_spiky(0) = 0,
+self pair included, pairs at r >= h skipped, grad W_spiky(0) = 0 (or Wendland's gradient, as Params.pressure_kernel says),
 `clamp_pressure` honoured) but finds the neighbours with a cell list instead
 of looking at all N^2 pairs:
 
@@ -149,13 +149,17 @@ def evaluate(positions, velocities, params, alive=None, walls=None):
 
     fp, fv, cn = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
     surface = params.surface_tension > 0
+    wendland = params.pressure_kernel == "wendland"
     cl = m * inv * kc.poly6_lapl * h2 * 3 * h2 if surface else None   # self term lapl W_poly6(0)
     for i, j, d, r2 in (kept if kept is not None else cells.chunks()):
         r = np.sqrt(r2)
         ri, rj = inv.take(i), inv.take(j)
-        # pressure: A = -m (p_i + p_j)/2 grad W_spiky(r_ij); i gets A/rho_j, j gets -A/rho_i
-        s = np.divide(-m * 0.5 * (p.take(i) + p.take(j)) * kc.spiky_grad * (h - r) ** 2, r,
-                      out=np.zeros_like(r), where=r > 0)
+        # pressure: A = -m (p_i + p_j)/2 grad W_p(r_ij); i gets A/rho_j, j gets -A/rho_i
+        if wendland:
+            s = -m * 0.5 * (p.take(i) + p.take(j)) * kc.wendland_grad * (1 - r / h) ** 3
+        else:
+            s = np.divide(-m * 0.5 * (p.take(i) + p.take(j)) * kc.spiky_grad * (h - r) ** 2, r,
+                          out=np.zeros_like(r), where=r > 0)
         lv = params.viscosity * m * kc.visc_lapl * (h - r)
         for a in range(3):
             A = s * d[a]

@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from .kernels import kernel_constants
+from .params import FIELD_MARGIN
 
 # Elements per temporary array in the chunked loops: about 16-50 MB per float64
 # array, so that 10 000 particles fit in well under 2 GB.
@@ -59,7 +60,7 @@ def _pressure(rho, params):
 
 
 def _shape(params):
-    nx, ny, nz = params.grid
+    nx, ny, nz = params.field_grid
     return nz, ny, nx
 
 
@@ -87,6 +88,15 @@ def _grad_spiky(kc, rvec, r2):
     return scale[:, None] * rvec
 
 
+def _grad_wendland(kc, rvec, r2):
+    return (kc.wendland_grad * np.clip(1.0 - np.sqrt(r2) / kc.h, 0.0, None) ** 3)[:, None] * rvec
+
+
+def _grad_pressure(params):
+    """grad W of the pressure force, as Params.pressure_kernel chooses."""
+    return _grad_wendland if params.pressure_kernel == "wendland" else _grad_spiky
+
+
 def _lapl_visc(kc, r2):
     return kc.visc_lapl * np.clip(kc.h - np.sqrt(r2), 0.0, None)
 
@@ -110,16 +120,16 @@ def _grid_pairs(x, params):
     Per particle only a cube of K^3 cells around it is examined: K = ceil(2h/dx)
     is the most cell centres strictly inside an interval of length 2h; one more,
     starting one lower, so that rounding in floor() can never drop a cell."""
-    dx, h = params.dx, params.h
-    n = np.array(params.grid)                     # (nx, ny, nz)
-    nx, ny = params.grid[0], params.grid[1]
+    dx, h, m = params.dx, params.h, FIELD_MARGIN
+    n = np.array(params.field_grid)               # (nx, ny, nz) of the field
+    nx, ny = n[0], n[1]
     k = int(np.ceil(2 * h / dx)) + 1
     offs = np.arange(k)
-    start = np.floor(x / dx - 0.5 - h / dx).astype(np.int64)     # last cell centre below x - h
+    start = np.floor(x / dx - 0.5 - h / dx).astype(np.int64) + m  # last cell centre below x - h
     rows = max(1, _PAIR_BUDGET // k ** 3)
     for s in range(0, len(x), rows):
         idx = start[s:s + rows, :, None] + offs                    # (b, 3, K)
-        d = (idx + 0.5) * dx - x[s:s + rows, :, None]             # x_c - x_p per axis
+        d = (idx - m + 0.5) * dx - x[s:s + rows, :, None]         # x_c - x_p per axis
         d2 = np.where((idx >= 0) & (idx < n[None, :, None]), d * d, np.inf)
         r2 = d2[:, 2, :, None, None] + d2[:, 1, None, :, None] + d2[:, 0, None, None, :]
         inside = r2 < h * h                                       # (b, K, K, K) as [k, j, i]
@@ -135,32 +145,42 @@ def _accumulate(flat, values, ncell, out):
         out[:, ch] += np.bincount(flat, weights=values[:, ch], minlength=ncell)
 
 
+def _axis_weights(f, params):
+    """Per-axis weights (N, 3, S) of the sampling stencil at fractions f (N, 3)."""
+    if params.sampling != "cubic":
+        return np.stack([1.0 - f, f], axis=-1)
+    f2, f3 = f * f, f * f * f
+    return 0.5 * np.stack([2 * f2 - f - f3, 2 - 5 * f2 + 3 * f3, f + 4 * f2 - 3 * f3, f3 - f2], axis=-1)
+
+
 def _corners(points, params):
-    """The 8 trilinear corners of each point: clamped cell indices (N, 8, 3) as
-    (i, j, k) and weights (N, 8), exactly as CONVENTIONS.md 'Trilinear sampling'."""
-    n = np.array(params.grid)
-    u = points / params.dx - 0.5
+    """The sampling stencil of each point: field cell indices (N, S^3, 3) as (i, j, k),
+    clamped to the field grid, and weights (N, S^3), exactly as CONVENTIONS.md
+    'Sampling' (S = 2 trilinear, 4 Catmull-Rom); corner c has offsets
+    (c % S, (c // S) % S, c // S^2) from the stencil's lowest cell."""
+    n = np.array(params.field_grid)
+    u = points / params.dx - 0.5 + FIELD_MARGIN
     i0 = np.floor(u)
-    f = u - i0                                    # not clamped
-    i0 = i0.astype(np.int64)
-    idx = np.empty((len(points), 8, 3), dtype=np.int64)
-    w = np.empty((len(points), 8))
-    for c in range(8):
-        bits = np.array([c & 1, (c >> 1) & 1, (c >> 2) & 1])
-        idx[:, c] = np.clip(i0 + bits, 0, n - 1)
-        w[:, c] = np.prod(np.where(bits == 1, f, 1.0 - f), axis=1)
+    f = u - i0
+    wa = _axis_weights(f, params)                 # (N, 3, S)
+    S = wa.shape[-1]
+    base = i0.astype(np.int64) - (S // 2 - 1)
+    c = np.arange(S ** 3)
+    offs = np.stack([c % S, (c // S) % S, c // (S * S)], axis=1)          # (S^3, 3)
+    idx = np.clip(base[:, None, :] + offs[None], 0, n - 1)
+    w = wa[:, 0, offs[:, 0]] * wa[:, 1, offs[:, 1]] * wa[:, 2, offs[:, 2]]
     return idx, w
 
 
 def _corner_offsets(points, idx, params):
-    """r_vec = x_c - P for the clamped corner cells, flattened to (N*8, 3), and r2."""
-    rvec = ((idx + 0.5) * params.dx - points[:, None, :]).reshape(-1, 3)
+    """r_vec = x_c - P for the stencil's cells, flattened to (N*S^3, 3), and r2."""
+    rvec = ((idx - FIELD_MARGIN + 0.5) * params.dx - points[:, None, :]).reshape(-1, 3)
     return rvec, np.einsum("ij,ij->i", rvec, rvec)
 
 
 def _own_splat(points, params):
     """What the self correction needs of each particle's own splat: the kernel
-    constants, its 8 corner cells and weights, and r_vec, r2 to those cells."""
+    constants, its stencil's cells and weights, and r_vec, r2 to those cells."""
     idx, w = _corners(points, params)
     rvec, r2 = _corner_offsets(points, idx, params)
     return kernel_constants(params.h), idx, w, rvec, r2
@@ -189,11 +209,12 @@ def evaluate(positions, velocities, params, alive=None, walls=None):
     if walls is not None:
         rho += sample(walls[..., 3], x, params)
     p = _pressure(rho, params)
+    grad_p = _grad_pressure(params)
 
     fp, fv, cn, cl = (np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n))
     for i, j, rvec, r2 in _direct_pairs(x, params.h):
         coef = -m * (p[i] + p[j]) / (2 * rho[j])
-        _accumulate(i, coef[:, None] * _grad_spiky(kc, rvec, r2), n, fp)
+        _accumulate(i, coef[:, None] * grad_p(kc, rvec, r2), n, fp)
         coef = params.viscosity * m * _lapl_visc(kc, r2) / rho[j]
         _accumulate(i, coef[:, None] * (v[j] - v[i]), n, fv)
         if params.surface_tension > 0:
@@ -285,8 +306,9 @@ def _force_parts(positions, velocities, alive, D, params):
     p_cell = _pressure(np.asarray(D).reshape(-1), params)    # raw cell value, never corrected
     kc, shape, m = kernel_constants(params.h), _shape(params), params.mass
     out = np.zeros((int(np.prod(shape)), 10))
+    grad_p = _grad_pressure(params)
     for p, flat, rvec, r2 in _grid_pairs(x, params):
-        grad = _grad_spiky(kc, rvec, r2)
+        grad = grad_p(kc, rvec, r2)
         half = m / (2 * rho[p])
         # split_pressure: p_i is applied at the particle, through A
         coef = -half * (p_part[p] if params.split_pressure else p_cell[flat] + p_part[p])
@@ -357,7 +379,7 @@ def particle_forces(parts, D, positions, velocities, rho, params):
         else:
             p_cell = _pressure(_gather(np.asarray(D, dtype=np.float64), idx), params)   # (N, 8), raw
         coef = -params.mass * (p_cell + p_i[:, None]) / (2 * rho[:, None])
-        grad = _grad_spiky(kc, rvec, r2).reshape(w.shape + (3,))
+        grad = _grad_pressure(params)(kc, rvec, r2).reshape(w.shape + (3,))
         fp -= ((w * coef)[..., None] * grad).sum(axis=1)
     fv = fs[:, 3:6] - params.viscosity * v * fs[:, 6:7]
     return fp, fv

@@ -16,7 +16,12 @@ from dataclasses import dataclass
 from .errors import ParameterError
 
 INTEGRATORS = ("symplectic_euler", "verlet")
-SAMPLINGS = ("exact", "hardware")
+SAMPLINGS = ("cubic", "exact", "hardware")
+PRESSURE_KERNELS = ("spiky", "wendland")
+# Cells of field grid beyond each face of the domain: a particle on a wall then
+# has its whole sampling stencil (four cells per axis for cubic) on cells that
+# really hold the splatted sums, instead of clamped copies half a cell inside.
+FIELD_MARGIN = 2
 PRECISIONS = ("float32", "float16")
 
 
@@ -46,7 +51,10 @@ class Params:
     adaptive_dt: bool = False           # dt from the CFL bound of GPU-measured maxima, every 10 steps
     restitution: float = 0.3            # normal velocity kept after a wall hit
     integrator: str = "symplectic_euler"
-    sampling: str = "exact"             # exact: texelFetch of 8 cells; hardware: bilinear texture()
+    sampling: str = "exact"             # cubic: Catmull-Rom over 4^3 cells; exact: trilinear
+                                        # texelFetch of 8 cells; hardware: bilinear texture()
+    pressure_kernel: str = "spiky"      # grad W of the pressure force: Müller's spiky, or
+                                        # Wendland C2 (smooth at r = 0, so the grid resolves it)
     self_correction: bool = True        # remove the particle's own interpolated splat (DESIGN.md 2);
                                         # on the Pareto front at no measurable cost (docs/bench.md)
     split_pressure: bool = True         # p_i at the particle instead of p(x_c) at the cell: the force
@@ -108,7 +116,7 @@ class Params:
             raise ParameterError(
                 f"h = {self.h:g} must be at most half the smallest domain side ({0.5 * min(self.domain):g})")
         for name, allowed in (("integrator", INTEGRATORS), ("sampling", SAMPLINGS),
-                              ("precision", PRECISIONS)):
+                              ("precision", PRECISIONS), ("pressure_kernel", PRESSURE_KERNELS)):
             if getattr(self, name) not in allowed:
                 raise ParameterError(f"{name} = {getattr(self, name)!r} must be one of {allowed}")
         for name in ("self_correction", "split_pressure", "clamp_pressure", "walls", "packed_density", "sized_sprites",
@@ -145,6 +153,12 @@ class Params:
     @property
     def dx(self) -> float:
         return self.domain[0] / self.grid[0]
+
+    @property
+    def field_grid(self) -> tuple:
+        """Cells of the splatted fields: the grid plus FIELD_MARGIN on every side.
+        Field cell (i, j, k) has its centre at ((i, j, k) - FIELD_MARGIN + 0.5) dx."""
+        return tuple(c + 2 * FIELD_MARGIN for c in self.grid)
 
     @property
     def groups(self) -> int:

@@ -16,6 +16,7 @@ from .context import park_framebuffer
 from .errors import GlsphError
 from .kernels import kernel_constants
 from .obstacles import MAX_OBSTACLES
+from .params import FIELD_MARGIN
 from .shaders import build_program
 
 GL_CLIP_DISTANCE0 = 0x3000
@@ -55,7 +56,7 @@ class Pipeline:
         self.cache = {}
         dtype = "f2" if params.precision == "float16" else "f4"
         linear = params.sampling == "hardware"
-        grid = params.grid
+        grid = params.field_grid
         self.density_atlas = SliceAtlas(ctx, grid, 1, dtype, linear, "density",
                                         pack=4 if params.packed_density else 1)
         # mask_cells: a depth texture in the force/colour layout marks the cells
@@ -105,6 +106,10 @@ class Pipeline:
         d = {"MAX_OBSTACLES": MAX_OBSTACLES}
         if self.params.sampling == "hardware":
             d["SAMPLING_HARDWARE"] = True
+        if self.params.sampling == "cubic":
+            d["SAMPLING_CUBIC"] = True
+        if self.params.pressure_kernel == "wendland":
+            d["PRESSURE_WENDLAND"] = True
         if self.params.self_correction:
             d["SELF_CORRECTION"] = True
         if self.params.split_pressure:
@@ -128,10 +133,11 @@ class Pipeline:
         values = {
             "u_h": p.h, "u_h2": p.h * p.h, "u_poly6": k.poly6, "u_poly6_grad": k.poly6_grad,
             "u_poly6_lapl": k.poly6_lapl, "u_spiky_grad": k.spiky_grad, "u_visc_lapl": k.visc_lapl,
+            "u_wendland_grad": k.wendland_grad, "u_margin": FIELD_MARGIN,
             "u_mass": p.mass, "u_rest_density": p.rest_density, "u_gas_constant": p.gas_constant,
             "u_viscosity": p.viscosity, "u_surface_tension": p.surface_tension,
             "u_surface_threshold": p.surface_threshold, "u_gravity": p.gravity,
-            "u_dx": p.dx, "u_grid": p.grid, "u_tile_cols": self.layout.cols,
+            "u_dx": p.dx, "u_grid": p.field_grid, "u_tile_cols": self.layout.cols,
             "u_atlas_size": tuple(float(s) for s in self.layout.size),
             "u_density_tile_cols": self.density_atlas.layout.cols,
             "u_density_atlas_size": tuple(float(s) for s in self.density_atlas.layout.size),
@@ -357,7 +363,7 @@ def force(pipe: Pipeline, part: str = "all"):
     elif part == "viscosity":
         defines["FORCE_VISCOSITY_ONLY"] = True
         if pipe.visc_atlas is None:
-            pipe.visc_atlas = SliceAtlas(pipe.ctx, pipe.params.grid, 4, pipe.density_atlas.dtype,
+            pipe.visc_atlas = SliceAtlas(pipe.ctx, pipe.params.field_grid, 4, pipe.density_atlas.dtype,
                                          pipe.params.sampling == "hardware", "viscosity")
         target = pipe.visc_atlas
     pipe.bind_state(pipe.state.current)

@@ -113,7 +113,7 @@ class Simulation:
             raise ParameterError(
                 f"h = {p.h:g} needs point sprites of {p.point_size:.1f} px (2h/dx + 1) but this context "
                 f"allows at most {hi:g} px: h must be at most {(hi - 1) * p.dx / 2:g} at dx = {p.dx:g}")
-        size = TileLayout(p.grid).size
+        size = TileLayout(p.field_grid).size
         limit = info.get("GL_MAX_TEXTURE_SIZE", 16384)
         if max(size) > limit:
             raise ParameterError(f"grid {p.grid} needs {size[0]}x{size[1]} atlas textures, over the "

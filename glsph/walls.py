@@ -7,7 +7,7 @@ is not liquid space (outside the domain box, inside obstacles) counts as
 liquid at rest density rho_0 that neither moves nor splats:
 
     wall density   D_w(x) = rho_0 integral_solid W_poly6(|x - y|) dy
-    wall gradient  G(x)   = integral_solid grad W_spiky(x - y) dy
+    wall gradient  G(x)   = integral_solid grad W_p(x - y) dy    (W_p the pressure kernel)
 
 D_w is added to the density field (at every cell and at every particle), and
 each particle feels the wall's pressure as f_w = -p_i G(x_i): Müller's
@@ -33,11 +33,13 @@ import math
 import numpy as np
 
 from .kernels import kernel_constants
+from .params import FIELD_MARGIN
 
 
 def _fine_axes(params, refine):
+    """Fine sample points covering the field grid (margin included) plus h."""
     s = params.dx / refine
-    pad = math.ceil(params.h / s) + 1
+    pad = math.ceil((params.h + FIELD_MARGIN * params.dx) / s) + 1
     axes = [np.arange(-pad, refine * n + pad + 1) * s for n in params.grid]
     return s, pad, axes
 
@@ -72,14 +74,30 @@ def half_space_profiles(params, samples=4001):
     plane = np.pi / 4 * kc.poly6 * (h * h - z * z) ** 4
     cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (plane[1:] + plane[:-1]) * np.diff(z))])
     f = params.rest_density * (cumulative[-1] - np.interp(d, z, cumulative))
-    # by the divergence theorem the normal component is -int_plane W_spiky dA,
-    # W_spiky over the plane at distance d: 2 pi 15/(pi h^6) int (h - r)^3 rho drho
+    # by the divergence theorem the normal component is -int_plane W_p dA, W_p the
+    # pressure kernel over the plane at distance d: 2 pi int W_p(r) rho drho
     g = np.empty_like(d)
     for i, di in enumerate(d):
         rho = np.linspace(0.0, np.sqrt(max(h * h - di * di, 0.0)), 401)
         r = np.sqrt(rho ** 2 + di * di)
-        g[i] = -np.trapezoid(30.0 / h ** 6 * (h - r) ** 3 * rho, rho)
+        g[i] = -np.trapezoid(2.0 * np.pi * _pressure_kernel(params, kc, r) * rho, rho)
     return d, f, g
+
+
+def _pressure_kernel(params, kc, r):
+    """W_p(r) itself, whose gradient is the pressure force's (Params.pressure_kernel)."""
+    if params.pressure_kernel == "wendland":
+        q = np.clip(r / kc.h, 0.0, 1.0)
+        return kc.wendland * (1 - q) ** 4 * (1 + 4 * q)
+    return 15.0 / (np.pi * kc.h ** 6) * np.clip(kc.h - r, 0.0, None) ** 3
+
+
+def _pressure_gradient_stencil(params, kc, r):
+    """grad W_p(r_vec) / r_vec component-wise factor on the fine stencil (0 at r = 0 for spiky)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if params.pressure_kernel == "wendland":
+            return np.where(r < params.h, kc.wendland_grad * (1 - r / params.h) ** 3, 0.0)
+        return np.where((r < params.h) & (r > 0), kc.spiky_grad * (params.h - r) ** 2 / r, 0.0)
 
 
 def obstacle_field(params, obstacles, centres) -> np.ndarray:
@@ -106,7 +124,8 @@ def obstacle_field(params, obstacles, centres) -> np.ndarray:
 
 
 def wall_field(params, obstacles=()) -> np.ndarray:
-    """(nz, ny, nx, 4) at the cell centres: xyz = G, w = D_w."""
+    """(nz, ny, nx, 4) at the field grid's cell centres (margin included):
+    xyz = G, w = D_w."""
     refine = 2 if params.h / params.dx < 8 else 1
     s, pad, axes = _fine_axes(params, refine)
     solid = _solid(params, axes)
@@ -118,25 +137,25 @@ def wall_field(params, obstacles=()) -> np.ndarray:
     inside = r < params.h
     dV = s ** 3
     poly6 = np.where(inside, kc.poly6 * (params.h ** 2 - r ** 2) ** 3, 0.0) * params.rest_density * dV
-    with np.errstate(invalid="ignore", divide="ignore"):
-        spiky = np.where(inside & (r > 0), kc.spiky_grad * (params.h - r) ** 2 / r, 0.0) * dV
-    out = np.empty(tuple(params.grid) + (4,))
-    # cell centre (i + 1/2) dx is fine point refine*i + refine/2 (+ pad); the full
-    # convolution is offset by R
-    picks = [R + pad + refine * np.arange(n) + refine // 2 for n in params.grid]
+    grad = _pressure_gradient_stencil(params, kc, r) * dV
+    grid = params.field_grid
+    out = np.empty(tuple(grid) + (4,))
+    # field cell centre (i - M + 1/2) dx is fine point refine (i - M) + refine/2
+    # (+ pad); the full convolution is offset by R
+    picks = [R + pad + refine * (np.arange(n) - FIELD_MARGIN) + refine // 2 for n in grid]
     if refine == 1:
         # cell centres sit between fine points when refine = 1: shift the grid by s/2
         axes = [a + 0.5 * s for a in axes]
         solid = _solid(params, axes)
-        picks = [R + pad + np.arange(n) for n in params.grid]
+        picks = [R + pad + np.arange(n) - FIELD_MARGIN for n in grid]
     sel = np.ix_(*picks)
     out[..., 3] = _convolve(solid, poly6)[sel]
     for c, D in enumerate((DX, DY, DZ)):
-        out[..., c] = _convolve(solid, spiky * D)[sel]
+        out[..., c] = _convolve(solid, grad * D)[sel]
     out = np.ascontiguousarray(out.transpose(2, 1, 0, 3))   # [x, y, z] -> [z, y, x]
     if obstacles:
-        nx, ny, nz = params.grid
+        nx, ny, nz = grid
         k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
-        centres = (np.column_stack([i.ravel(), j.ravel(), k.ravel()]) + 0.5) * params.dx
+        centres = (np.column_stack([i.ravel(), j.ravel(), k.ravel()]) - FIELD_MARGIN + 0.5) * params.dx
         out += obstacle_field(params, obstacles, centres).reshape(out.shape)
     return out

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from glsph import oracle
+from glsph.params import FIELD_MARGIN
 from glsph.atlas import TileLayout
 from tests.helpers import cloud, cloud_params, make_sim, rel_err
 
@@ -52,7 +53,7 @@ def test_one_particle(ctx):
     # the peak cell is the one nearest the particle and holds m W_poly6 of its distance
     D = got["density"]
     k, j, i = np.unravel_index(np.argmax(D), D.shape)
-    c = (np.array([i, j, k]) + 0.5) * params.dx
+    c = (np.array([i, j, k]) - FIELD_MARGIN + 0.5) * params.dx
     r2 = ((c - x[0]) ** 2).sum()
     poly6 = 315 / (64 * np.pi * params.h ** 9)
     assert D[k, j, i] == pytest.approx(params.mass * poly6 * (params.h ** 2 - r2) ** 3, rel=1e-5)

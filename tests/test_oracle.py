@@ -8,10 +8,7 @@ import pytest
 
 from glsph import oracle
 from glsph.obstacles import Annulus
-from glsph.params import Params
-
-HAS_CLAMP = "clamp_pressure" in Params.__dataclass_fields__
-needs_clamp = pytest.mark.skipif(not HAS_CLAMP, reason="Params has no clamp_pressure")
+from glsph.params import FIELD_MARGIN, Params
 
 
 # ---------------------------------------------------------------- independent kernels (DESIGN.md 1)
@@ -34,6 +31,16 @@ def grad_spiky(rv, h):
     if r == 0 or r > h:
         return np.zeros(3)
     return -45 / (math.pi * h ** 6) * (h - r) ** 2 * np.asarray(rv) / r
+
+
+def grad_wendland(rv, h):
+    """d/dr of 21/(2 pi h^3) (1 - q)^4 (1 + 4q) is -210/(pi h^5) q (1 - q)^3 h, along r/|r|."""
+    r = np.linalg.norm(rv)
+    return -210 / (math.pi * h ** 5) * (1 - r / h) ** 3 * np.asarray(rv) if r <= h else np.zeros(3)
+
+
+def grad_pk(p):
+    return grad_wendland if p.pressure_kernel == "wendland" else grad_spiky
 
 
 def lapl_visc(r, h):
@@ -63,45 +70,46 @@ def brute_direct(x, v, p):
     return out
 
 
-def trilinear_ref(field, P, p):
-    """CONVENTIONS.md 'Trilinear sampling', one point, written with plain loops."""
-    n = p.grid
-    lo, fr = [], []
+def axis_weights_ref(f, cubic):
+    """Per-axis stencil weights: trilinear (1 - f, f) or Catmull-Rom's four."""
+    if not cubic:
+        return [1 - f, f]
+    return [(-f + 2 * f * f - f ** 3) / 2, (2 - 5 * f * f + 3 * f ** 3) / 2,
+            (f + 4 * f * f - 3 * f ** 3) / 2, (f ** 3 - f * f) / 2]
+
+
+def stencil_ref(P, p):
+    """CONVENTIONS.md 'Sampling', one point, plain loops: [(weight, (i, j, k))]
+    over the stencil's cells, indices clamped to the field grid."""
+    cubic = p.sampling == "cubic"
+    lo, wts = [], []
     for a in range(3):
-        u = P[a] / p.dx - 0.5
+        u = P[a] / p.dx - 0.5 + FIELD_MARGIN
         i0 = math.floor(u)
-        lo.append(i0)
-        fr.append(u - i0)
-    total = 0.0
-    for bx in (0, 1):
-        for by in (0, 1):
-            for bz in (0, 1):
-                wgt = 1.0
-                idx = []
-                for a, b in enumerate((bx, by, bz)):
-                    wgt *= fr[a] if b else 1 - fr[a]
-                    idx.append(min(max(lo[a] + b, 0), n[a] - 1))
-                total = total + wgt * field[idx[2], idx[1], idx[0]]
-    return total
-
-
-def corners_ref(P, p):
-    """[(weight, centre of the clamped cell)] for the 8 corners of P."""
+        lo.append(i0 - 1 if cubic else i0)
+        wts.append(axis_weights_ref(u - i0, cubic))
     out = []
-    u = [P[a] / p.dx - 0.5 for a in range(3)]
-    i0 = [math.floor(c) for c in u]
-    f = [c - math.floor(c) for c in u]
-    for bits in np.ndindex(2, 2, 2):
-        wgt = np.prod([f[a] if bits[a] else 1 - f[a] for a in range(3)])
-        idx = [min(max(i0[a] + bits[a], 0), p.grid[a] - 1) for a in range(3)]
-        out.append((wgt, (np.array(idx) + 0.5) * p.dx))
+    for offs in np.ndindex(*(len(w) for w in wts)):
+        wgt = wts[0][offs[0]] * wts[1][offs[1]] * wts[2][offs[2]]
+        idx = tuple(min(max(lo[a] + offs[a], 0), p.field_grid[a] - 1) for a in range(3))
+        out.append((wgt, idx))
     return out
 
 
+def trilinear_ref(field, P, p):
+    """The field sampled at P by the spec's stencil (trilinear or cubic, as p says)."""
+    return sum(w * field[i[2], i[1], i[0]] for w, i in stencil_ref(P, p))
+
+
+def corners_ref(P, p):
+    """[(weight, centre of the clamped cell)] over the stencil of P."""
+    return [(w, (np.array(i) - FIELD_MARGIN + 0.5) * p.dx) for w, i in stencil_ref(P, p)]
+
+
 def centres(p):
-    nx, ny, nz = p.grid
+    nx, ny, nz = p.field_grid
     k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
-    return (np.stack([i, j, k], axis=-1) + 0.5) * p.dx          # (nz, ny, nx, 3)
+    return (np.stack([i, j, k], axis=-1) - FIELD_MARGIN + 0.5) * p.dx   # (nz, ny, nx, 3)
 
 
 def rel(a, b):
@@ -161,7 +169,6 @@ def test_two_particles_beyond_h_do_not_interact():
         np.testing.assert_array_equal(out[key], 0.0)
 
 
-@needs_clamp
 def test_clamp_pressure_cuts_suction():
     h, m, r = 0.2, 0.01, 0.125
     base = Params.create(n=16, h=h, mass=m, gas_constant=3.0, rest_density=3.0)   # rho 2.40 < rho_0
@@ -195,16 +202,20 @@ def test_direct_matches_double_loop(monkeypatch):
 
 # ---------------------------------------------------------------- grid fields against brute force
 
+SCHEMES = [("exact", "spiky"), ("cubic", "wendland")]   # (sampling, pressure_kernel)
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
 @pytest.mark.parametrize("self_correction, clamp, split", [
-    (False, False, False), (True, False, False), pytest.param(True, True, False, marks=needs_clamp),
-    (False, False, True), (True, True, True)])
-def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp, split):
+    (False, False, False), (True, False, False), (True, True, False), (False, False, True), (True, True, True)])
+def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp, split, scheme):
     monkeypatch.setattr(oracle, "_PAIR_BUDGET", 200)      # exercise the chunking
     # non-cubic grid, so that the [k, j, i] order and the per-axis sizes are tested;
     # cells far from particles have D < rho_0, so a pressure clamp matters
     extra = {"clamp_pressure": True} if clamp else {}
     p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, mass=0.003, gas_constant=2.0,
-               rest_density=1.0, viscosity=0.3, self_correction=self_correction, split_pressure=split, **extra)
+               rest_density=1.0, viscosity=0.3, self_correction=self_correction, split_pressure=split,
+               sampling=scheme[0], pressure_kernel=scheme[1], **extra)
     rng = np.random.default_rng(123)
     x = rng.uniform(0, 1, (12, 3)) * np.array(p.domain)
     x[0] = (0.01, 0.74, 0.5)          # near faces: clamped sampling, clipped splats
@@ -235,13 +246,13 @@ def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp, spli
             r = np.linalg.norm(rv)
             C[idx][:3] += m / rj * gradW(rv, h)
             C[idx][3] += m / rj * laplW(r, h)
-            Fp[idx] += -m * (pc + pres(rj)) / (2 * rj) * grad_spiky(rv, h)
+            Fp[idx] += -m * (pc + pres(rj)) / (2 * rj) * grad_pk(p)(rv, h)
             Fv[idx] += p.viscosity * m * vj / rj * lapl_visc(r, h)
             Fw[idx] += m / rj * lapl_visc(r, h)
-            A[idx][:3] += m / (2 * rj) * grad_spiky(rv, h)
+            A[idx][:3] += m / (2 * rj) * grad_pk(p)(rv, h)
 
     D_o = oracle.density(x, None, p)
-    assert D_o.shape == (16, 12, 8)
+    assert D_o.shape == (20, 16, 12) == tuple(reversed(p.field_grid))
     np.testing.assert_allclose(D_o, D, rtol=1e-12, atol=1e-12 * D.max())
     np.testing.assert_allclose(oracle.particle_density(D_o, x, p), rho, rtol=1e-12)
     np.testing.assert_allclose(oracle.color(x, None, D_o, p), C, rtol=1e-10, atol=1e-10 * np.abs(C).max())
@@ -253,12 +264,14 @@ def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp, spli
         np.testing.assert_allclose(oracle.pressure_weights(x, None, D_o, p), A, rtol=1e-10, atol=1e-10 * np.abs(A).max())
 
 
+@pytest.mark.parametrize("scheme", SCHEMES + [("cubic", "spiky")])
 @pytest.mark.parametrize("split", [False, True])
-def test_grid_per_particle_terms_by_hand(split):
+def test_grid_per_particle_terms_by_hand(split, scheme):
     """evaluate_grid's per-particle assembly, from the hand-sampled brute-force fields."""
     # eps > 0: an isolated particle's |n| is rounding noise, whose direction means nothing
     p = Params(grid=(8, 8, 8), domain=(1, 1, 1), h=0.25, mass=0.01, gas_constant=2.0, viscosity=0.2,
-               surface_tension=0.5, surface_threshold=1e-6, self_correction=True, split_pressure=split)
+               surface_tension=0.5, surface_threshold=1e-6, self_correction=True, split_pressure=split,
+               sampling=scheme[0], pressure_kernel=scheme[1])
     rng = np.random.default_rng(123)
     x, v = rng.uniform(0.3, 0.7, (10, 3)), rng.normal(0, 1, (10, 3))
     x[0] = (0.01, 0.5, 0.97)                    # clamped corners
@@ -276,7 +289,7 @@ def test_grid_per_particle_terms_by_hand(split):
         # D sampled at a cell centre is the raw cell value; split: p_i through A, and in the own splat
         p_cells = [pi_ if split else kgas * (trilinear_ref(D, cc, p) - p.rest_density) for _, cc in cor]
         fp = trilinear_ref(Fp, x[i], p)[:3] - sum(
-            w * -m * (pc + pi_) / (2 * rho) * grad_spiky(cc - x[i], h) for (w, cc), pc in zip(cor, p_cells))
+            w * -m * (pc + pi_) / (2 * rho) * grad_pk(p)(cc - x[i], h) for (w, cc), pc in zip(cor, p_cells))
         if split:
             fp -= pi_ * trilinear_ref(oracle.pressure_weights(x, None, D, p), x[i], p)[:3]
         fvs = trilinear_ref(Fv, x[i], p)
@@ -342,44 +355,56 @@ def test_density_error_at_32_on_jittered_lattice(self_correction):
 
 # ---------------------------------------------------------------- sampling
 
-def test_sampling_reproduces_linear_fields_inside():
-    p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15)
+@pytest.mark.parametrize("sampling", ["exact", "cubic"])
+def test_sampling_reproduces_linear_fields_in_the_whole_domain(sampling):
+    """With the field's margin a point anywhere in the domain, faces and corners
+    included, has its whole stencil on real cells: linear fields come out exact."""
+    p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, sampling=sampling)
     c = centres(p)
     coef = np.array([0.7, -1.3, 2.9])
     field = 0.25 + c @ coef
     rng = np.random.default_rng(123)
-    lo, hi = 0.5 * p.dx, np.array(p.domain) - 0.5 * p.dx       # between the first and last centres
-    pts = lo + rng.uniform(0, 1, (200, 3)) * (hi - lo)
-    np.testing.assert_allclose(oracle.sample(field, pts, p), 0.25 + pts @ coef, rtol=1e-13)
+    L = np.array(p.domain)
+    pts = rng.uniform(0, 1, (200, 3)) * L
+    pts[:8] = np.array(list(np.ndindex(2, 2, 2))) * L        # the eight corners of the domain
+    np.testing.assert_allclose(oracle.sample(field, pts, p), 0.25 + pts @ coef, rtol=1e-12)
     # 4 channels at once, each its own linear function
     field4 = np.stack([field, 2 * field, -field, field + 1], axis=-1)
-    want = 0.25 + pts @ coef
-    np.testing.assert_allclose(oracle.sample(field4, pts.astype(np.float32), p),
-                               np.stack([want, 2 * want, -want, want + 1], -1)
-                               + 0 * pts.astype(np.float32).sum(1)[:, None], rtol=1e-6)
+    p32 = pts.astype(np.float32)                  # float32 input is taken as it is, in float64
+    want = 0.25 + p32.astype(np.float64) @ coef
+    np.testing.assert_allclose(oracle.sample(field4, p32, p),
+                               np.stack([want, 2 * want, -want, want + 1], -1), rtol=1e-12)
+    # and a general (non-linear) field against the loop implementation of the spec
+    rnd = rng.normal(size=field.shape)
+    np.testing.assert_allclose(oracle.sample(rnd, pts[:20], p), [trilinear_ref(rnd, q, p) for q in pts[:20]],
+                               rtol=1e-12)
 
 
-def test_sampling_clamps_at_the_faces():
+def test_cubic_sampling_reproduces_quadratics_and_trilinear_does_not():
+    p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, sampling="cubic")
+    c = centres(p)
+    field = (c ** 2) @ np.array([1.0, -2.0, 0.5]) + c[..., 0] * c[..., 1]
+    pts = np.random.default_rng(123).uniform(0, 1, (100, 3)) * np.array(p.domain)
+    want = (pts ** 2) @ np.array([1.0, -2.0, 0.5]) + pts[:, 0] * pts[:, 1]
+    np.testing.assert_allclose(oracle.sample(field, pts, p), want, rtol=1e-12, atol=1e-12)
+    tri = oracle.sample(field, pts, p.replace(sampling="exact"))
+    assert np.abs(tri - want).max() > 1e-3 * p.dx, "trilinear has an O(dx^2) error on a quadratic"
+
+
+def test_sampling_clamps_beyond_the_margin():
     p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15)
     coef = np.array([0.7, -1.3, 2.9])
     field = 0.25 + centres(p) @ coef
     dx, L = p.dx, np.array(p.domain)
-    first, last = 0.5 * dx, L - 0.5 * dx
+    first, last = (0.5 - FIELD_MARGIN) * dx, L + (FIELD_MARGIN - 0.5) * dx   # outermost field centres
     cases = [  # point, the point whose linear value the clamped sample must give
-        ((0.2 * dx, 0.3, 0.4), (first, 0.3, 0.4)),
-        ((0.0, 0.3, 0.4), (first, 0.3, 0.4)),
-        ((-1.7 * dx, 0.3, 0.4), (first, 0.3, 0.4)),          # outside the domain: still cell 0
-        ((0.3, L[1] - 0.1 * dx, 0.4), (0.3, last[1], 0.4)),
+        ((-1.2 * dx, 0.3, 0.4), (-1.2 * dx, 0.3, 0.4)),      # inside the margin: not clamped
+        ((-3.0 * dx, 0.3, 0.4), (first, 0.3, 0.4)),          # beyond it: the outermost cell
         ((0.3, 0.3, L[2] + 2.2 * dx), (0.3, 0.3, last[2])),
-        ((0.1 * dx, L[1], 0.45 * dx), (first, last[1], first)),   # a corner: three axes clamped
     ]
     pts = np.array([c[0] for c in cases])
     want = 0.25 + np.array([c[1] for c in cases]) @ coef
     np.testing.assert_allclose(oracle.sample(field, pts, p), want, rtol=1e-13)
-    # and a general (non-linear) field against the loop implementation of the spec
-    rng = np.random.default_rng(123)
-    rnd = rng.normal(size=field.shape)
-    np.testing.assert_allclose(oracle.sample(rnd, pts, p), [trilinear_ref(rnd, q, p) for q in pts], rtol=1e-13)
 
 
 # ---------------------------------------------------------------- self correction
