@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import GlsphError, ParameterError
+from .params import FIELD_MARGIN
 
 FORMAT = "glsph-dump"
 VERSION = 1
@@ -753,7 +754,8 @@ def dump(sim, directory, passes=None, oracle=False, reason=None, _best_effort=Fa
         "gl": limits(ctx),
         "params": params.to_dict(),
         "grid": {"shape": "fields are [z, y, x] = [k, j, i] (a 4th axis: components)",
-                 "cells": list(params.grid), "dx": params.dx, "domain": list(params.domain),
+                 "cells": list(params.field_grid), "dx": params.dx, "domain": list(params.domain),
+                 "margin": FIELD_MARGIN, "cell_centre": "((i, j, k) - margin + 0.5) dx",
                  "cell_centre": "cell (i, j, k) has its centre at ((i + 0.5) dx, (j + 0.5) dx, (k + 0.5) dx)"},
         "atlases": atlas_info,
         "state": {"count": state.count, "width": state.width, "height": state.height,

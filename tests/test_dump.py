@@ -155,7 +155,7 @@ def test_oracle_errors_are_float32_rounding(full):
     assert set(errors) == {"density", "color", "force", "pressure_weights"}   # split_pressure by default
     for name, e in errors.items():
         assert e["max_abs_oracle"] > 0 and e["relative"] < FIELD_TOL, (name, e["relative"])
-        assert len(e["slices"]) == 16 and max(s["relative"] for s in e["slices"]) == pytest.approx(e["relative"])
+        assert len(e["slices"]) == full["sim"].params.field_grid[2] and max(s["relative"] for s in e["slices"]) == pytest.approx(e["relative"])
         diff = np.load(d / f"{name}_diff.npy")
         want = np.load(d / f"{name}_oracle.npy")
         got = np.load(d / f"{name}_field.npy").astype(np.float64)

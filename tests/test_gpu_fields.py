@@ -91,9 +91,11 @@ def test_inactive_particles_contribute_nothing(ctx, rng):
 
 
 def test_hardware_sampling_and_self_correction_fields(ctx, rng):
-    # the fields do not depend on the sampling mode, rho_j in the splats does
+    # the fields do not depend on the sampling mode, rho_j in the splats does;
+    # the pressure kernel changes F and A
     x, v = cloud(rng, 400)
-    for kw in ({"sampling": "hardware"}, {"self_correction": True}):
+    for kw in ({"sampling": "hardware"}, {"self_correction": True}, {"sampling": "cubic"},
+               {"sampling": "cubic", "pressure_kernel": "wendland"}):
         params = cloud_params(n=32, **kw)
         check_fields(make_sim(params, x, v), x, v)
 
@@ -139,13 +141,14 @@ def test_wrong_layout_is_caught(ctx, rng, monkeypatch, broken):
 
 
 def test_non_cubic_grid_fields(ctx, rng):
-    """A long tank: 64 x 16 x 24 cells (six slice groups, tiles 64 x 16)."""
+    """A long tank: 64 x 16 x 24 cells; with the margin the field is 68 x 20 x 28
+    (seven slice groups, tiles 68 x 20 in a 3 x 3 atlas)."""
     params = cloud_params(n=None, grid=(64, 16, 24), domain=(2.0, 0.5, 0.75), h=0.125,
                           mass=2e-4 * 0.125 ** 3 / 0.2 ** 3)
     x = rng.uniform((0.0, 0.0, 0.0), (2.0, 0.5, 0.75), (500, 3))
     v = rng.normal(0.0, 0.3, x.shape)
     sim = make_sim(params, x, v)
-    assert sim.pipeline.layout.size == (3 * 64, 2 * 16)
+    assert sim.pipeline.layout.size == (3 * 68, 3 * 20)
     check_fields(sim, x, v)
 
 

@@ -41,6 +41,8 @@ def test_evaluate_matches_grid_and_direct_oracle(ctx, rng, n):
 
 
 @pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"self_correction": True, "viscosity": 0.0},
+                                {"sampling": "cubic"}, {"pressure_kernel": "wendland"},
+                                {"sampling": "cubic", "pressure_kernel": "wendland", "self_correction": False},
                                 {"clamp_pressure": True, "surface_tension": 0.0},
                                 {"split_pressure": False}, {"split_pressure": False, "self_correction": False}])
 def test_evaluate_variants_match_grid_oracle(ctx, rng, kw):
@@ -131,7 +133,7 @@ def test_step_collisions_and_emission_match_oracle(ctx, rng):
 
 
 @pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"packed_density": False, "self_correction": True},
-                                {"split_pressure": False}])
+                                {"split_pressure": False}, {"sampling": "cubic", "pressure_kernel": "wendland"}])
 def test_walls_match_the_grid_oracle(ctx, rng, kw):
     """With walls the GPU adds the static wall density and -p_i G as the oracle does."""
     # a sparse cloud over the whole box, rest density below its own: p > 0 everywhere

@@ -8,6 +8,7 @@ fields cell by cell and per-particle terms, to float32 rounding.
 import numpy as np
 import pytest
 
+from glsph.params import FIELD_MARGIN
 from tests.helpers import cloud, cloud_params, make_sim, rel_err
 
 PLAIN = dict(packed_density=False, sized_sprites=False, cull_empty_slabs=False, fuse_color_force=False,
@@ -81,21 +82,23 @@ def test_compiled_out_terms_equal_zero_coefficient(ctx, rng, term):
         assert rel_err(b[k], a[k]) < TOL, k
 
 
-def test_mask_shades_only_sampled_cells(ctx, rng):
+@pytest.mark.parametrize("sampling", ["exact", "cubic"])
+def test_mask_shades_only_sampled_cells(ctx, rng, sampling):
     """With mask_cells the force pass leaves every cell no particle samples at
-    zero, and the sampled cells hold the full field's values."""
+    zero, and the sampled cells (the stencil: 2 or 4 per axis) hold the full
+    field's values."""
     from glsph import passes
     x, v = sparse_cloud(rng)
-    sim = make_sim(cloud_params(n=32, surface_tension=0.0), x, v)
+    sim = make_sim(cloud_params(n=32, surface_tension=0.0, sampling=sampling), x, v)
     full = sim.read_fields()["force"]                 # read_fields never masks
     passes.fields(sim.pipeline)                        # the step's own passes: masked
     masked = sim.pipeline.force_atlas.read()
-    n = sim.params.grid[0]
-    u = x / sim.params.dx - 0.5
-    i0 = np.floor(u).astype(int)
+    n = sim.params.field_grid[0]
+    width = 4 if sampling == "cubic" else 2
+    lo = np.floor(x / sim.params.dx - 0.5 + FIELD_MARGIN).astype(int) - (width // 2 - 1)
     sampled = np.zeros((n, n, n), bool)
-    for c in range(8):
-        idx = np.clip(i0 + [(c >> a) & 1 for a in range(3)], 0, n - 1)
+    for c in np.ndindex(width, width, width):
+        idx = np.clip(lo + c, 0, n - 1)
         sampled[idx[:, 2], idx[:, 1], idx[:, 0]] = True
     # the mask works per (x, y) column of a 4-slice group, so some unsampled cells are shaded too
     assert rel_err(masked[sampled], full[sampled]) < TOL
