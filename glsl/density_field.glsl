@@ -5,6 +5,13 @@
 // Macros read: PACKED_DENSITY, SAMPLING_HARDWARE, SELF_CORRECTION, HAS_WALLS
 // (and common.glsl's sampling stencil).
 
+// rho_j of every particle, from the particle density pass (state texture layout)
+uniform sampler2D u_particle_density;
+
+float particle_density_of(ivec2 state_texel) {
+    return texelFetch(u_particle_density, state_texel, 0).r;
+}
+
 uniform sampler2D u_density0;
 uniform sampler2D u_density1;
 uniform sampler2D u_density2;

@@ -42,9 +42,10 @@ struct Forces {
     vec3 acceleration;
 };
 
-Forces particle_forces(vec3 p, vec3 v) {
+// rho: the particle's density from the particle density pass
+Forces particle_forces(vec3 p, vec3 v, float rho) {
     Forces f;
-    f.density = particle_density(p);
+    f.density = rho;
     float pressure_i = pressure_of(f.density);
     vec4 F = sample_field(u_force0, u_force1, u_force2, u_force3, p);
 #if defined(SPLIT_PRESSURE)

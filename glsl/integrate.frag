@@ -35,7 +35,7 @@ void main() {
         out_pressure = out_viscosity = out_surface = out_acceleration = vec4(0.0);
         return;
     }
-    Forces f = particle_forces(position.xyz, velocity.xyz);
+    Forces f = particle_forces(position.xyz, velocity.xyz, particle_density_of(texel));
     out_pressure = vec4(f.pressure, f.density);
     out_viscosity = vec4(f.viscosity, 0.0);
     out_surface = vec4(f.surface, 0.0);
@@ -50,7 +50,7 @@ void main() {
         out_velocity = vec4(velocity.xyz, 0.0);
         return;
     }
-    Forces f = particle_forces(position.xyz, velocity.xyz);
+    Forces f = particle_forces(position.xyz, velocity.xyz, particle_density_of(texel));
     vec3 x = position.xyz;
 #if defined(INTEGRATOR_VERLET)
     vec4 prev = texelFetch(u_prev_position, texel, 0);

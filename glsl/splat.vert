@@ -55,7 +55,7 @@ void main() {
 #endif
 
 #if !defined(PASS_DENSITY)
-    float rho = particle_density(position.xyz);
+    float rho = particle_density_of(texel);
     v_mass_over_rho = u_mass / rho;
     v_pressure = pressure_of(rho);
     v_velocity = texelFetch(u_velocity, texel, 0).xyz;

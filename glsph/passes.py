@@ -25,6 +25,9 @@ GL_CLIP_DISTANCE0 = 0x3000
 UNIT_DENSITY, UNIT_FORCE, UNIT_COLOR, UNIT_VISC = 0, 4, 8, 12
 UNIT_POSITION, UNIT_VELOCITY, UNIT_PREV_POSITION, UNIT_EMIT_TIME = 16, 17, 18, 19
 UNIT_WEIGHT, UNIT_WALL, UNIT_BASE = 20, 24, 28
+# rho_j shares the wall-density base's first unit: the base is bound only by the
+# copy pass that starts the density field, which reads nothing else
+UNIT_PARTICLE_DENSITY = UNIT_BASE
 SAMPLER_UNITS = {
     **{f"u_density{a}": UNIT_DENSITY + a for a in range(ATTACHMENTS)},
     **{f"u_force{a}": UNIT_FORCE + a for a in range(ATTACHMENTS)},
@@ -35,6 +38,7 @@ SAMPLER_UNITS = {
     **{f"u_base{a}": UNIT_BASE + a for a in range(ATTACHMENTS)},
     "u_position": UNIT_POSITION, "u_velocity": UNIT_VELOCITY,
     "u_prev_position": UNIT_PREV_POSITION, "u_emit_time": UNIT_EMIT_TIME,
+    "u_particle_density": UNIT_PARTICLE_DENSITY,
 }
 
 
@@ -86,6 +90,10 @@ class Pipeline:
             # the density pass starts from the walls' density, in the density layout
             self.density_base = SliceAtlas(ctx, grid, 1, "f4", False, "wall density", pack=self.density_atlas.layout.pack)
             self.density_base.write(self.walls[..., 3].astype("f4"))
+        # rho_j per particle, written once per step by the particle density pass
+        self.rho_texture = ctx.texture((state.width, state.height), 1, dtype="f4")
+        self.rho_texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.rho_fbo = ctx.framebuffer(color_attachments=[self.rho_texture])
         self.visc_atlas = None      # only evaluate() needs the viscosity part on its own
         self.fused = (FusedAtlases(ctx, [self.color_atlas, self.force_atlas], "color+force", depth)
                       if self.color_atlas is not None and params.fuse_color_force and not params.split_pressure
@@ -194,6 +202,8 @@ class Pipeline:
             self.eval_targets[1].release()
             for tex in self.eval_targets[0]:
                 tex.release()
+        self.rho_fbo.release()
+        self.rho_texture.release()
         self._slab_queries = None   # moderngl queries have no release; they go with the context
         for vao in self.vao_cache.values():
             vao.release()
@@ -213,8 +223,10 @@ class Pipeline:
             self.state.emit_time.use(location=UNIT_EMIT_TIME)
 
     def bind_density(self):
-        """The density field as the later passes read it (with the walls, if any)."""
+        """The density field as the later passes read it (with the walls, if any),
+        and rho_j of the particle density pass."""
         self.density_atlas.bind(UNIT_DENSITY)
+        self.rho_texture.use(location=UNIT_PARTICLE_DENSITY)
         if self.wall_atlas is not None:
             self.wall_atlas.bind(UNIT_WALL)
 
@@ -348,6 +360,15 @@ def density(pipe: Pipeline):
                _slabs(pipe, record=True))
 
 
+def particle_density(pipe: Pipeline):
+    """rho_j of every particle, once per step, into pipe.rho_texture."""
+    pipe.bind_state(pipe.state.current)
+    pipe.density_atlas.bind(UNIT_DENSITY)
+    if pipe.wall_atlas is not None:
+        pipe.wall_atlas.bind(UNIT_WALL)
+    pipe.full_screen(pipe.program("fullscreen.vert", "particle_density.frag"), pipe.rho_fbo, "particle density")
+
+
 def color(pipe: Pipeline):
     pipe.bind_state(pipe.state.current)
     pipe.bind_density()
@@ -390,6 +411,7 @@ def fields(pipe: Pipeline):
     if pipe.masking:
         mask(pipe)
     density(pipe)
+    particle_density(pipe)
     if pipe.fused is not None:
         color_force(pipe)
         return
@@ -416,6 +438,7 @@ def evaluate(pipe: Pipeline) -> dict:
     if pipe.masking:
         mask(pipe)
     density(pipe)
+    particle_density(pipe)
     if pipe.has_surface_tension:
         color(pipe)
     force(pipe, "pressure")
