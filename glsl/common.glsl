@@ -99,7 +99,7 @@ vec4 atlas_fetch(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, ivec3 c
 // Trilinear (2 per axis) or Catmull-Rom (4 per axis: it reproduces quadratics,
 // so its error falls as dx^3 where trilinear's falls as dx^2).
 // The field's margin holds the whole stencil of any particle in the domain;
-// the clamp only guards a position rounded a hair outside.
+// the clamps only guard a position outside it.
 
 #if defined(SAMPLING_CUBIC)
 #define STENCIL 4
@@ -128,6 +128,11 @@ Stencil stencil_at(vec3 p) {
     vec3 f = u - fl;
     Stencil t;
     t.base = ivec3(fl) - (STENCIL / 2 - 1);
+#if STENCIL == 4
+    // the whole stencil kept on the field grid (only a point more than half a
+    // cell outside the domain moves it), so no cell needs a clamp of its own
+    t.base = clamp(t.base, ivec3(0), u_grid - 4);
+#endif
     t.wx = axis_weights(f.x);
     t.wy = axis_weights(f.y);
     t.wz = axis_weights(f.z);
@@ -136,19 +141,44 @@ Stencil stencil_at(vec3 p) {
 
 ivec3 stencil_cell(Stencil t, int c) {
     ivec3 o = ivec3(c % STENCIL, (c / STENCIL) % STENCIL, c / (STENCIL * STENCIL));
-    return clamp(t.base + o, ivec3(0), u_grid - 1);
+    return clamp(t.base + o, ivec3(0), u_grid - 1);   // (a no-op for the cubic stencil)
 }
 
 float stencil_weight(Stencil t, int c) {
     return t.wx[c % STENCIL] * t.wy[(c / STENCIL) % STENCIL] * t.wz[c / (STENCIL * STENCIL)];
 }
 
+// The stencil's 4^2 cells of one slice, from one attachment: (x, y) weights.
+vec4 slice_sum(sampler2D a, ivec2 texel0, Stencil t) {
+    vec4 s = vec4(0.0);
+    for (int j = 0; j < 4; ++j) {
+        vec4 row = t.wx[0] * texelFetch(a, texel0 + ivec2(0, j), 0) + t.wx[1] * texelFetch(a, texel0 + ivec2(1, j), 0)
+                 + t.wx[2] * texelFetch(a, texel0 + ivec2(2, j), 0) + t.wx[3] * texelFetch(a, texel0 + ivec2(3, j), 0);
+        s += t.wy[j] * row;
+    }
+    return s;
+}
+
+// The four slices of a cubic stencil are four consecutive k, so each lies in a
+// different attachment: one slice per attachment, chosen without a branch that
+// would diverge between particles.
+vec4 cubic_attachment(sampler2D a, int attachment, Stencil t) {
+    int z = (attachment - t.base.z) & 3;
+    int k = t.base.z + z;
+    return t.wz[z] * slice_sum(a, tile_origin(k >> 2) + t.base.xy, t);
+}
+
 vec4 sample_exact(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, vec3 p) {
     Stencil t = stencil_at(p);
+#if STENCIL == 4
+    return cubic_attachment(a0, 0, t) + cubic_attachment(a1, 1, t)
+         + cubic_attachment(a2, 2, t) + cubic_attachment(a3, 3, t);
+#else
     vec4 s = vec4(0.0);
     for (int c = 0; c < STENCIL_CELLS; ++c)
         s += stencil_weight(t, c) * atlas_fetch(a0, a1, a2, a3, stencil_cell(t, c));
     return s;
+#endif
 }
 
 // Bilinear filtering by the texture unit inside one slice; clamped half a

@@ -155,7 +155,7 @@ def _axis_weights(f, params):
 
 def _corners(points, params):
     """The sampling stencil of each point: field cell indices (N, S^3, 3) as (i, j, k),
-    clamped to the field grid, and weights (N, S^3), exactly as CONVENTIONS.md
+    kept on the field grid, and weights (N, S^3), exactly as CONVENTIONS.md
     'Sampling' (S = 2 trilinear, 4 Catmull-Rom); corner c has offsets
     (c % S, (c // S) % S, c // S^2) from the stencil's lowest cell."""
     n = np.array(params.field_grid)
@@ -165,6 +165,8 @@ def _corners(points, params):
     wa = _axis_weights(f, params)                 # (N, 3, S)
     S = wa.shape[-1]
     base = i0.astype(np.int64) - (S // 2 - 1)
+    if S == 4:                                    # the cubic stencil moves as a whole
+        base = np.clip(base, 0, n - 4)
     c = np.arange(S ** 3)
     offs = np.stack([c % S, (c // S) % S, c // (S * S)], axis=1)          # (S^3, 3)
     idx = np.clip(base[:, None, :] + offs[None], 0, n - 1)

@@ -86,7 +86,8 @@ def stencil_ref(P, p):
     for a in range(3):
         u = P[a] / p.dx - 0.5 + FIELD_MARGIN
         i0 = math.floor(u)
-        lo.append(i0 - 1 if cubic else i0)
+        # the cubic stencil is kept on the grid as a whole, trilinear clamps per cell
+        lo.append(min(max(i0 - 1, 0), p.field_grid[a] - 4) if cubic else i0)
         wts.append(axis_weights_ref(u - i0, cubic))
     out = []
     for offs in np.ndindex(*(len(w) for w in wts)):
