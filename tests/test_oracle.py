@@ -287,8 +287,8 @@ def test_grid_per_particle_terms_by_hand(split, scheme):
         cor = corners_ref(x[i], p)
         rho = trilinear_ref(D, x[i], p) + m * W(0, h) - sum(w * m * W(np.linalg.norm(cc - x[i]), h) for w, cc in cor)
         pi_ = kgas * (rho - p.rest_density)
-        # D sampled at a cell centre is the raw cell value; split: p_i through A, and in the own splat
-        p_cells = [pi_ if split else kgas * (trilinear_ref(D, cc, p) - p.rest_density) for _, cc in cor]
+        # p(c) is the raw cell value; split: p_i through A, and in the own splat
+        p_cells = [pi_ if split else kgas * (D[k[2], k[1], k[0]] - p.rest_density) for _, k in stencil_ref(x[i], p)]
         fp = trilinear_ref(Fp, x[i], p)[:3] - sum(
             w * -m * (pc + pi_) / (2 * rho) * grad_pk(p)(cc - x[i], h) for (w, cc), pc in zip(cor, p_cells))
         if split:
