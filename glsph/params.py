@@ -51,9 +51,9 @@ class Params:
     adaptive_dt: bool = False           # dt from the CFL bound of GPU-measured maxima, every 10 steps
     restitution: float = 0.3            # normal velocity kept after a wall hit
     integrator: str = "symplectic_euler"
-    sampling: str = "exact"             # cubic: Catmull-Rom over 4^3 cells; exact: trilinear
+    sampling: str = "cubic"             # cubic: Catmull-Rom over 4^3 cells; exact: trilinear
                                         # texelFetch of 8 cells; hardware: bilinear texture()
-    pressure_kernel: str = "spiky"      # grad W of the pressure force: Müller's spiky, or
+    pressure_kernel: str = "wendland"   # grad W of the pressure force: Müller's spiky, or
                                         # Wendland C2 (smooth at r = 0, so the grid resolves it)
     self_correction: bool = True        # remove the particle's own interpolated splat (DESIGN.md 2);
                                         # on the Pareto front at no measurable cost (docs/bench.md)

@@ -73,7 +73,8 @@ def test_two_particles_hand_worked(ctx):
     grad W_spiky(r) = -45/(pi h^6) (h - r)^2 r_vec/r."""
     h, m, k, rho0 = 0.2, 2e-3, 10.0, 1.0
     params = cloud_params(n=64, h=h, mass=m, gas_constant=k, rest_density=rho0, viscosity=0.0,
-                          surface_tension=0.0, self_correction=True, gravity=(0, 0, 0))
+                          surface_tension=0.0, self_correction=True, gravity=(0, 0, 0),
+                          pressure_kernel="spiky")
     x = np.array([[0.45, 0.5, 0.5], [0.55, 0.5, 0.5]])
     w = lambda r: 315 / (64 * np.pi * h ** 9) * (h * h - r * r) ** 3  # noqa: E731
     rho = m * (w(0.0) + w(0.1))

@@ -58,7 +58,7 @@ def brute_direct(x, v, p):
         for j in range(n):
             rv = x[i] - x[j]
             r = np.linalg.norm(rv)
-            out["pressure_force"][i] += -m * (pr[i] + pr[j]) / (2 * rho[j]) * grad_spiky(rv, h)
+            out["pressure_force"][i] += -m * (pr[i] + pr[j]) / (2 * rho[j]) * grad_pk(p)(rv, h)
             out["viscosity_force"][i] += p.viscosity * m * (v[j] - v[i]) / rho[j] * lapl_visc(r, h)
             cn += m / rho[j] * gradW(rv, h)
             cl += m / rho[j] * laplW(r, h)
@@ -132,7 +132,8 @@ def test_single_particle_direct():
 def test_two_particles_hand_worked():
     h, m, k, rho0, mu, sigma, r = 0.2, 0.01, 3.0, 1.0, 0.1, 0.7, 0.125
     p = Params.create(n=16, h=h, mass=m, gas_constant=k, rest_density=rho0, viscosity=mu,
-                      surface_tension=sigma, surface_threshold=0.0, gravity=(0.0, -1.0, 0.0))
+                      surface_tension=sigma, surface_threshold=0.0, gravity=(0.0, -1.0, 0.0),
+                      pressure_kernel="spiky")
     x = np.array([[0.375, 0.5, 0.5], [0.5, 0.5, 0.5]])
     v = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.5]])
     out = oracle.evaluate(x, v, p)
@@ -159,6 +160,11 @@ def test_two_particles_hand_worked():
     np.testing.assert_allclose(out["surface_force"][1], -fs0, rtol=1e-12)
     np.testing.assert_allclose(out["acceleration"][0], acc0, rtol=1e-12)
     assert fp0[0] < 0 and fs0[0] > 0     # compressed pair repels; surface tension pulls together
+    # Wendland C2: |grad W| = 210/(pi h^5) (1 - r/h)^3 r, the same pair
+    wend = oracle.evaluate(x, v, p.replace(pressure_kernel="wendland"))
+    grad = 210 / (pi * h ** 5) * (1 - r / h) ** 3 * r
+    np.testing.assert_allclose(wend["pressure_force"][0], [-m * pres / rho * grad, 0, 0], rtol=1e-12)
+    np.testing.assert_allclose(wend["viscosity_force"], out["viscosity_force"], rtol=1e-14)
 
 
 def test_two_particles_beyond_h_do_not_interact():
@@ -172,7 +178,8 @@ def test_two_particles_beyond_h_do_not_interact():
 
 def test_clamp_pressure_cuts_suction():
     h, m, r = 0.2, 0.01, 0.125
-    base = Params.create(n=16, h=h, mass=m, gas_constant=3.0, rest_density=3.0)   # rho 2.40 < rho_0
+    base = Params.create(n=16, h=h, mass=m, gas_constant=3.0, rest_density=3.0,   # rho 2.40 < rho_0
+                         pressure_kernel="spiky")
     x = np.array([[0.375, 0.5, 0.5], [0.5, 0.5, 0.5], [0.5, 0.5, 0.6]])
     free = oracle.evaluate(x[:2], np.zeros((2, 3)), base)
     spiky = 45 / (math.pi * h ** 6) * (h - r) ** 2
@@ -393,7 +400,8 @@ def test_cubic_sampling_reproduces_quadratics_and_trilinear_does_not():
 
 
 def test_sampling_clamps_beyond_the_margin():
-    p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15)
+    """Trilinear clamps each index; a point this far out is already outside the domain."""
+    p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, sampling="exact")
     coef = np.array([0.7, -1.3, 2.9])
     field = 0.25 + centres(p) @ coef
     dx, L = p.dx, np.array(p.domain)

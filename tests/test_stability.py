@@ -150,11 +150,12 @@ def test_float16_overflow_is_caught(ctx, rng):
     # 400 particles within 0.01 of one point: the density sum passes float16's
     # 65504; drivers either overflow to inf (non-finite) or saturate at 65504
     # (llvmpipe): both must stop the run with a clean error at the first check
+    # (Catmull-Rom's negative lobes read a saturated field up to ~10% beyond 65504)
     params = cloud_params(n=16, precision="float16", mass=2.0, surface_tension=0.0)
     x = 0.5 + rng.uniform(-0.005, 0.005, (400, 3))
     sim = make_sim(params, x)
     sim.health_every = 1
-    with pytest.raises(HealthError, match=r"step 1 .*(not finite|density ratio rho/rho_0 reached 6\.5\de\+04)"):
+    with pytest.raises(HealthError, match=r"step 1 .*(not finite|density ratio rho/rho_0 reached [67]\.\d+e\+04)"):
         sim.step(1)
 
 
