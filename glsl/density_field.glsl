@@ -60,9 +60,31 @@ float density_slice_hw(int k, vec2 xy) {
     return four[k & 3];
 }
 
+#if STENCIL == 4
+// The cubic stencil's four slices k0 .. k0 + 3 are channels of the packed
+// texels of groups g0 = k0 / 4 and g0 + 1, which sit in different attachments.
+// Each attachment is visited once with the channel weights of the group it
+// holds (zero if neither): no branch that diverges between particles.
+float cubic_density_attachment(sampler2D a, int attachment, Stencil t) {
+    int g0 = t.base.z >> 2;
+    int g = ((g0 & 3) == attachment) ? g0 : g0 + 1;
+    bool holds = (g & 3) == attachment && 4 * g <= t.base.z + 3;
+    vec4 w = vec4(0.0);
+    for (int c = 0; c < 4; ++c) {
+        int z = 4 * g + c - t.base.z;
+        w[c] = (holds && z >= 0 && z < 4) ? t.wz[z] : 0.0;
+    }
+    // a group beyond the stencil may lie beyond the atlas: fetch g0's texels instead
+    return dot(w, slice_sum(a, density_tile_origin((holds ? g : g0) >> 2) + t.base.xy, t));
+}
+#endif
+
 float sample_density(vec3 p) {
     Stencil t = stencil_at(p);
-#if defined(SAMPLING_HARDWARE)
+#if STENCIL == 4
+    return cubic_density_attachment(u_density0, 0, t) + cubic_density_attachment(u_density1, 1, t)
+         + cubic_density_attachment(u_density2, 2, t) + cubic_density_attachment(u_density3, 3, t);
+#elif defined(SAMPLING_HARDWARE)
     return mix(density_slice_hw(stencil_cell(t, 0).z, p.xy), density_slice_hw(stencil_cell(t, 4).z, p.xy), t.wz.y);
 #else
     float s = 0.0;
