@@ -19,19 +19,29 @@ The states are not any configuration's own equilibrium:
 - stiff: a lattice block of 2448 particles with rho_0 = 1000, k = 1000 (c = 32 m/s),
   jittered by 0.1 spacings, on the floor.
 
-    python3 scripts/levers.py [--grids 32 64] [--steps 20] [--csv out.csv]
+    python3 scripts/levers.py [--grids 32 64] [--steps 20] [--csv out.csv] [--against REV]
+
+--against REV also measures a git revision's own defaults on the same states
+(in a subprocess importing that revision; its truth is its own oracle), e.g.
+the commit before the field margin, to show what the margin alone buys.
 """
 from __future__ import annotations
 
 import argparse
 import csv
+import json
+import os
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+ROOT = Path(__file__).resolve().parent.parent
+if __name__ == "__main__":
+    sys.path.insert(0, str(ROOT))      # this checkout's glsph (a revision's own, under --against)
 
 import glsph  # noqa: E402
 from glsph import oracle  # noqa: E402
@@ -106,14 +116,50 @@ def step_ms(params, steps):
     return ms
 
 
+REVISION_PROBE = """
+import importlib.util, json, sys
+import numpy as np
+spec = importlib.util.spec_from_file_location("levers", sys.argv[1])
+levers = importlib.util.module_from_spec(spec); spec.loader.exec_module(levers)
+import glsph
+rows = []
+for name, build in levers.STATES.items():
+    base, x, v = build(np.random.default_rng(123))
+    for n in json.loads(sys.argv[2]):
+        rows.append(dict(levers.measure(name, glsph.Params.create(n=n, **base), x, v), grid=n))
+print(json.dumps(rows))
+"""
+
+
+def measure_revision(rev, grids):
+    """The metrics of `rev`'s own defaults on the same states, from a subprocess."""
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = Path(tmp) / "rev.tar"
+        subprocess.run(["git", "-C", str(ROOT), "archive", "-o", str(archive), rev], check=True)
+        subprocess.run(["tar", "-xf", str(archive), "-C", tmp], check=True)
+        out = subprocess.run([sys.executable, "-c", REVISION_PROBE, str(Path(__file__).resolve()), json.dumps(grids)],
+                             cwd=tmp, env={**os.environ, "PYTHONPATH": tmp}, check=True,
+                             capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--grids", type=int, nargs="+", default=[32, 64])
     ap.add_argument("--steps", type=int, default=20, help="tank steps timed per configuration and grid")
     ap.add_argument("--repeats", type=int, default=3, help="timing rounds, interleaved (median reported)")
     ap.add_argument("--csv", type=Path, default=None)
+    ap.add_argument("--against", default=None, help="also measure this git revision's own defaults")
     args = ap.parse_args(argv)
     rows = []
+    if args.against:
+        for row in measure_revision(args.against, args.grids):
+            row.update(sampling=f"{args.against} defaults", pressure_kernel="")
+            rows.append(row)
+            print(f"{row['state']:5s} {row['grid']:3d}^3 {args.against} defaults  density {row['density_all_rms']:.3%} "
+                  f"(walls {row['density_walls_rms']:.3%})  pressure {row['pressure_all_rms']:.3f} g  "
+                  f"accel {row['acceleration_all_rms']:.3f} g rms, {row['acceleration_all_p99']:.3f} g p99 "
+                  f"(walls {row['acceleration_walls_rms']:.3f} g)", flush=True)
     for name, build in STATES.items():
         base, x, v = build(np.random.default_rng(123))
         for n in args.grids:
@@ -137,7 +183,8 @@ def main(argv=None):
         base = np.median(times[(n, "exact", "spiky")])
         print(f"  {n:3d}^3 {sampling:5s} {kernel:8s} {np.median(ms):7.1f} ms  ({np.median(ms) / base:.2f}x exact+spiky)")
     for row in rows:
-        row["tank_ms_step"] = float(np.median(times[(row["grid"], row["sampling"], row["pressure_kernel"])]))
+        key = (row["grid"], row["sampling"], row["pressure_kernel"])
+        row["tank_ms_step"] = float(np.median(times[key])) if key in times else float("nan")
     if args.csv:
         with open(args.csv, "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
