@@ -19,6 +19,9 @@ The states are not any configuration's own equilibrium:
 - stiff: a lattice block of 2448 particles with rho_0 = 1000, k = 1000 (c = 32 m/s),
   jittered by 0.1 spacings, on the floor.
 
+The pressure force's relative L2 is reported too: unlike the net acceleration
+it does not vanish near rest.
+
     python3 scripts/levers.py [--grids 32 64] [--steps 20] [--csv out.csv] [--against REV]
 
 --against REV also measures a git revision's own defaults on the same states
@@ -96,7 +99,10 @@ def measure(state, params, x, v):
                             - ref["pressure_force"] / ref["density"][:, None], axis=1) / G
     acc_err = np.linalg.norm(got["acceleration"] - ref["acceleration"], axis=1) / G
     compression = np.sqrt(np.mean((ref["density"] - params.rest_density) ** 2)) / params.rest_density
-    row = {"state": state, "compression": compression}
+    # the pressure force itself does not vanish at rest (it holds the weight), so
+    # its relative L2 is a fair measure; the net acceleration's would not be
+    rel = np.linalg.norm(got["pressure_force"] - ref["pressure_force"]) / np.linalg.norm(ref["pressure_force"])
+    row = {"state": state, "compression": compression, "pressure_rel_l2": float(rel)}
     for name, err in (("density", rho_err), ("pressure", fp_err), ("acceleration", acc_err)):
         for where, mask in (("all", np.ones(len(x), bool)), ("walls", near), ("inside", ~near)):
             rms, p99 = _stats(err, mask)
