@@ -16,6 +16,7 @@ The states are not any configuration's own equilibrium:
   the box, so that a layer of particles rests exactly on the floor and walls
   (walls on; the reference samples the same wall field);
 - cloud: 600 random particles in the middle of the unit box (no walls);
+- lattice: the cup's 2400 particles as a jittered lattice in mid-air (no walls);
 - stiff: a lattice block of 2448 particles with rho_0 = 1000, k = 1000 (c = 32 m/s),
   jittered by 0.1 spacings, on the floor.
 
@@ -76,7 +77,17 @@ def stiff_state(rng):
     return params, x[:2448], np.zeros_like(x[:2448])
 
 
-STATES = {"tank": tank_state, "cloud": cloud_state, "stiff": stiff_state}
+def lattice_state(rng):
+    """The cup's 2400 particles as a jittered lattice in mid-air: plain Müller terms,
+    no walls, no pressure clamp."""
+    s = 4.3e-5 ** (1 / 3)
+    g = np.stack(np.meshgrid(np.arange(12), np.arange(20), np.arange(10), indexing="ij"), -1).reshape(-1, 3)
+    x = 0.3 + (g + rng.uniform(-0.2, 0.2, g.shape)) * s
+    params = dict(h=0.2, mass=4.3e-5, rest_density=1.0, gas_constant=400.0, viscosity=0.02)
+    return params, x, np.zeros_like(x)
+
+
+STATES = {"tank": tank_state, "cloud": cloud_state, "lattice": lattice_state, "stiff": stiff_state}
 
 
 def _stats(err, mask):
@@ -177,7 +188,7 @@ def main(argv=None):
                 print(f"{name:5s} {n:3d}^3 {sampling:5s} {kernel:8s}  density {row['density_all_rms']:.3%} "
                       f"(walls {row['density_walls_rms']:.3%})  pressure {row['pressure_all_rms']:.3f} g  "
                       f"accel {row['acceleration_all_rms']:.3f} g rms, {row['acceleration_all_p99']:.3f} g p99 "
-                      f"(walls {row['acceleration_walls_rms']:.3f} g)", flush=True)
+                      f"(walls {row['acceleration_walls_rms']:.3f} g)  pressure rel. L2 {row['pressure_rel_l2']:.2%}", flush=True)
     times = {}
     for _ in range(args.repeats):
         for n in args.grids:
