@@ -176,7 +176,8 @@ def main(argv=None):
             print(f"{row['state']:5s} {row['grid']:3d}^3 {args.against} defaults  density {row['density_all_rms']:.3%} "
                   f"(walls {row['density_walls_rms']:.3%})  pressure {row['pressure_all_rms']:.3f} g  "
                   f"accel {row['acceleration_all_rms']:.3f} g rms, {row['acceleration_all_p99']:.3f} g p99 "
-                  f"(walls {row['acceleration_walls_rms']:.3f} g)", flush=True)
+                  f"(walls {row['acceleration_walls_rms']:.3f} g)  pressure rel. L2 {row['pressure_rel_l2']:.2%}",
+                  flush=True)
     for name, build in STATES.items():
         base, x, v = build(np.random.default_rng(123))
         for n in args.grids:
