@@ -1,6 +1,16 @@
 // Reading the density field: at a particle (rho_j, optionally with its own
 // splat's interpolation error removed) and at a cell (for p(P)). With
 // HAS_WALLS the field starts from the static wall density (glsph/walls.py).
+//
+// Macros read: PACKED_DENSITY, SAMPLING_HARDWARE, SELF_CORRECTION, HAS_WALLS
+// (and common.glsl's sampling stencil).
+
+// rho_j of every particle, from the particle density pass (state texture layout)
+uniform sampler2D u_particle_density;
+
+float particle_density_of(ivec2 state_texel) {
+    return texelFetch(u_particle_density, state_texel, 0).r;
+}
 
 uniform sampler2D u_density0;
 uniform sampler2D u_density1;
@@ -39,7 +49,7 @@ vec4 density_group(ivec2 cell_xy, int group) {
 }
 
 float density_slice_hw(int k, vec2 xy) {
-    vec2 texel = vec2(density_tile_origin(k >> 4)) + clamp(xy / u_dx, vec2(0.5), vec2(u_grid.xy) - 0.5);
+    vec2 texel = vec2(density_tile_origin(k >> 4)) + clamp(xy / u_dx + float(u_margin), vec2(0.5), vec2(u_grid.xy) - 0.5);
     vec2 uv = texel / u_density_atlas_size;
     int a = (k >> 2) & 3;
     vec4 four;
@@ -50,14 +60,36 @@ float density_slice_hw(int k, vec2 xy) {
     return four[k & 3];
 }
 
+#if STENCIL == 4
+// The cubic stencil's four slices k0 .. k0 + 3 are channels of the packed
+// texels of groups g0 = k0 / 4 and g0 + 1, which sit in different attachments.
+// Each attachment is visited once with the channel weights of the group it
+// holds (zero if neither): no branch that diverges between particles.
+float cubic_density_attachment(sampler2D a, int attachment, Stencil t) {
+    int g0 = t.base.z >> 2;
+    int g = ((g0 & 3) == attachment) ? g0 : g0 + 1;
+    bool holds = (g & 3) == attachment && 4 * g <= t.base.z + 3;
+    vec4 w = vec4(0.0);
+    for (int c = 0; c < 4; ++c) {
+        int z = 4 * g + c - t.base.z;
+        w[c] = (holds && z >= 0 && z < 4) ? t.wz[z] : 0.0;
+    }
+    // a group beyond the stencil may lie beyond the atlas: fetch g0's texels instead
+    return dot(w, slice_sum(a, density_tile_origin((holds ? g : g0) >> 2) + t.base.xy, t));
+}
+#endif
+
 float sample_density(vec3 p) {
-    Trilinear t = trilinear_at(p);
-#if defined(SAMPLING_HARDWARE)
-    return mix(density_slice_hw(t.i0.z, p.xy), density_slice_hw(t.i1.z, p.xy), t.f.z);
+    Stencil t = stencil_at(p);
+#if STENCIL == 4
+    return cubic_density_attachment(u_density0, 0, t) + cubic_density_attachment(u_density1, 1, t)
+         + cubic_density_attachment(u_density2, 2, t) + cubic_density_attachment(u_density3, 3, t);
+#elif defined(SAMPLING_HARDWARE)
+    return mix(density_slice_hw(stencil_cell(t, 0).z, p.xy), density_slice_hw(stencil_cell(t, 4).z, p.xy), t.wz.y);
 #else
     float s = 0.0;
-    for (int c = 0; c < 8; ++c)
-        s += corner_weight(t, c) * density_at_cell(corner_cell(t, c));
+    for (int c = 0; c < STENCIL_CELLS; ++c)
+        s += stencil_weight(t, c) * density_at_cell(stencil_cell(t, c));
     return s;
 #endif
 }
@@ -92,15 +124,16 @@ vec3 sample_wall_gradient(vec3 p) {
 #endif
 
 // rho_i = S_D(P_i); with SELF_CORRECTION the interpolated own splat is
-// replaced by its exact value m W(0) (DESIGN.md section 2).
+// replaced by its exact value m W(0): the own splat is the sharpest part of
+// the field at P_i, the one the sampling would get most wrong.
 float particle_density(vec3 p) {
     float rho = sample_density(p);
 #if defined(SELF_CORRECTION)
-    Trilinear t = trilinear_at(p);
+    Stencil t = stencil_at(p);
     float own = 0.0;
-    for (int c = 0; c < 8; ++c) {
-        vec3 r = cell_center(corner_cell(t, c)) - p;
-        own += corner_weight(t, c) * w_poly6(dot(r, r));
+    for (int c = 0; c < STENCIL_CELLS; ++c) {
+        vec3 r = cell_center(stencil_cell(t, c)) - p;
+        own += stencil_weight(t, c) * w_poly6(dot(r, r));
     }
     rho += u_mass * (w_poly6(0.0) - own);
 #endif

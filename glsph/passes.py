@@ -16,6 +16,7 @@ from .context import park_framebuffer
 from .errors import GlsphError
 from .kernels import kernel_constants
 from .obstacles import MAX_OBSTACLES
+from .params import FIELD_MARGIN
 from .shaders import build_program
 
 GL_CLIP_DISTANCE0 = 0x3000
@@ -24,6 +25,9 @@ GL_CLIP_DISTANCE0 = 0x3000
 UNIT_DENSITY, UNIT_FORCE, UNIT_COLOR, UNIT_VISC = 0, 4, 8, 12
 UNIT_POSITION, UNIT_VELOCITY, UNIT_PREV_POSITION, UNIT_EMIT_TIME = 16, 17, 18, 19
 UNIT_WEIGHT, UNIT_WALL, UNIT_BASE = 20, 24, 28
+# rho_j shares the wall-density base's first unit: the base is bound only by the
+# copy pass that starts the density field, which reads nothing else
+UNIT_PARTICLE_DENSITY = UNIT_BASE
 SAMPLER_UNITS = {
     **{f"u_density{a}": UNIT_DENSITY + a for a in range(ATTACHMENTS)},
     **{f"u_force{a}": UNIT_FORCE + a for a in range(ATTACHMENTS)},
@@ -34,6 +38,7 @@ SAMPLER_UNITS = {
     **{f"u_base{a}": UNIT_BASE + a for a in range(ATTACHMENTS)},
     "u_position": UNIT_POSITION, "u_velocity": UNIT_VELOCITY,
     "u_prev_position": UNIT_PREV_POSITION, "u_emit_time": UNIT_EMIT_TIME,
+    "u_particle_density": UNIT_PARTICLE_DENSITY,
 }
 
 
@@ -55,7 +60,7 @@ class Pipeline:
         self.cache = {}
         dtype = "f2" if params.precision == "float16" else "f4"
         linear = params.sampling == "hardware"
-        grid = params.grid
+        grid = params.field_grid
         self.density_atlas = SliceAtlas(ctx, grid, 1, dtype, linear, "density",
                                         pack=4 if params.packed_density else 1)
         # mask_cells: a depth texture in the force/colour layout marks the cells
@@ -85,6 +90,10 @@ class Pipeline:
             # the density pass starts from the walls' density, in the density layout
             self.density_base = SliceAtlas(ctx, grid, 1, "f4", False, "wall density", pack=self.density_atlas.layout.pack)
             self.density_base.write(self.walls[..., 3].astype("f4"))
+        # rho_j per particle, written once per step by the particle density pass
+        self.rho_texture = ctx.texture((state.width, state.height), 1, dtype="f4")
+        self.rho_texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.rho_fbo = ctx.framebuffer(color_attachments=[self.rho_texture])
         self.visc_atlas = None      # only evaluate() needs the viscosity part on its own
         self.fused = (FusedAtlases(ctx, [self.color_atlas, self.force_atlas], "color+force", depth)
                       if self.color_atlas is not None and params.fuse_color_force and not params.split_pressure
@@ -105,6 +114,10 @@ class Pipeline:
         d = {"MAX_OBSTACLES": MAX_OBSTACLES}
         if self.params.sampling == "hardware":
             d["SAMPLING_HARDWARE"] = True
+        if self.params.sampling == "cubic":
+            d["SAMPLING_CUBIC"] = True
+        if self.params.pressure_kernel == "wendland":
+            d["PRESSURE_WENDLAND"] = True
         if self.params.self_correction:
             d["SELF_CORRECTION"] = True
         if self.params.split_pressure:
@@ -128,10 +141,11 @@ class Pipeline:
         values = {
             "u_h": p.h, "u_h2": p.h * p.h, "u_poly6": k.poly6, "u_poly6_grad": k.poly6_grad,
             "u_poly6_lapl": k.poly6_lapl, "u_spiky_grad": k.spiky_grad, "u_visc_lapl": k.visc_lapl,
+            "u_wendland_grad": k.wendland_grad, "u_margin": FIELD_MARGIN,
             "u_mass": p.mass, "u_rest_density": p.rest_density, "u_gas_constant": p.gas_constant,
             "u_viscosity": p.viscosity, "u_surface_tension": p.surface_tension,
             "u_surface_threshold": p.surface_threshold, "u_gravity": p.gravity,
-            "u_dx": p.dx, "u_grid": p.grid, "u_tile_cols": self.layout.cols,
+            "u_dx": p.dx, "u_grid": p.field_grid, "u_tile_cols": self.layout.cols,
             "u_atlas_size": tuple(float(s) for s in self.layout.size),
             "u_density_tile_cols": self.density_atlas.layout.cols,
             "u_density_atlas_size": tuple(float(s) for s in self.density_atlas.layout.size),
@@ -188,6 +202,8 @@ class Pipeline:
             self.eval_targets[1].release()
             for tex in self.eval_targets[0]:
                 tex.release()
+        self.rho_fbo.release()
+        self.rho_texture.release()
         self._slab_queries = None   # moderngl queries have no release; they go with the context
         for vao in self.vao_cache.values():
             vao.release()
@@ -207,8 +223,10 @@ class Pipeline:
             self.state.emit_time.use(location=UNIT_EMIT_TIME)
 
     def bind_density(self):
-        """The density field as the later passes read it (with the walls, if any)."""
+        """The density field as the later passes read it (with the walls, if any),
+        and rho_j of the particle density pass."""
         self.density_atlas.bind(UNIT_DENSITY)
+        self.rho_texture.use(location=UNIT_PARTICLE_DENSITY)
         if self.wall_atlas is not None:
             self.wall_atlas.bind(UNIT_WALL)
 
@@ -342,6 +360,15 @@ def density(pipe: Pipeline):
                _slabs(pipe, record=True))
 
 
+def particle_density(pipe: Pipeline):
+    """rho_j of every particle, once per step, into pipe.rho_texture."""
+    pipe.bind_state(pipe.state.current)
+    pipe.density_atlas.bind(UNIT_DENSITY)
+    if pipe.wall_atlas is not None:
+        pipe.wall_atlas.bind(UNIT_WALL)
+    pipe.full_screen(pipe.program("fullscreen.vert", "particle_density.frag"), pipe.rho_fbo, "particle density")
+
+
 def color(pipe: Pipeline):
     pipe.bind_state(pipe.state.current)
     pipe.bind_density()
@@ -357,7 +384,7 @@ def force(pipe: Pipeline, part: str = "all"):
     elif part == "viscosity":
         defines["FORCE_VISCOSITY_ONLY"] = True
         if pipe.visc_atlas is None:
-            pipe.visc_atlas = SliceAtlas(pipe.ctx, pipe.params.grid, 4, pipe.density_atlas.dtype,
+            pipe.visc_atlas = SliceAtlas(pipe.ctx, pipe.params.field_grid, 4, pipe.density_atlas.dtype,
                                          pipe.params.sampling == "hardware", "viscosity")
         target = pipe.visc_atlas
     pipe.bind_state(pipe.state.current)
@@ -384,6 +411,7 @@ def fields(pipe: Pipeline):
     if pipe.masking:
         mask(pipe)
     density(pipe)
+    particle_density(pipe)
     if pipe.fused is not None:
         color_force(pipe)
         return
@@ -410,6 +438,7 @@ def evaluate(pipe: Pipeline) -> dict:
     if pipe.masking:
         mask(pipe)
     density(pipe)
+    particle_density(pipe)
     if pipe.has_surface_tension:
         color(pipe)
     force(pipe, "pressure")

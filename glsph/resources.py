@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 from .atlas import ATTACHMENTS, TileLayout
 from .errors import ParameterError, ResourceError
+from .params import FIELD_MARGIN
 
 FIELD_BYTES = {"float32": 4, "float16": 2}
 TEXEL = 16                           # RGBA32F state and wall textures
@@ -50,7 +51,7 @@ def _wall_fft_bytes(params) -> int:
     """Peak host memory of glsph.walls' FFT convolution (float64 grids, complex spectra)."""
     refine = 2 if params.h / params.dx < 8 else 1
     s = params.dx / refine
-    pad = math.ceil(params.h / s) + 1
+    pad = math.ceil((params.h + FIELD_MARGIN * params.dx) / s) + 1
     kernel = 2 * math.ceil(params.h / s) + 1
     fine = [refine * n + 2 * pad + 1 for n in params.grid]
     conv = [f + kernel - 1 for f in fine]
@@ -96,7 +97,7 @@ class Estimate:
         out += [f"GPU {k}: {size_text(v)}" for k, v in self.gpu.items()]
         out += [f"host {k}: {size_text(v)}" for k, v in self.host.items()]
         out += [f"GPU total: {size_text(self.gpu_bytes)}", f"host total: {size_text(self.host_bytes)}",
-                f"time per step (llvmpipe, 2 cores, within ~2x): {self.ms_per_step:.3g} ms"]
+                f"time per step (llvmpipe, 2 cores at a load of 1-2, within ~2x): {self.ms_per_step:.3g} ms"]
         return out
 
 
@@ -104,19 +105,21 @@ def estimate(params, count: int, has_emitter: bool = False) -> Estimate:
     p, fb = params, FIELD_BYTES.get(params.precision, 4)
     est = Estimate(particles=int(count), point_size=p.point_size, dx=p.dx, ms_per_step=ms_per_step(p, count))
     pack = 4 if p.packed_density else 1
-    est.textures["density atlas"], est.gpu["density atlas"] = _atlas(p.grid, 1, fb, pack)
+    grid = p.field_grid                      # the fields carry a margin beyond every face
+    est.textures["density atlas"], est.gpu["density atlas"] = _atlas(grid, 1, fb, pack)
     fields = ["force"] + (["pressure weights"] if p.split_pressure else []) \
         + (["color"] if p.surface_tension > 0 else [])
     for name in fields:
-        est.textures[f"{name} atlas"], est.gpu[f"{name} atlas"] = _atlas(p.grid, 4, fb)
+        est.textures[f"{name} atlas"], est.gpu[f"{name} atlas"] = _atlas(grid, 4, fb)
     if p.mask_cells:
-        est.gpu["cell mask"] = _atlas(p.grid, 1, 4)[1] // ATTACHMENTS
+        est.gpu["cell mask"] = _atlas(grid, 1, 4)[1] // ATTACHMENTS
     width = max(1, math.ceil(math.sqrt(count)))
     est.textures["particle state"] = (width, math.ceil(count / width))
     sets = 3 if p.integrator == "verlet" else 2
-    est.gpu["particle state"] = sets * 2 * width * width * TEXEL + (width * width * 4 if has_emitter else 0)
+    # position and velocity per set, rho_j (R32F) and the emission times
+    est.gpu["particle state"] = sets * 2 * width * width * TEXEL + width * width * 4 * (2 if has_emitter else 1)
     if p.walls:
-        est.gpu["wall field"] = _atlas(p.grid, 4, 4)[1] + _atlas(p.grid, 1, 4, pack)[1]
+        est.gpu["wall field"] = _atlas(grid, 4, 4)[1] + _atlas(grid, 1, 4, pack)[1]
         est.host["wall field FFT"] = _wall_fft_bytes(p)
     est.host["particle arrays"] = count * 8 * 8 * 2     # scene and upload copies, float64
     return est
@@ -162,16 +165,16 @@ def software_renderer(info: dict) -> bool:
 
 def check(est: Estimate, info: dict, max_memory: int | None = None):
     """Raise ResourceError, with the estimate, if the run cannot fit."""
-    limit = info.get("GL_MAX_TEXTURE_SIZE", 16384)
-    for name, (w, h) in est.textures.items():
-        if max(w, h) > limit:
-            raise ResourceError(f"the {name} texture would be {w}x{h} texels, over the context's "
-                                f"GL_MAX_TEXTURE_SIZE {limit} ({est.summary()})")
     lo, hi = info.get("GL_POINT_SIZE_RANGE") or (1.0, 64.0)
     if est.point_size > hi:
         raise ResourceError(f"point sprites of {est.point_size:.1f} px (2h/dx + 1) exceed the context's "
                             f"largest point size {hi:g} px: h must be at most {(hi - 1) * est.dx / 2:g} at dx = {est.dx:g} "
                             f"({est.summary()})")
+    limit = info.get("GL_MAX_TEXTURE_SIZE", 16384)
+    for name, (w, h) in est.textures.items():
+        if max(w, h) > limit:
+            raise ResourceError(f"the {name} texture would be {w}x{h} texels, over the context's "
+                                f"GL_MAX_TEXTURE_SIZE {limit} ({est.summary()})")
     check_memory(est, info, max_memory)
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from glsph import oracle
+from glsph.params import FIELD_MARGIN
 from glsph.atlas import TileLayout
 from tests.helpers import cloud, cloud_params, make_sim, rel_err
 
@@ -52,7 +53,7 @@ def test_one_particle(ctx):
     # the peak cell is the one nearest the particle and holds m W_poly6 of its distance
     D = got["density"]
     k, j, i = np.unravel_index(np.argmax(D), D.shape)
-    c = (np.array([i, j, k]) + 0.5) * params.dx
+    c = (np.array([i, j, k]) - FIELD_MARGIN + 0.5) * params.dx
     r2 = ((c - x[0]) ** 2).sum()
     poly6 = 315 / (64 * np.pi * params.h ** 9)
     assert D[k, j, i] == pytest.approx(params.mass * poly6 * (params.h ** 2 - r2) ** 3, rel=1e-5)
@@ -90,9 +91,11 @@ def test_inactive_particles_contribute_nothing(ctx, rng):
 
 
 def test_hardware_sampling_and_self_correction_fields(ctx, rng):
-    # the fields do not depend on the sampling mode, rho_j in the splats does
+    # the fields do not depend on the sampling mode, rho_j in the splats does;
+    # the pressure kernel changes F and A
     x, v = cloud(rng, 400)
-    for kw in ({"sampling": "hardware"}, {"self_correction": True}):
+    for kw in ({"sampling": "hardware"}, {"self_correction": True}, {"sampling": "cubic"},
+               {"sampling": "cubic", "pressure_kernel": "wendland"}):
         params = cloud_params(n=32, **kw)
         check_fields(make_sim(params, x, v), x, v)
 
@@ -138,13 +141,14 @@ def test_wrong_layout_is_caught(ctx, rng, monkeypatch, broken):
 
 
 def test_non_cubic_grid_fields(ctx, rng):
-    """A long tank: 64 x 16 x 24 cells (six slice groups, tiles 64 x 16)."""
+    """A long tank: 64 x 16 x 24 cells; with the margin the field is 68 x 20 x 28
+    (seven slice groups, tiles 68 x 20 in a 3 x 3 atlas)."""
     params = cloud_params(n=None, grid=(64, 16, 24), domain=(2.0, 0.5, 0.75), h=0.125,
                           mass=2e-4 * 0.125 ** 3 / 0.2 ** 3)
     x = rng.uniform((0.0, 0.0, 0.0), (2.0, 0.5, 0.75), (500, 3))
     v = rng.normal(0.0, 0.3, x.shape)
     sim = make_sim(params, x, v)
-    assert sim.pipeline.layout.size == (3 * 64, 2 * 16)
+    assert sim.pipeline.layout.size == (3 * 68, 3 * 20)
     check_fields(sim, x, v)
 
 

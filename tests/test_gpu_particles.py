@@ -41,6 +41,8 @@ def test_evaluate_matches_grid_and_direct_oracle(ctx, rng, n):
 
 
 @pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"self_correction": True, "viscosity": 0.0},
+                                {"sampling": "cubic"}, {"pressure_kernel": "wendland"},
+                                {"sampling": "cubic", "pressure_kernel": "wendland", "self_correction": False},
                                 {"clamp_pressure": True, "surface_tension": 0.0},
                                 {"split_pressure": False}, {"split_pressure": False, "self_correction": False}])
 def test_evaluate_variants_match_grid_oracle(ctx, rng, kw):
@@ -71,7 +73,8 @@ def test_two_particles_hand_worked(ctx):
     grad W_spiky(r) = -45/(pi h^6) (h - r)^2 r_vec/r."""
     h, m, k, rho0 = 0.2, 2e-3, 10.0, 1.0
     params = cloud_params(n=64, h=h, mass=m, gas_constant=k, rest_density=rho0, viscosity=0.0,
-                          surface_tension=0.0, self_correction=True, gravity=(0, 0, 0))
+                          surface_tension=0.0, self_correction=True, gravity=(0, 0, 0),
+                          pressure_kernel="spiky")
     x = np.array([[0.45, 0.5, 0.5], [0.55, 0.5, 0.5]])
     w = lambda r: 315 / (64 * np.pi * h ** 9) * (h * h - r * r) ** 3  # noqa: E731
     rho = m * (w(0.0) + w(0.1))
@@ -131,7 +134,7 @@ def test_step_collisions_and_emission_match_oracle(ctx, rng):
 
 
 @pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"packed_density": False, "self_correction": True},
-                                {"split_pressure": False}])
+                                {"split_pressure": False}, {"sampling": "cubic", "pressure_kernel": "wendland"}])
 def test_walls_match_the_grid_oracle(ctx, rng, kw):
     """With walls the GPU adds the static wall density and -p_i G as the oracle does."""
     # a sparse cloud over the whole box, rest density below its own: p > 0 everywhere

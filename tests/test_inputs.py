@@ -178,23 +178,39 @@ def test_max_memory_and_info(capsys, tmp_path):
     assert "more than --max-memory" in line
 
 
-def test_estimate_counts_what_the_pipeline_allocates():
-    """Textures by hand from CONVENTIONS.md's layout: at 32^3 the force atlas has
-    8 tiles in 3 x 3, (96 x 96) texels, RGBA32F, four attachments."""
-    p = Params.create(n=32)
-    est = resources.estimate(p, 2400)
-    assert est.textures["force atlas"] == (96, 96)
-    assert est.gpu["force atlas"] == 4 * 96 * 96 * 16
-    # packed density: 2 tiles of 16 slices -> 2 x 1 tiles of 32 x 32, four channels
-    assert est.textures["density atlas"] == (64, 32)
-    assert est.gpu["particle state"] == 2 * 2 * 49 * 49 * 16
-    # the estimate is the README's measured 32.4 ms/step for the cup at 32^3 within 2x
-    assert 16 < resources.estimate(load_scene("cup").params, 2400).ms_per_step < 65
+@pytest.mark.parametrize("scene", ["tank", "drop"])
+def test_estimate_counts_what_the_pipeline_allocates(ctx, scene):
+    """Every atlas the pipeline creates: the estimate's size and bytes equal the
+    live textures' (the drop has the colour atlas, the tank the wall field)."""
+    from glsph import Simulation
+    sim = Simulation.from_scene(scene)
+    pipe, est = sim.pipeline, sim.estimate
+    atlases = {"density atlas": pipe.density_atlas, "force atlas": pipe.force_atlas,
+               "pressure weights atlas": pipe.weight_atlas, "color atlas": pipe.color_atlas}
+    for name, atlas in atlases.items():
+        if atlas is None:
+            assert name not in est.textures
+            continue
+        assert est.textures[name] == atlas.layout.size, name
+        nbytes = sum(t.width * t.height * t.components * int(t.dtype[1]) for t in atlas.textures)
+        assert est.gpu[name] == nbytes, name
+    if pipe.wall_atlas is not None:
+        live = sum(t.width * t.height * t.components * 4 for a in (pipe.wall_atlas, pipe.density_base)
+                   for t in a.textures)
+        assert est.gpu["wall field"] == live
+    sim.release()
+
+
+def test_time_estimate_against_the_readme_table():
+    """The fit reproduces the README's speed-up table it came from within 2x
+    (cup, 2400 particles: 32.4 ms at 32^3, 100.9 ms at 64^3)."""
+    for n, ms in ((32, 32.4), (64, 100.9)):
+        assert 0.5 < resources.ms_per_step(load_scene("cup", n=n).params, 2400) / ms < 2
 
 
 def test_context_limits_refuse_with_the_numbers():
     est = resources.estimate(Params.create(n=256, h=0.05), 1000)
-    with pytest.raises(ResourceError, match=r"force atlas texture would be 2048x2048 texels, over .* 1024"):
+    with pytest.raises(ResourceError, match=r"atlas texture would be \d+x\d+ texels, over the context.s GL_MAX_TEXTURE_SIZE 1024"):
         resources.check(est, {"GL_MAX_TEXTURE_SIZE": 1024, "GL_POINT_SIZE_RANGE": (1, 255)}, None)
     with pytest.raises(ResourceError, match="more than --max-memory"):
         resources.check(est, {"GL_MAX_TEXTURE_SIZE": 16384, "GL_POINT_SIZE_RANGE": (1, 255)}, 2 ** 20)
