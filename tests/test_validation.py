@@ -69,26 +69,39 @@ def test_direct_reference_is_the_oracle():
     assert c["position"] < 1e-12 and c["density"] < 1e-12
 
 
+# The model's own error against the data at this resolution, without any grid:
+# Müller's direct sums on the dambreak scene, 0.38 a rms (README, "Validation").
+MODEL_FRONT_ERROR = 0.38
+
+
 def test_dambreak_front_follows_martin_moyce(ctx):
-    """Up to T = 2.1 on the scene's grid. Bounds from resolution and theory:
-    - the front (foremost particle + s/2) is resolved to a kernel radius h plus
-      half a spacing s: |Z_sim - Z_data| < (h + s/2) / a = 0.24 at every data point;
+    """Up to T = 2.1 on the scene's grid. Bounds from data, theory and a budget:
+    - |Z_sim - Z_data| < the model's own error (MODEL_FRONT_ERROR, direct sums)
+      + the grid's resolution of the front (foremost particle + s/2): a kernel
+      radius h plus half a spacing, (h + s/2) / a;
+    - no faster than Ritter's inviscid dam break, Z <= 1 + 2 T (dZ/dT = 2 in
+      these units: an inviscid front cannot outrun it without gaining energy);
     - rho / rho_0 (99th percentile) < 1 + 2 g 2a / c^2 (hydrostatic, doubled by
       Müller's force) + U^2 / 2c^2 (stagnation at Ritter's front speed U =
       2 sqrt(g 2a)) + 2.33 x 3.3% (the 99th percentile of the grid's density
       error, rms 3.3% at h = 3.2 dx in the README): 1.097.
-    Mutation caught: the pressure force quartered (u_spiky_grad / 4 in
-    passes.py's constants) compresses the column past the density bound."""
+    Mutation caught: gravity four times over in the shaders (u_gravity x 4 in
+    passes.py's constants) runs the front 1.0 a past the data at T = 1.22.
+    (The pressure force quartered, u_wendland_grad / 4, is not caught: the
+    column then compresses less than the density budget allows.)"""
     r = V.run_dambreak(T_end=2.1)
     e = V.front_error(r)
     assert e["points"] == 3
     h, a, s = r["h"], r["a"], r["spacing"]
+    budget = MODEL_FRONT_ERROR + (h + s / 2) / a
     for T, zd, zs in zip(e["T"], e["Z_data"], e["Z_sim"]):
-        assert abs(zs - zd) < (h + s / 2) / a, f"front {zs:.3f} a at T = {T}, data {zd:.3f} a"
+        assert abs(zs - zd) < budget, f"front {zs:.3f} a at T = {T}, data {zd:.3f} a"
+        assert zs <= 1 + 2 * T, f"front {zs:.3f} a at T = {T} outruns Ritter's 1 + 2T"
     c2, g = r["gas_constant"], r["g"]
     U = 2 * math.sqrt(g * 2 * a)
     assert np.nanmax(r["rho_p99"]) < 1 + 2 * g * 2 * a / c2 + U * U / (2 * c2) + 2.33 * 0.033
-    assert r["Z"][-1] > 2.0
+    T_data, Z_data = V.martin_moyce()
+    assert r["Z"][-1] > np.interp(r["T"][-1], T_data, Z_data) - budget
 
 
 def test_hydrostatic_tank(ctx):
@@ -105,7 +118,7 @@ def test_hydrostatic_tank(ctx):
       rho_0 g (H - y) far better than p does (p_half_all < p_all / 2), and at
       worst the clamped top h carries none: rms sqrt((h/H)^3 / 3);
     - the squeeze's potential energy bounds the motion: v_rms < sqrt(2 g 0.123 h).
-    Mutation caught: the pressure force quartered (u_spiky_grad / 4 in
+    Mutation caught: the pressure force quartered (u_wendland_grad / 4 in
     passes.py's constants) pushes the pressure profile past the clamp's bound."""
     r = V.run_tank(0.5, 0.1, samples=3, scene="tank")
     spec = V.SCENES["tank"]()
