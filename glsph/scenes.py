@@ -246,9 +246,9 @@ def _params(spec, overrides) -> Params:
 def build_scene(spec: dict, **overrides) -> Scene:
     spec = copy.deepcopy(inputs.known_keys("the scene", spec, _TOP_KEYS))
     blocks = inputs.tables(Key("block"), spec.get("block", []))
-    emitter = spec.get("emitter")
+    emitter = spec.pop("emitter", None)     # None (a Python spec only) is no emitter: to_toml has no null
     if emitter is not None:
-        inputs.known_keys(Key("emitter"), emitter, _EMITTER_KEYS)
+        spec["emitter"] = inputs.known_keys(Key("emitter"), emitter, _EMITTER_KEYS)
     for b, block in enumerate(blocks):
         inputs.known_keys(Key("block", None, b), block, _BLOCK_KEYS)
     if not blocks and emitter is None:

@@ -12,7 +12,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, example, given, settings, strategies as st
 
 import glsph
 from glsph import GlsphError, Params
@@ -137,6 +137,8 @@ def assert_sane_scene(scene):
 
 @SCENES
 @given(spec)
+@example({"params": {"n": 16, "dt": 0.001}, "emitter": None,      # found by this test: to_toml failed
+          "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 1.0, 1.0], "spacing": 0.05}]})
 def test_scene_loader(spec):
     scene = only_our_errors(build_scene, spec)
     if scene is not None:
