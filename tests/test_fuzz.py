@@ -139,6 +139,8 @@ def assert_sane_scene(scene):
 @given(spec)
 @example({"params": {"n": 16, "dt": 0.001}, "emitter": None,      # found by this test: to_toml failed
           "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 1.0, 1.0], "spacing": 0.05}]})
+@example({"params": {"n": 16, "dt": 0.001}, "name": "\x1f",           # found: written raw, TOML refused it
+          "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 1.0, 1.0], "spacing": 0.05}]})
 def test_scene_loader(spec):
     scene = only_our_errors(build_scene, spec)
     if scene is not None:
