@@ -1,5 +1,6 @@
 #version 430 core
 // Colour pass: C(x_c) += m/rho_j (grad W_poly6, lapl W_poly6), four slices.
+// Macros: MASK_CELLS
 #include "common.glsl"
 #include "splat_fragment.glsl"
 #if defined(MASK_CELLS)

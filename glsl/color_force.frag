@@ -3,6 +3,7 @@
 // one draw writes both, eight attachments (colour 0-3, force 4-7), sharing
 // the vertex work, the rasterisation and the distances. Not with
 // SPLIT_PRESSURE: the pressure weights would need four more attachments.
+// Macros: MASK_CELLS
 #include "common.glsl"
 #include "splat_fragment.glsl"
 #if defined(MASK_CELLS)

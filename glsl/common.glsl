@@ -2,8 +2,8 @@
 // addressing and field sampling (CONVENTIONS.md). Constants arrive as
 // uniforms computed once on the CPU (glsph/kernels.py, glsph/passes.py).
 //
-// Macros read: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND
-// (pressure_kernel), CLAMP_PRESSURE (clamp_pressure).
+// Macros: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND (pressure_kernel)
+// Macros: CLAMP_PRESSURE (clamp_pressure); the stencil size is derived here, not injected
 
 uniform float u_h;             // kernel radius
 uniform float u_h2;            // h^2

@@ -2,6 +2,7 @@
 // Density pass: D(x_c) += m W_poly6(|x_c - P_j|).
 // Unpacked: the group's four slices, one per attachment (R float).
 // PACKED_DENSITY: sixteen slices, four per attachment in its four channels.
+// Macros: PACKED_DENSITY
 #include "common.glsl"
 #include "splat_fragment.glsl"
 

@@ -2,8 +2,7 @@
 // splat's interpolation error removed) and at a cell (for p(P)). With
 // HAS_WALLS the field starts from the static wall density (glsph/walls.py).
 //
-// Macros read: PACKED_DENSITY, SAMPLING_HARDWARE, SELF_CORRECTION, HAS_WALLS
-// (and common.glsl's sampling stencil).
+// Macros: PACKED_DENSITY, SAMPLING_HARDWARE, SELF_CORRECTION, HAS_WALLS
 
 // rho_j of every particle, from the particle density pass (state texture layout)
 uniform sampler2D u_particle_density;

@@ -3,6 +3,7 @@
 // SPLIT_PRESSURE p(x_c) is the density field's value at the fragment's own
 // cells; with it, the pressure weights A go to attachments 4-7 instead and
 // the density field is not read at all.
+// Macros: MASK_CELLS, SPLIT_PRESSURE, FORCE_VISCOSITY_ONLY
 #include "common.glsl"
 #include "splat_fragment.glsl"
 #if defined(MASK_CELLS)

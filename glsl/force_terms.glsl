@@ -7,7 +7,7 @@
 // FORCE_PRESSURE_ONLY / FORCE_VISCOSITY_ONLY split xyz for sim.evaluate().
 // W_p is the pressure kernel (common.glsl's grad_pressure).
 // Shared by force.frag and color_force.frag; needs v_mass_over_rho declared.
-// Macros read: SPLIT_PRESSURE, HAS_VISCOSITY, FORCE_PRESSURE_ONLY, FORCE_VISCOSITY_ONLY.
+// Macros: SPLIT_PRESSURE, HAS_VISCOSITY, FORCE_PRESSURE_ONLY, FORCE_VISCOSITY_ONLY
 
 flat in float v_pressure;
 flat in vec3 v_velocity;

@@ -2,8 +2,7 @@
 // out the particle's own interpolated splat if asked, add the parts that are
 // not separable (viscosity's -mu v_i F.w, the surface force's normalisation).
 //
-// Macros read: SPLIT_PRESSURE, FORCE_SPLIT, HAS_SURFACE_TENSION, SELF_CORRECTION,
-// HAS_WALLS, HAS_VISCOSITY (and those of density_field.glsl and common.glsl).
+// Macros: SPLIT_PRESSURE, FORCE_SPLIT, HAS_SURFACE_TENSION, SELF_CORRECTION, HAS_WALLS, HAS_VISCOSITY
 #include "density_field.glsl"
 
 uniform sampler2D u_force0;

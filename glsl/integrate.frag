@@ -1,6 +1,7 @@
 #version 430 core
 // Integration pass, one fragment per particle texel: state set A -> set B.
 // With EVALUATE it writes the per-particle terms instead (sim.evaluate()).
+// Macros: EVALUATE, HAS_EMITTER, INTEGRATOR_VERLET
 #include "common.glsl"
 #include "state.glsl"
 #include "forces.glsl"

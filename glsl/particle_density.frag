@@ -4,7 +4,7 @@
 // splats of the colour and force passes and the integrate pass read it
 // (u_particle_density) instead of sampling the density field again in every
 // slice group's draw.
-// Macros read: those of density_field.glsl.
+// (it reads no macro of its own: those of its includes)
 #include "common.glsl"
 #include "state.glsl"
 #include "density_field.glsl"

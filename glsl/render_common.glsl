@@ -1,5 +1,6 @@
 // Shared by the render_* stages: camera, light, shading and the colour map.
 // Every constant arrives as a uniform set once by glsph/render (nothing is tuned here).
+// Macros: COLORMAP_SIZE (required: the colour map's length)
 
 uniform mat4 view;            // world -> eye (right-handed, camera looks down -z)
 uniform mat4 projection;      // eye -> clip (perspective)

@@ -1,6 +1,6 @@
 #version 430 core
 // One point sprite per particle, drawn once per slice group (four slices).
-// Macros read: PASS_DENSITY (no density read), SIZED_SPRITES.
+// Macros: PASS_DENSITY (the density pass: no density read), SIZED_SPRITES
 // The two clip distances drop a particle whose kernel sphere reaches none of
 // the group's slices; a particle not alive is dropped the same way.
 #include "common.glsl"

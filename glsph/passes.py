@@ -161,7 +161,8 @@ class Pipeline:
     def program(self, vertex: str, fragment: str, **defines):
         key = (vertex, fragment, tuple(sorted(defines.items())))
         if key not in self.cache:
-            prog = build_program(self.ctx, vertex, fragment, {**self._common_defines(), **defines})
+            # the scene's flags go to the programs whose files read them
+            prog = build_program(self.ctx, vertex, fragment, defines, optional=self._common_defines())
             set_uniforms(prog, self.constants)   # constants once, not per draw
             self.cache[key] = prog
         return self.cache[key]
@@ -372,12 +373,12 @@ def particle_density(pipe: Pipeline):
 def color(pipe: Pipeline):
     pipe.bind_state(pipe.state.current)
     pipe.bind_density()
-    pipe.splat(pipe.program("splat.vert", "color.frag", PASS_COLOR=True), pipe.color_atlas, _slabs(pipe))
+    pipe.splat(pipe.program("splat.vert", "color.frag"), pipe.color_atlas, _slabs(pipe))
 
 
 def force(pipe: Pipeline, part: str = "all"):
     """part: "all" (the step), or "pressure" / "viscosity" for evaluate()."""
-    defines = {"PASS_FORCE": True}
+    defines = {}
     target = pipe.force_target or pipe.force_atlas
     if part == "pressure":
         defines["FORCE_PRESSURE_ONLY"] = True
@@ -396,7 +397,7 @@ def color_force(pipe: Pipeline):
     """The colour and force passes in one draw per group, eight attachments."""
     pipe.bind_state(pipe.state.current)
     pipe.bind_density()
-    program = pipe.program("splat.vert", "color_force.frag", PASS_COLOR=True, PASS_FORCE=True)
+    program = pipe.program("splat.vert", "color_force.frag")
     pipe.splat(program, pipe.fused, _slabs(pipe))
 
 

@@ -8,6 +8,16 @@ Mesa prints every location as source 0 whatever #line said, so the file index
 is also carried in the line number itself: L = index * LINE_BASE + line.
 A compile or link error is re-raised as ShaderError naming the .glsl file and
 line, with the driver's message and the offending lines.
+
+Every file declares the macros it reads in a comment line
+
+    // Macros: NAME, OTHER_NAME (a note in lower case)
+
+(a macro not defined is off, unless the file says otherwise). A define the
+caller asks for that no file of the program declares is refused: it would be
+a typo or a switch nobody reads any more. Defines offered to every program
+(`optional`, such as the scene's feature flags) are injected only where a
+file declares them.
 """
 from __future__ import annotations
 
@@ -17,6 +27,8 @@ from pathlib import Path
 from .errors import ShaderError
 
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
+_MACROS = re.compile(r"^\s*//\s*Macros:\s*(.*)$")
+_NAME = re.compile(r"\b[A-Z][A-Z0-9_]+\b")
 _MAX_DEPTH = 8
 LINE_BASE = 10000  # files are shorter than this; line numbers carry the file index
 
@@ -38,6 +50,7 @@ class Source:
         self.name = name
         self.defines = dict(defines or {})
         self.files: list[str] = []
+        self.declared: set[str] = set()       # macros the files say they read
         self._lines: dict[str, list[str]] = {}
         lines = self._read(name)
         if not lines or not lines[0].startswith("#version"):
@@ -54,6 +67,10 @@ class Source:
             raise ShaderError(f"shader file {name} not found in {self.directory}")
         lines = path.read_text().splitlines()
         self._lines[name] = lines
+        for line in lines:
+            match = _MACROS.match(line)
+            if match:
+                self.declared.update(_NAME.findall(match.group(1)))
         return lines
 
     def _expand(self, name, lines, start, depth):
@@ -120,12 +137,28 @@ def explain(message: str, sources: dict) -> str:
     return "\n".join(parts) if parts else message.strip()
 
 
-def build_program(ctx, vertex: str, fragment: str, defines: dict | None = None, cache: dict | None = None):
-    """Compile and link vertex + fragment files; ShaderError maps failures to files and lines."""
+def declared_macros(vertex: str, fragment: str) -> set:
+    """The macros the files of a vertex + fragment program declare."""
+    return Source(vertex).declared | Source(fragment).declared
+
+
+def build_program(ctx, vertex: str, fragment: str, defines: dict | None = None, cache: dict | None = None,
+                  optional: dict | None = None):
+    """Compile and link vertex + fragment files; ShaderError maps failures to files and lines.
+    `defines` must each be declared by a file of the program; `optional` ones are
+    injected where declared and dropped elsewhere."""
     import moderngl
-    key = (vertex, fragment, tuple(sorted((defines or {}).items())))
+    defines = dict(defines or {})
+    key = (vertex, fragment, tuple(sorted(defines.items())), tuple(sorted((optional or {}).items())))
     if cache is not None and key in cache:
         return cache[key]
+    declared = declared_macros(vertex, fragment)
+    unread = sorted(set(defines) - declared)
+    if unread:
+        raise ShaderError(f"{vertex} + {fragment}: no file declares the macro(s) {', '.join(unread)} "
+                          f"(each file lists the macros it reads in a '// Macros:' line); declared: "
+                          f"{', '.join(sorted(declared)) or 'none'}")
+    defines.update({k: v for k, v in (optional or {}).items() if k in declared and k not in defines})
     sources = {"vertex": Source(vertex, defines), "fragment": Source(fragment, defines)}
     try:
         prog = ctx.program(vertex_shader=sources["vertex"].text, fragment_shader=sources["fragment"].text)

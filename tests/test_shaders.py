@@ -56,3 +56,40 @@ def test_debug_mode_names_the_pass(ctx):
     with pytest.raises(glsph.GlsphError, match="GL_INVALID_VALUE after the mask pass"):
         sim.step(1)
     assert ctx.error == "GL_NO_ERROR"
+
+
+# ---------------------------------------------------------------- declared macros
+
+def _macros_used(text):
+    """Macro names a stage tests (#if defined / #ifdef) or uses as a value, minus
+    those the text #defines itself."""
+    import re
+    used = set(re.findall(r"defined\s*\(?\s*([A-Z][A-Z0-9_]+)", text))
+    used |= set(re.findall(r"#\s*ifn?def\s+([A-Z][A-Z0-9_]+)", text))
+    own = set(re.findall(r"#\s*define\s+([A-Z][A-Z0-9_]+)", text))
+    return used - own
+
+
+def test_every_stage_declares_the_macros_it_reads():
+    from glsph.shaders import glsl_dir
+    stages = sorted(p.name for p in glsl_dir().iterdir() if p.suffix in (".vert", ".frag"))
+    assert len(stages) > 10
+    for name in stages:
+        src = Source(name)
+        missing = _macros_used(src.text) - src.declared
+        assert not missing, f"{name} reads {sorted(missing)} without a '// Macros:' line declaring them"
+
+
+def test_undeclared_define_is_refused_and_optional_ones_dropped(ctx, tmp_path, monkeypatch):
+    import glsph.shaders as shaders
+    (tmp_path / "v.vert").write_text("#version 430 core\nvoid main() { gl_Position = vec4(0.0); }\n")
+    (tmp_path / "f.frag").write_text("#version 430 core\n// Macros: BRIGHT\nout vec4 c;\n"
+                                     "void main() {\n#if defined(BRIGHT)\n    c = vec4(1.0);\n#else\n"
+                                     "    c = vec4(0.0);\n#endif\n}\n")
+    monkeypatch.setattr(shaders, "glsl_dir", lambda: tmp_path)
+    with pytest.raises(ShaderError, match="no file declares the macro.* BRIHGT"):
+        build_program(ctx, "v.vert", "f.frag", {"BRIHGT": True})       # a typo is caught
+    # an optional define nobody declares is dropped, a declared one injected
+    build_program(ctx, "v.vert", "f.frag", {"BRIGHT": True}, optional={"HAS_WALLS": True})
+    assert "HAS_WALLS" not in Source("f.frag", {}).text
+    assert shaders.declared_macros("v.vert", "f.frag") == {"BRIGHT"}
