@@ -212,6 +212,15 @@ class Simulation:
                 "force": pipe.force_atlas.read(),
                 "pressure_weights": pipe.weight_atlas.read() if pipe.weight_atlas is not None else None}
 
+    def surface_mesh(self, settings=None, **options):
+        """The liquid's free surface as a closed triangle mesh (glsph.mesh): float32
+        vertices (V, 3), int32 faces (F, 3) wound counter-clockwise seen from outside,
+        float32 unit normals (V, 3). Options: glsph.mesh.MeshSettings' fields."""
+        from .mesh import SurfaceField, surface_mesh
+        if getattr(self, "_surface_field", None) is None:
+            self._surface_field = SurfaceField(self.ctx)
+        return surface_mesh(self, self._surface_field, settings, **options)
+
     def dump(self, directory, **options):
         """Write every intermediate texture of a step for debugging (glsph.dump)."""
         from .dump import dump
@@ -279,5 +288,7 @@ class Simulation:
         """Free the GPU objects now instead of at garbage collection."""
         if self._health is not None:
             self._health.release()
+        if getattr(self, "_surface_field", None) is not None:
+            self._surface_field.release()
         self.pipeline.release()
         self.state.release()

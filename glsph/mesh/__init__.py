@@ -1,0 +1,51 @@
+"""glsph.mesh: the liquid's free surface as a closed triangle mesh, per frame.
+
+    particles --GPU splat--> smoothed indicator c on a fine grid --marching tetrahedra--> mesh
+
+The field (field.py, glsl/surface_field.vert/.frag) is c(x) = sum_j V_j W(x - P_j)
+with a normalised poly6 kernel of its own support r_s = 2 spacings on a grid of
+half a spacing, V_j = m / rho_0: 1 in the liquid, 0 outside, the surface at
+c = 1/2. The simulation's h (6 spacings in the cup) would round every corner
+away; the measurements behind the defaults are in the README ("Surface mesh
+export", scripts/mesh_study.py). Extraction (tetra.py) is vectorised numpy, so
+a bare install needs nothing more; the PLY writer is ply.py, the checks
+measure.py. Only a frame that asks for its mesh pays for any of it.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .field import SurfaceField, SurfaceGrid, spacing
+from .measure import closed_and_oriented, enclosed_volume, mean_curvature_radius
+from .ply import write_mesh_ply
+from .settings import MeshSettings
+from .tetra import extract
+
+__all__ = ["MeshSettings", "SurfaceField", "SurfaceGrid", "surface_mesh", "surface_field", "write_mesh_ply",
+           "closed_and_oriented", "enclosed_volume", "mean_curvature_radius", "extract", "spacing"]
+
+
+def _settings(settings, options) -> MeshSettings:
+    if settings is not None and options:
+        raise TypeError("give either a MeshSettings or keyword options, not both")
+    return settings if settings is not None else MeshSettings(**options)
+
+
+def surface_field(sim, field_pass: SurfaceField, settings: MeshSettings | None = None, **options):
+    """(c as (nz, ny, nx) float32, its SurfaceGrid), or (None, None) with no particle alive."""
+    settings = _settings(settings, options)
+    particles = sim.read_particles()
+    alive = particles["position"][particles["alive"]]
+    if not len(alive):
+        return None, None
+    return field_pass.compute(sim, settings, alive.astype(np.float64))
+
+
+def surface_mesh(sim, field_pass: SurfaceField, settings: MeshSettings | None = None, **options):
+    """(vertices float32 (V, 3), faces int32 (F, 3), normals float32 (V, 3)) of the
+    current state's surface; empty arrays when no particle is alive."""
+    settings = _settings(settings, options)
+    field, grid = surface_field(sim, field_pass, settings)
+    if field is None:
+        return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32), np.zeros((0, 3), np.float32)
+    return extract(field, settings.level, grid.origin, grid.cell)
