@@ -101,8 +101,8 @@ RENDER_OPTIONS = ("frames", "steps_per_frame", "size", "style", "color", "color_
 
 
 def add_render_parser(subparsers):
-    from .export import FORMATS
     from .render import STYLES
+    from .render.job import EXPORTS
     from .render.colormap import QUANTITIES
     p = subparsers.add_parser(
         "render", help="simulate a scene and write a PNG sequence, a GIF and frames.json",
@@ -129,7 +129,8 @@ def add_render_parser(subparsers):
     p.add_argument("--camera-fov", type=float, metavar="DEG", help="vertical field of view for a 4:3 image")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a parameter; the value is TOML (repeatable): --set h=0.15 --set n=64")
-    p.add_argument("--export", choices=FORMATS, help="also write each frame's particles as PLY or legacy VTK")
+    p.add_argument("--export", choices=EXPORTS, help="also write each frame's particles as PLY or legacy VTK, "
+                                                     "or (mesh) its liquid surface as DIR/surface_NNNNN.ply")
     p.add_argument("--checkpoint-every", type=positive_int, metavar="N",
                    help=f"checkpoint every N frames (default {DEFAULT_CHECKPOINT_EVERY}; also at the end and on Ctrl-C)")
     p.add_argument("--resume", action="store_true", help="continue from DIR's checkpoint; --frames may grow")

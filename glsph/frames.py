@@ -16,6 +16,7 @@ from pathlib import Path
 from PIL import Image
 
 FRAME_PATTERN = "frame_{:05d}.png"
+SURFACE_PATTERN = "surface_{:05d}.ply"     # --export mesh: the frame's surface (glsph.mesh)
 LOG_NAME = "frames.json"
 
 

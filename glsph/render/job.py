@@ -18,11 +18,13 @@ from pathlib import Path
 
 from .. import export, frames
 from ..errors import ParameterError
+from ..mesh import write_mesh_ply
 from .camera import Camera
 from .progress import Progress
 from .renderer import Renderer
 
 CHECKPOINT_NAME = "checkpoint.npz"
+EXPORTS = (*export.FORMATS, "mesh")   # particle files, or the surface mesh (glsph.mesh)
 MAX_GIF_FPS = 50.0                  # GIF delays are in 1/100 s; browsers slow down anything faster
 
 
@@ -44,8 +46,8 @@ class RenderSettings:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < lo:
                 raise ParameterError(f"{name.replace('_', '-')} must be an integer >= {lo}, got {value!r}")
-        if self.export is not None and self.export not in export.FORMATS:
-            raise ParameterError(f"export {self.export!r} must be one of {', '.join(export.FORMATS)}")
+        if self.export is not None and self.export not in EXPORTS:
+            raise ParameterError(f"export {self.export!r} must be one of {', '.join(EXPORTS)}")
         object.__setattr__(self, "size", tuple(self.size))
         if self.color_range is not None:
             object.__setattr__(self, "color_range", tuple(self.color_range))
@@ -125,7 +127,11 @@ class RenderJob:
             entry = {"index": index, "file": frames.FRAME_PATTERN.format(index),
                      "time": sim.time, "steps_done": sim.steps_done}
             frames.write_png(self.out / entry["file"], image)
-            if s.export:
+            if s.export == "mesh":
+                entry["export"] = frames.SURFACE_PATTERN.format(index)
+                write_mesh_ply(self.out / entry["export"], *sim.surface_mesh(),
+                               comment=f"glsph {name} frame {index} t = {sim.time:.6f}")
+            elif s.export:
                 entry["export"] = f"particles_{index:05d}.{s.export}"
                 export.write(s.export, self.out / entry["export"], sim.read_particles(),
                              f"glsph {name} frame {index} t = {sim.time:.6f}")
