@@ -21,6 +21,8 @@ import itertools
 
 import numpy as np
 
+from ..errors import ParameterError
+
 EDGES = tuple(itertools.combinations(range(4), 2))           # six edges of a tetrahedron
 DIRECTIONS = np.array([d for d in itertools.product((0, 1), repeat=3) if any(d)])   # (7, 3) x, y, z
 EPS = 1e-3      # vertices are kept this fraction of an edge off the grid points: no two coincide
@@ -136,9 +138,11 @@ def extract(field: np.ndarray, level: float, origin, cell: float):
     origin + (i + 0.5) cell: float32 vertices (V, 3), int32 faces (F, 3) wound
     counter-clockwise seen from outside (where the field is lower), float32 unit
     normals (V, 3) from the field's gradient."""
+    if not level > 0.0:
+        raise ParameterError(f"mesh level = {level!r} must be > 0: the field is 0 outside the liquid")
     f = np.array(field, np.float64)
     # the outer layer below the level: the surface can never leave the grid open
-    f[[0, -1]] = f[:, [0, -1]] = f[:, :, [0, -1]] = min(0.0, level - 1.0)
+    f[[0, -1]] = f[:, [0, -1]] = f[:, :, [0, -1]] = 0.0
     nz, ny, nx = f.shape
     strides = np.array([1, nx, nx * ny], np.int64)
     keys = _edge_keys(f > level, strides)
