@@ -3,11 +3,13 @@
     particles --GPU splat--> smoothed indicator c on a fine grid --marching tetrahedra--> mesh
 
 The field (field.py, glsl/surface_field.vert/.frag) is c(x) = sum_j V_j W(x - P_j)
-with a normalised poly6 kernel of its own support r_s = 2 spacings on a grid of
+with a normalised poly6 kernel of its own support r_s = 3 spacings on a grid of
 half a spacing, V_j = m / rho_0: 1 in the liquid, 0 outside, the surface at
-c = 1/2. The simulation's h (6 spacings in the cup) would round every corner
-away; the measurements behind the defaults are in the README ("Surface mesh
-export", scripts/mesh_study.py). Extraction (tetra.py) is vectorised numpy, so
+c = 0.4. The simulation's h (6 spacings in the cup) would round every corner
+away; a smaller r_s leaves holes where the settled liquid's particles clump in
+pairs, and c = 1/2 sits inside a convex surface by its curvature. The
+measurements behind the defaults are in the README ("Surface mesh export",
+scripts/mesh_study.py). Extraction (tetra.py) is vectorised numpy, so
 a bare install needs nothing more; the PLY writer is ply.py, the checks
 measure.py. Only a frame that asks for its mesh pays for any of it.
 """

@@ -2,7 +2,7 @@
 
 Lengths are in particle spacings s = (m / rho_0)^(1/3), so one setting suits
 every scene. The defaults are the ones glsph/mesh/__init__.py argues for
-(a smoothed indicator with support 2 s on a grid of s / 2, level 1/2).
+(a smoothed indicator with support 3 s on a grid of s / 2, level 0.4).
 """
 from __future__ import annotations
 
@@ -18,8 +18,8 @@ MAX_SPRITE = 64.0            # point-size bound every GL 4.3 driver we met excee
 @dataclass(frozen=True)
 class MeshSettings:
     cell: float = 0.5        # surface-grid cell edge / s
-    radius: float = 2.0      # kernel support r_s / s
-    level: float = 0.5       # the isovalue of the smoothed indicator (1 in the bulk, 0 outside)
+    radius: float = 3.0      # kernel support r_s / s
+    level: float = 0.4       # the isovalue of the smoothed indicator (1 in the bulk, 0 outside)
     weights: str = "rest"    # particle volume m / rho_0 ("rest") or m / rho_j ("density")
     max_cells: int = MAX_CELLS
 
