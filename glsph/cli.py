@@ -118,8 +118,8 @@ def add_render_parser(subparsers):
                         "time, 33 steps at the cup's dt = 0.0015)")
     p.add_argument("--size", type=image_size, metavar="WxH",
                    help=f"image size in pixels (default {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]})")
-    p.add_argument("--style", choices=STYLES, help="particles, the free surface, or both side by side "
-                                                   "(default particles)")
+    p.add_argument("--style", choices=STYLES, help="particles, the free surface, both side by side, or the "
+                                                   "surface mesh (glsph.mesh) (default particles)")
     p.add_argument("--color", choices=sorted(QUANTITIES), help="what colours the particles (default speed)")
     p.add_argument("--color-range", type=value_range, metavar="LO,HI",
                    help="values at the ends of the colour bar (default: speed 0 to free fall over the domain "

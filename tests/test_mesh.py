@@ -260,3 +260,21 @@ def test_render_exports_a_mesh_per_frame(tmp_path):
     assert len(f) > 100 and closed_and_oriented(f)
     lo, hi = v.min(axis=0), v.max(axis=0)
     assert hi[1] - lo[1] == pytest.approx(0.3, rel=0.2), "the tank's water is 0.3 deep"
+
+
+def test_mesh_style_draws_the_mesh(sphere):
+    from glsph.render import Renderer
+    sim, _ = sphere
+    renderer = Renderer(sim.ctx, (64, 48), sim.params, style="mesh")
+    state = (sim.state.current.position, sim.state.current.velocity, sim.count)
+    empty = np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32), np.zeros((0, 3), np.float32)
+    with_liquid = np.asarray(renderer.render(*state, mesh=sim.surface_mesh()), float)
+    without = np.asarray(renderer.render(*state, mesh=empty), float)
+    with pytest.raises(ParameterError, match="mesh style needs"):
+        renderer.render(*state)
+    renderer.release()
+    changed = np.abs(with_liquid - without).sum(axis=2) > 30
+    # the ball at the domain's centre covers the middle of the default view, not its corners
+    assert changed[15:20, 30:34].all() and not changed[:, :20].any() and not changed[30:].any()
+    blue = with_liquid[changed]
+    assert (blue[:, 2] > blue[:, 0]).mean() > 0.9, "water colours"

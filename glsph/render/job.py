@@ -121,15 +121,16 @@ class RenderJob:
             sim.step(steps)
             sim.ctx.finish()                # so the split below charges the GPU work where it belongs
             t1 = time.perf_counter()
+            mesh = sim.surface_mesh() if "mesh" in (s.style, s.export) else None   # made once, drawn and written
             image = self.renderer.render(sim.state.current.position, sim.state.current.velocity, sim.count,
-                                         caption=f"{name}  t = {sim.time:.3f} s")
+                                         caption=f"{name}  t = {sim.time:.3f} s", mesh=mesh)
             t2 = time.perf_counter()
             entry = {"index": index, "file": frames.FRAME_PATTERN.format(index),
                      "time": sim.time, "steps_done": sim.steps_done}
             frames.write_png(self.out / entry["file"], image)
             if s.export == "mesh":
                 entry["export"] = frames.SURFACE_PATTERN.format(index)
-                write_mesh_ply(self.out / entry["export"], *sim.surface_mesh(),
+                write_mesh_ply(self.out / entry["export"], *mesh,
                                comment=f"glsph {name} frame {index} t = {sim.time:.6f}")
             elif s.export:
                 entry["export"] = f"particles_{index:05d}.{s.export}"

@@ -8,8 +8,9 @@ and put back to the defaults at the end, so the simulation's passes that share
 the context see what they would without a renderer.
 
 Styles: "particles" (spheres coloured by speed or density, with a colour
-bar), "surface" (the reconstructed free surface, surface.py) and "both"
-(particles left, surface right, each half the width).
+bar), "surface" (the reconstructed free surface, surface.py), "both"
+(particles left, surface right, each half the width) and "mesh" (the
+surface mesh glsph.mesh extracts, mesh.py; render() is then given it).
 """
 from __future__ import annotations
 
@@ -22,11 +23,12 @@ from ..errors import ParameterError
 from . import overlay
 from .camera import Camera, gl_matrix
 from .colormap import QUANTITIES, VIRIDIS, default_range
+from .mesh import LiquidMesh
 from .particles import ParticleSpheres, particle_spacing
 from .scenery import Scenery
 from .surface import FluidSurface
 
-STYLES = ("particles", "surface", "both")
+STYLES = ("particles", "surface", "both", "mesh")
 BACKGROUND = (0.86, 0.88, 0.9)
 LIGHT = (0.35, 0.8, 0.5)        # eye space, towards the light: above, right, in front
 MAX_SIZE = 8192
@@ -62,20 +64,27 @@ class Renderer:
                       background=BACKGROUND)
         spacing = particle_spacing(params)
         self.scenery = Scenery(ctx, obstacles, params.domain, self._cache, **shared)
-        self.particles = self.surface = None
+        self.particles = self.surface = self.mesh = None
         if style in ("particles", "both"):
             self.particles = ParticleSpheres(ctx, 0.5 * spacing, QUANTITIES[color][0], self.color_range,
                                              self._cache, **shared)
         if style in ("surface", "both"):
             self.surface = FluidSurface(ctx, self.panel, spacing, self._cache, **shared)
+        if style == "mesh":
+            self.mesh = LiquidMesh(ctx, self._cache, **shared)
         self._color = ctx.renderbuffer(self.panel, 4)
         self._depth = ctx.depth_renderbuffer(self.panel)
         self.fbo = ctx.framebuffer([self._color], self._depth)
 
-    def render(self, positions, velocities, count: int, caption: str | None = None) -> Image.Image:
+    def render(self, positions, velocities, count: int, caption: str | None = None, mesh=None) -> Image.Image:
         """The frame for particle state textures (RGBA32F, CONVENTIONS.md layout) holding
-        `count` slots; `caption` is written at the top left."""
+        `count` slots; `caption` is written at the top left. The mesh style draws
+        `mesh`, (vertices, faces, normals) as sim.surface_mesh() returns them."""
         panels = []
+        if self.mesh is not None:
+            if mesh is None:
+                raise ParameterError("the mesh style needs the frame's mesh: render(..., mesh=sim.surface_mesh())")
+            panels.append(self._panel(lambda: self.mesh.draw(*mesh)))
         if self.particles is not None:
             panels.append(self._panel(lambda: self.particles.draw(positions, velocities, count)))
         if self.surface is not None:
@@ -121,7 +130,7 @@ class Renderer:
 
     def release(self):
         park_framebuffer(self.ctx)      # our framebuffers must not stay bound once released
-        for part in (self.particles, self.surface, self.scenery):
+        for part in (self.particles, self.surface, self.mesh, self.scenery):
             if part is not None:
                 part.release()
         for obj in (self.fbo, self._color, self._depth, *self._cache.values()):
