@@ -91,6 +91,11 @@ class SurfaceField:
         cell, radius = settings.cell * s, settings.radius * s
         grid = SurfaceGrid.around(alive_positions, cell, radius, settings.max_cells,
                                   self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384))
+        largest = (self.ctx.info.get("GL_POINT_SIZE_RANGE") or (1.0, 64.0))[1]
+        if 2.0 * radius / cell + 1.0 > largest:
+            raise ParameterError(f"mesh radius / cell = {radius / cell:g} needs sprites of "
+                                 f"{2 * radius / cell + 1:g} px, over this context's {largest:g}: "
+                                 f"radius / cell must be at most {(largest - 1) / 2:g}")
         program = self._program(settings.weights)
         for name, value in (("u_state_width", sim.state.width), ("u_origin", tuple(grid.origin)),
                             ("u_cell", cell), ("u_grid", grid.shape), ("u_radius_cells", radius / cell),
