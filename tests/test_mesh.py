@@ -141,6 +141,22 @@ def test_the_mesh_pass_leaves_the_simulation_as_it_was(ctx, rng):
     meshed.release()
 
 
+def test_the_field_integrates_to_the_particles_volume(ctx, rng):
+    """W has unit integral, so the field's sum is sum_j V_j: N m / rho_0, or with
+    weights="density" sum_j m / rho_j from the densities the last step wrote."""
+    params = glsph.Params.create(n=16, h=0.2, mass=2e-4, rest_density=1.0, gas_constant=2.0, dt=1e-3)
+    sim = glsph.Simulation(params, rng.uniform(0.3, 0.7, (300, 3)), warn_dt=False)
+    sim.step(1)
+    rho = sim.read_particles()["density"].astype(float)
+    field_pass = SurfaceField(ctx)
+    for weights, want in (("rest", 300 * params.mass / params.rest_density), ("density", (params.mass / rho).sum())):
+        field, grid = surface_field(sim, field_pass, weights=weights)
+        assert field.sum() * grid.cell ** 3 == pytest.approx(want, rel=2e-3), weights
+    assert abs((params.mass / rho).sum() / (300 * params.mass) - 1) > 0.05, "the two volumes differ"
+    field_pass.release()
+    sim.release()
+
+
 def test_no_liquid_gives_an_empty_mesh(ctx):
     params = glsph.Params.create(n=16, h=0.2, mass=1e-4, rest_density=1.0, dt=1e-3)
     sim = glsph.Simulation(params, np.full((4, 3), 0.5), alive=np.zeros(4, bool), warn_dt=False)
