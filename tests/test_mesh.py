@@ -94,14 +94,14 @@ def test_field_pass_equals_the_direct_sums(sphere):
     field_pass.release()
     nx, ny, nz = grid.shape
     assert field.shape == (nz, ny, nx)
-    k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
-    centres = grid.points(np.stack([i, j, k], -1).reshape(-1, 3).astype(float))
     r_s = settings.radius * S
-    want = np.zeros(len(centres))
-    for p in x:
-        q2 = ((centres - p) ** 2).sum(axis=1) / r_s ** 2
-        want += S ** 3 * 315 / (64 * np.pi * r_s ** 3) * np.maximum(1 - q2, 0) ** 3
-    want = want.reshape(field.shape)
+    want = np.zeros(field.shape)
+    for p in x:         # each particle over the cells of its kernel's bounding box
+        lo = np.floor((p - r_s - grid.origin) / grid.cell - 0.5).astype(int)
+        hi = np.ceil((p + r_s - grid.origin) / grid.cell - 0.5).astype(int) + 1
+        k, j, i = np.meshgrid(*(np.arange(lo[a], hi[a]) for a in (2, 1, 0)), indexing="ij")
+        q2 = ((grid.points(np.stack([i, j, k], -1).astype(float)) - p) ** 2).sum(axis=-1) / r_s ** 2
+        want[lo[2]:hi[2], lo[1]:hi[1], lo[0]:hi[0]] += S ** 3 * 315 / (64 * np.pi * r_s ** 3) * np.maximum(1 - q2, 0) ** 3
     assert np.abs(field - want).max() < 1e-5 * want.max()
     assert want.max() == pytest.approx(1.0, abs=0.1), "a smoothed indicator: 1 inside"
     # the margin: the outer two layers are exactly empty
