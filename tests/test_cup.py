@@ -2,6 +2,7 @@
 import numpy as np
 
 import glsph
+from glsph.mesh import closed_and_oriented, enclosed_volume
 
 
 def test_cup_2000_steps_ends_in_the_cup(ctx):
@@ -18,3 +19,9 @@ def test_cup_2000_steps_ends_in_the_cup(ctx):
     print(f"cup after 2000 steps: {in_cup.sum()} of {len(x)} particles inside the cup's walls, "
           f"max speed {np.linalg.norm(r['velocity'], axis=1).max():.3f} m/s")
     assert in_cup.mean() > 0.97, f"only {in_cup.sum()} of {len(x)} particles inside the cup"
+    # its surface mesh (glsph.mesh): closed, and holding the particles' volume N m / rho_0
+    v, f, _ = sim.surface_mesh()
+    volume = len(x) * sim.params.mass / sim.params.rest_density
+    print(f"settled cup mesh: {len(f)} triangles, volume {enclosed_volume(v, f) / volume - 1:+.1%} of N m / rho_0")
+    assert closed_and_oriented(f)
+    assert abs(enclosed_volume(v, f) / volume - 1) < 0.10

@@ -176,9 +176,11 @@ def test_bad_settings_name_the_field_and_range(sphere):
         sphere[0].surface_mesh(max_cells=1000)
 
 
-def test_cup_at_rest_is_closed_and_holds_the_particles_volume(ctx):
+@pytest.fixture(scope="module")
+def cup_at_rest(ctx):
     """The cup scene's 2400 particles at rest in its cup: a lattice at the scene's
-    spacing from the cup's floor up, the state the poured liquid settles to."""
+    spacing from the cup's floor up, the state the poured liquid settles to
+    (tests/test_cup.py checks the mesh of the poured and settled cup itself)."""
     scene = load_scene("cup")
     wall, base = scene.obstacles
     s = (scene.params.mass / scene.params.rest_density) ** (1 / 3)
@@ -187,12 +189,16 @@ def test_cup_at_rest_is_closed_and_holds_the_particles_volume(ctx):
     x = x[np.hypot(x[:, 0], x[:, 2]) <= wall.r_in - 0.5 * s]
     x = x[np.argsort(x[:, 1], kind="stable")][:2400] + (wall.center[0], base.y1 + 0.5 * s, wall.center[1])
     sim = glsph.Simulation(scene.params, x, obstacles=scene.obstacles, warn_dt=False)
-    v, f, n = sim.surface_mesh()
-    volume = len(x) * scene.params.mass / scene.params.rest_density
+    yield sim, sim.surface_mesh()
+    sim.release()
+
+
+def test_cup_at_rest_is_closed_and_holds_the_particles_volume(cup_at_rest):
+    sim, (v, f, n) = cup_at_rest
+    volume = sim.count * sim.params.mass / sim.params.rest_density
     print(f"cup at rest: {len(f)} triangles, volume {enclosed_volume(v, f) / volume - 1:+.2%} of N m / rho_0")
     assert closed_and_oriented(f)
     assert enclosed_volume(v, f) == pytest.approx(volume, rel=0.10)
-    sim.release()
 
 
 # ---- the file ----
@@ -217,10 +223,10 @@ def parse_ply(path):
 
 
 @pytest.fixture(scope="module")
-def ply(sphere, tmp_path_factory):
-    mesh = sphere[0].surface_mesh()
+def ply(cup_at_rest, tmp_path_factory):
+    mesh = cup_at_rest[1]
     path = tmp_path_factory.mktemp("ply") / "surface.ply"
-    write_mesh_ply(path, *mesh, comment="a test\nsphere")
+    write_mesh_ply(path, *mesh, comment="the cup\nat rest")
     return path, mesh
 
 
