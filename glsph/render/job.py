@@ -121,7 +121,7 @@ class RenderJob:
             sim.step(steps)
             sim.ctx.finish()                # so the split below charges the GPU work where it belongs
             t1 = time.perf_counter()
-            mesh = sim.surface_mesh() if "mesh" in (s.style, s.export) else None   # made once, drawn and written
+            mesh = sim.surface_mesh() if s.style == "mesh" else None
             image = self.renderer.render(sim.state.current.position, sim.state.current.velocity, sim.count,
                                          caption=f"{name}  t = {sim.time:.3f} s", mesh=mesh)
             t2 = time.perf_counter()
@@ -130,7 +130,7 @@ class RenderJob:
             frames.write_png(self.out / entry["file"], image)
             if s.export == "mesh":
                 entry["export"] = frames.SURFACE_PATTERN.format(index)
-                write_mesh_ply(self.out / entry["export"], *mesh,
+                write_mesh_ply(self.out / entry["export"], *(mesh if mesh is not None else sim.surface_mesh()),
                                comment=f"glsph {name} frame {index} t = {sim.time:.6f}")
             elif s.export:
                 entry["export"] = f"particles_{index:05d}.{s.export}"
