@@ -4,10 +4,11 @@
 
 The render job's default settings (33 steps a frame, 640x480, particles):
 each frame is simulated, rendered and written as PNG exactly as `glsph render`
-does, then its mesh is made (the surface field pass + marching tetrahedra)
-and written as PLY, each part timed with the GPU finished. The table gives the
-mean per frame over the pour, the fall into the cup and the settled liquid,
-and the mesh's share of the frame: `--export mesh` costs mesh / (frame) more.
+does, then its surface field is splatted and read back, the mesh extracted by
+both methods (numpy marching tetrahedra; scikit-image's marching cubes, where
+installed) and written as PLY, each part timed with the GPU finished. The table
+gives the mean per frame over the pour, the fall into the cup and the settled
+liquid, and what `--export mesh` adds to a frame with each method.
 """
 import argparse
 import sys
@@ -21,7 +22,7 @@ import numpy as np  # noqa: E402
 
 import glsph  # noqa: E402
 from glsph import cli, frames  # noqa: E402
-from glsph.mesh import write_mesh_ply  # noqa: E402
+from glsph.mesh import MeshSettings, SurfaceField, extractor, library, surface_field, write_mesh_ply  # noqa: E402
 from glsph.render.job import RenderJob, RenderSettings  # noqa: E402
 
 
@@ -33,6 +34,8 @@ def timed_frames(scene: str, count: int, out: Path):
                               checkpoint_every=cli.DEFAULT_CHECKPOINT_EVERY)
     job = RenderJob.start(sim, settings, out, scene)
     rows = []
+    field_pass, settings = SurfaceField(sim.ctx), MeshSettings()
+    methods = ["tetra", "skimage"] if library.available() else ["tetra"]
     for index in range(count):
         t0 = time.perf_counter()
         sim.step(index * steps - sim.steps_done)
@@ -42,11 +45,17 @@ def timed_frames(scene: str, count: int, out: Path):
                                     caption=f"{scene}  t = {sim.time:.3f} s")
         frames.write_png(out / frames.FRAME_PATTERN.format(index), image)
         t2 = time.perf_counter()
-        vertices, faces, normals = sim.surface_mesh()
-        t3 = time.perf_counter()
-        write_mesh_ply(out / frames.SURFACE_PATTERN.format(index), vertices, faces, normals)
-        t4 = time.perf_counter()
-        rows.append((index, t1 - t0, t2 - t1, t3 - t2, t4 - t3, len(faces)))
+        field, grid = surface_field(sim, field_pass, settings)      # the readback of positions included
+        row = [index, t1 - t0, t2 - t1, time.perf_counter() - t2]
+        for method in methods:
+            t3 = time.perf_counter()
+            mesh = extractor(method)(field, settings.level, grid.origin, grid.cell) if field is not None else None
+            t4 = time.perf_counter()
+            if mesh is not None:
+                write_mesh_ply(out / frames.SURFACE_PATTERN.format(index), *mesh)
+            row += [t4 - t3, time.perf_counter() - t4, len(mesh[1]) if mesh is not None else 0]
+        rows.append(row + [0.0] * (10 - len(row)))
+    field_pass.release()
     job.release()
     sim.release()
     return steps, np.array(rows)
@@ -60,16 +69,17 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         steps, rows = timed_frames(args.scene, args.frames, Path(tmp))
     print(f"{args.scene}: {args.frames} frames of {steps} steps at {cli.DEFAULT_SIZE[0]}x{cli.DEFAULT_SIZE[1]}; "
-          "mean seconds per frame")
-    print("| frames | simulate | render + PNG | frame | mesh (field + extraction) | PLY | mesh + PLY / frame | triangles |")
-    print("|---|---|---|---|---|---|---|---|")
-    thirds = np.array_split(rows[1:], 3)          # frame 0 is the state before any step
-    for part in thirds + [rows[1:]]:
-        sim_s, render_s, mesh_s, ply_s = (part[:, c].mean() for c in (1, 2, 3, 4))
-        frame_s = sim_s + render_s
+          "mean seconds per frame (skimage: 0 where scikit-image is not installed)")
+    print("| frames | simulate | render + PNG | field pass | tetra: extract | PLY | triangles | added | "
+          "skimage: extract | PLY | triangles | added |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for part in np.array_split(rows[1:], 3) + [rows[1:]]:       # frame 0 is the state before any step
+        m = part.mean(axis=0)
+        frame = m[1] + m[2]
         label = f"{int(part[0, 0])}-{int(part[-1, 0])}" + (" (all)" if len(part) == len(rows) - 1 else "")
-        print(f"| {label} | {sim_s:.3f} | {render_s:.3f} | {frame_s:.3f} | {mesh_s:.3f} | {ply_s:.3f} | "
-              f"{(mesh_s + ply_s) / frame_s:.1%} | {int(part[:, 5].mean())} |")
+        print(f"| {label} | {m[1]:.3f} | {m[2]:.3f} | {m[3]:.3f} | {m[4]:.3f} | {m[5]:.3f} | {int(m[6])} | "
+              f"{(m[3] + m[4] + m[5]) / frame:.1%} | {m[7]:.3f} | {m[8]:.3f} | {int(m[9])} | "
+              f"{(m[3] + m[7] + m[8]) / frame:.1%} |")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@ llvmpipe; --checkpoint loads or saves that state) and a lattice ball of 917
 particles at rest density. For each field setting it prints the cup mesh's
 enclosed volume against N m / rho_0, the ball's mean curvature radius and
 volume against the particles' volume-equivalent radius (3 N m / (4 pi rho_0))^(1/3),
-and the cup mesh's triangles and time (field pass + extraction).
+and the cup mesh's triangles and time (field pass + extraction). Extraction
+is tetra.py's marching tetrahedra except in the row that names skimage.
 """
 import argparse
 import sys
@@ -19,11 +20,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))   # this checkou
 import numpy as np  # noqa: E402
 
 import glsph  # noqa: E402
-from glsph.mesh import closed_and_oriented, enclosed_volume, mean_curvature_radius  # noqa: E402
+from glsph.mesh import closed_and_oriented, enclosed_volume, library, mean_curvature_radius  # noqa: E402
 
 VARIANTS = [dict(radius=r, level=level) for r in (2.0, 2.5, 3.0, 3.5, 4.0) for level in (0.3, 0.4, 0.5)] + [
     dict(radius=3.0, level=0.4, weights="density"), dict(radius=3.0, level=0.4, cell=1 / 3),
-    dict(radius=3.0, level=0.4, cell=0.75)]
+    dict(radius=3.0, level=0.4, cell=0.75), dict(radius=3.0, level=0.4, method="skimage")]
 
 
 def settled_cup(checkpoint):
@@ -49,6 +50,7 @@ def volume_of(sim):
 
 
 def row(cup, ball, variant):
+    variant = {"method": "tetra", **variant}         # the numpy extraction unless the row says otherwise
     cup.surface_mesh(**variant)                     # compile the variant first
     t0 = time.perf_counter()
     v, f, _ = cup.surface_mesh(**variant)
@@ -56,7 +58,8 @@ def row(cup, ball, variant):
     bv, bf, _ = ball.surface_mesh(**variant)
     assert closed_and_oriented(f) and closed_and_oriented(bf)
     r_eq = (3 * volume_of(ball) / (4 * np.pi)) ** (1 / 3)
-    name = ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in variant.items())
+    name = ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in variant.items()
+                     if (k, v) != ("method", "tetra"))
     return (f"| {name} | {enclosed_volume(v, f) / volume_of(cup) - 1:+.1%} | "
             f"{mean_curvature_radius(bv, bf) / r_eq - 1:+.1%} | {enclosed_volume(bv, bf) / volume_of(ball) - 1:+.1%} | "
             f"{len(f)} | {ms:.0f} |")
@@ -72,6 +75,8 @@ def main():
           "| ball volume | cup triangles | cup ms |")
     print("|---|---|---|---|---|---|")
     for variant in VARIANTS:
+        if variant.get("method") == "skimage" and not library.available():
+            continue
         print(row(cup, ball, variant), flush=True)
 
 

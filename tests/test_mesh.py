@@ -9,12 +9,18 @@ import pytest
 
 import glsph
 from glsph.errors import ParameterError
-from glsph.mesh import (MeshSettings, SurfaceField, closed_and_oriented, enclosed_volume, extract,
-                        mean_curvature_radius, surface_field, write_mesh_ply)
+from glsph.mesh import (MeshSettings, SurfaceField, closed_and_oriented, enclosed_volume, extract, extractor,
+                        library, mean_curvature_radius, surface_field, write_mesh_ply)
 from glsph.mesh.measure import area
 from glsph.scenes import load_scene
 
 S = 0.02            # lattice spacing of the particle sphere
+METHODS = ["tetra", "skimage"]
+
+
+def need(method):
+    if method == "skimage":
+        pytest.importorskip("skimage")
 
 
 def icosphere(radius, levels):
@@ -64,9 +70,11 @@ def test_measures_on_shapes_with_known_answers():
     assert not closed_and_oriented(f[1:]), "a hole"
 
 
-def test_extraction_closes_a_field_that_fills_its_grid():
+@pytest.mark.parametrize("method", METHODS)
+def test_extraction_closes_a_field_that_fills_its_grid(method):
+    need(method)
     field = np.ones((8, 9, 10))
-    v, f, n = extract(field, 0.5, (0.0, 0.0, 0.0), 0.1)
+    v, f, n = extractor(method)(field, 0.5, (0.0, 0.0, 0.0), 0.1)
     assert closed_and_oriented(f)
     # the outer layer is held at 0, so the surface cuts each edge into it half way: a box of
     # n - 2 cells a side, less the slivers the tetrahedra's diagonals cut off its edges
@@ -108,9 +116,11 @@ def test_field_pass_equals_the_direct_sums(sphere):
     assert not field[:2].any() and not field[-2:].any() and not field[:, :2].any() and not field[:, :, -2:].any()
 
 
-def test_sphere_mesh_is_closed_and_has_the_particles_radius(sphere):
+@pytest.mark.parametrize("method", METHODS)
+def test_sphere_mesh_is_closed_and_has_the_particles_radius(sphere, method):
+    need(method)
     sim, x = sphere
-    v, f, n = sim.surface_mesh()
+    v, f, n = sim.surface_mesh(method=method)
     assert (v.dtype, f.dtype, n.dtype) == (np.float32, np.int32, np.float32)
     assert v.shape == n.shape and v.shape[1] == 3 and f.shape[1] == 3 and f.max() < len(v)
     assert closed_and_oriented(f)
@@ -118,7 +128,7 @@ def test_sphere_mesh_is_closed_and_has_the_particles_radius(sphere):
     volume = len(x) * S ** 3
     r_eq = (3 * volume / (4 * np.pi)) ** (1 / 3)
     radius = mean_curvature_radius(v, f)
-    print(f"{len(x)} particles: R_eq = {r_eq:.4f}, mean curvature radius {radius:.4f} "
+    print(f"{method}, {len(x)} particles: R_eq = {r_eq:.4f}, mean curvature radius {radius:.4f} "
           f"({radius / r_eq - 1:+.2%}), volume {enclosed_volume(v, f) / volume - 1:+.2%}")
     assert radius == pytest.approx(r_eq, rel=0.05)
     assert enclosed_volume(v, f) == pytest.approx(volume, rel=0.10)
@@ -165,11 +175,20 @@ def test_no_liquid_gives_an_empty_mesh(ctx):
     sim.release()
 
 
+def test_without_scikit_image_the_numpy_extraction_serves(monkeypatch):
+    monkeypatch.setattr(library, "available", lambda: False)
+    assert extractor("auto") is extract
+    with pytest.raises(ParameterError, match=r"glsph\[mesh\]"):
+        extractor("skimage")
+
+
 def test_bad_settings_name_the_field_and_range(sphere):
     with pytest.raises(ParameterError, match=r"mesh cell = 5 must lie in \[0.05, 2\]"):
         MeshSettings(cell=5)
     with pytest.raises(ParameterError, match=r"mesh level"):
         MeshSettings(level=0.0)
+    with pytest.raises(ParameterError, match=r"mesh method 'cubes' must be one of auto, tetra, skimage"):
+        MeshSettings(method="cubes")
     with pytest.raises(ParameterError, match=r"radius / cell"):
         MeshSettings(cell=0.05, radius=4.0)
     with pytest.raises(ParameterError, match=r"exceeds max_cells = 1000.*raise the mesh cell"):
@@ -189,14 +208,17 @@ def cup_at_rest(ctx):
     x = x[np.hypot(x[:, 0], x[:, 2]) <= wall.r_in - 0.5 * s]
     x = x[np.argsort(x[:, 1], kind="stable")][:2400] + (wall.center[0], base.y1 + 0.5 * s, wall.center[1])
     sim = glsph.Simulation(scene.params, x, obstacles=scene.obstacles, warn_dt=False)
-    yield sim, sim.surface_mesh()
+    yield sim, sim.surface_mesh(method="tetra")
     sim.release()
 
 
-def test_cup_at_rest_is_closed_and_holds_the_particles_volume(cup_at_rest):
-    sim, (v, f, n) = cup_at_rest
+@pytest.mark.parametrize("method", METHODS)
+def test_cup_at_rest_is_closed_and_holds_the_particles_volume(cup_at_rest, method):
+    need(method)
+    sim = cup_at_rest[0]
+    v, f, n = sim.surface_mesh(method=method)
     volume = sim.count * sim.params.mass / sim.params.rest_density
-    print(f"cup at rest: {len(f)} triangles, volume {enclosed_volume(v, f) / volume - 1:+.2%} of N m / rho_0")
+    print(f"{method}, cup at rest: {len(f)} triangles, volume {enclosed_volume(v, f) / volume - 1:+.2%} of N m / rho_0")
     assert closed_and_oriented(f)
     assert enclosed_volume(v, f) == pytest.approx(volume, rel=0.10)
 

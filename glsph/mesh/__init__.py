@@ -1,6 +1,6 @@
 """glsph.mesh: the liquid's free surface as a closed triangle mesh, per frame.
 
-    particles --GPU splat--> smoothed indicator c on a fine grid --marching tetrahedra--> mesh
+    particles --GPU splat--> smoothed indicator c on a fine grid --marching cubes/tetrahedra--> mesh
 
 The field (field.py, glsl/surface_field.vert/.frag) is c(x) = sum_j V_j W(x - P_j)
 with a normalised poly6 kernel of its own support r_s = 3 spacings on a grid of
@@ -9,14 +9,18 @@ c = 0.4. The simulation's h (6 spacings in the cup) would round every corner
 away; a smaller r_s leaves holes where the settled liquid's particles clump in
 pairs, and c = 1/2 sits inside a convex surface by its curvature. The
 measurements behind the defaults are in the README ("Surface mesh export",
-scripts/mesh_study.py). Extraction (tetra.py) is vectorised numpy, so
-a bare install needs nothing more; the PLY writer is ply.py, the checks
-measure.py. Only a frame that asks for its mesh pays for any of it.
+scripts/mesh_study.py). Extraction is scikit-image's marching cubes where
+that optional extra is installed (library.py: faster, a third of the
+triangles), else marching tetrahedra in vectorised numpy (tetra.py), so a bare
+install needs nothing more; the PLY writer is ply.py, the checks measure.py.
+Only a frame that asks for its mesh pays for any of it.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError
+from . import library
 from .field import SurfaceField, SurfaceGrid, spacing
 from .measure import closed_and_oriented, enclosed_volume, mean_curvature_radius
 from .ply import write_mesh_ply
@@ -24,7 +28,7 @@ from .settings import MeshSettings
 from .tetra import extract
 
 __all__ = ["MeshSettings", "SurfaceField", "SurfaceGrid", "surface_mesh", "surface_field", "write_mesh_ply",
-           "closed_and_oriented", "enclosed_volume", "mean_curvature_radius", "extract", "spacing"]
+           "closed_and_oriented", "enclosed_volume", "mean_curvature_radius", "extract", "extractor", "spacing"]
 
 
 def _settings(settings, options) -> MeshSettings:
@@ -50,4 +54,13 @@ def surface_mesh(sim, field_pass: SurfaceField, settings: MeshSettings | None = 
     field, grid = surface_field(sim, field_pass, settings)
     if field is None:
         return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32), np.zeros((0, 3), np.float32)
-    return extract(field, settings.level, grid.origin, grid.cell)
+    return extractor(settings.method)(field, settings.level, grid.origin, grid.cell)
+
+
+def extractor(method: str):
+    """The extraction function a MeshSettings.method names ("auto": the library where installed)."""
+    if method == "tetra" or (method == "auto" and not library.available()):
+        return extract
+    if not library.available():
+        raise ParameterError("mesh method 'skimage' needs scikit-image: pip install 'glsph[mesh]'")
+    return library.extract_skimage

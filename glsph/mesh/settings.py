@@ -2,7 +2,8 @@
 
 Lengths are in particle spacings s = (m / rho_0)^(1/3), so one setting suits
 every scene. The defaults are the ones glsph/mesh/__init__.py argues for
-(a smoothed indicator with support 3 s on a grid of s / 2, level 0.4).
+(a smoothed indicator with support 3 s on a grid of s / 2, level 0.4;
+scikit-image's marching cubes where it is installed, else marching tetrahedra).
 """
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from dataclasses import dataclass
 from ..errors import ParameterError
 
 WEIGHTS = ("rest", "density")
+METHODS = ("auto", "tetra", "skimage")     # auto: scikit-image's marching cubes where installed
 MAX_CELLS = 1 << 24          # 16M cells: a 64 MiB float32 readback, seconds of extraction
 MAX_SPRITE = 64.0            # point-size bound every GL 4.3 driver we met exceeds
 
@@ -21,6 +23,7 @@ class MeshSettings:
     radius: float = 3.0      # kernel support r_s / s
     level: float = 0.4       # the isovalue of the smoothed indicator (1 in the bulk, 0 outside)
     weights: str = "rest"    # particle volume m / rho_0 ("rest") or m / rho_j ("density")
+    method: str = "auto"     # extraction: numpy marching tetrahedra, or scikit-image's marching cubes
     max_cells: int = MAX_CELLS
 
     def __post_init__(self):
@@ -33,6 +36,8 @@ class MeshSettings:
         check("level", self.level, 0.0, 0.95, open_lo=True)
         if not isinstance(self.max_cells, int) or isinstance(self.max_cells, bool) or not 64 <= self.max_cells <= 1 << 27:
             raise ParameterError(f"mesh max_cells = {self.max_cells!r} must be an integer in [64, {1 << 27}]")
+        if self.method not in METHODS:
+            raise ParameterError(f"mesh method {self.method!r} must be one of {', '.join(METHODS)}")
         if self.weights not in WEIGHTS:
             raise ParameterError(f"mesh weights {self.weights!r} must be one of {', '.join(WEIGHTS)}")
         ratio = self.radius / self.cell
