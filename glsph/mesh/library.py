@@ -1,9 +1,10 @@
 """Extraction by scikit-image's marching cubes, where that optional extra is installed.
 
-`pip install glsph[mesh]`. On the settled cup's field it is 8x faster than
-tetra.py's numpy marching tetrahedra and makes a third of the triangles (each
-cube gives at most four triangles where the tetrahedra give up to twelve) for
-the same enclosed volume; README "Surface mesh export" has the numbers. Its
+`pip install glsph[mesh]`. Over the cup render it extracts 2.5x faster than
+tetra.py's numpy marching tetrahedra and makes a third of the triangles (a
+cube's surface in at most four triangles where the six tetrahedra may need
+twelve) for the same enclosed volume; README "Surface mesh export" has the
+numbers. Its
 Lewiner variant resolves the ambiguous cube faces consistently, so the surface
 is closed where the grid's outer layer lies below the level, as tetra.py makes
 sure for both.
