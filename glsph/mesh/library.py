@@ -2,7 +2,7 @@
 
 `pip install glsph[mesh]`. Over the cup render it extracts 2.5x faster than
 tetra.py's numpy marching tetrahedra and makes a third of the triangles (a
-cube's surface in at most four triangles where the six tetrahedra may need
+cube's surface in at most five triangles where the six tetrahedra may need
 twelve) for the same enclosed volume; README "Surface mesh export" has the
 numbers. Its
 Lewiner variant resolves the ambiguous cube faces consistently, so the surface
