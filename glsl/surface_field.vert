@@ -6,8 +6,8 @@
 // Uniforms: u_position, u_state_width (particle state, CONVENTIONS.md layout),
 // u_origin, u_cell, u_grid (the surface grid), u_radius_cells (kernel support
 // in cells), u_group (slices 16 u_group .. 16 u_group + 15), u_volume (m / rho_0).
-// Macro DENSITY_VOLUME: each particle's volume is m / rho_j (u_mass, u_velocity's
-// w) instead of m / rho_0.
+// Macros: DENSITY_VOLUME (each particle's volume is m / rho_j, from u_mass and
+// u_velocity's w, instead of m / rho_0)
 
 uniform sampler2D u_position;
 uniform int u_state_width;
