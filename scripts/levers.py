@@ -23,7 +23,7 @@ The states are not any configuration's own equilibrium:
 The pressure force's relative L2 is reported too: unlike the net acceleration
 it does not vanish near rest.
 
-    python3 scripts/levers.py [--grids 32 64] [--steps 20] [--csv out.csv] [--against REV]
+    python3 scripts/levers.py [--grids 32 64] [--steps 20] [--csv out.csv] [--markdown out.md] [--against REV]
 
 --against REV also measures a git revision's own defaults on the same states
 (in a subprocess importing that revision; its truth is its own oracle), e.g.
@@ -160,6 +160,22 @@ def measure_revision(rev, grids):
     return json.loads(out.strip().splitlines()[-1])
 
 
+def markdown(rows) -> str:
+    """One table row per state, grid and configuration, errors in physical units."""
+    head = ("| state | grid | configuration | density RMS / rho_0 (at walls) | pressure force / m, RMS "
+            "| acceleration RMS, p99 (at walls) | pressure rel. L2 | tank ms/step |\n|---|---|---|---|---|---|---|---|")
+    lines = [head]
+    for r in rows:
+        config = f"{r['sampling']} {r['pressure_kernel']}".strip()
+        walls = f" ({r['density_walls_rms']:.3%})" if r["density_walls_rms"] == r["density_walls_rms"] else ""
+        awalls = f" ({r['acceleration_walls_rms']:.3f} g)" if r["acceleration_walls_rms"] == r["acceleration_walls_rms"] else ""
+        ms = f"{r['tank_ms_step']:.1f}" if r.get("tank_ms_step", float("nan")) == r.get("tank_ms_step") else "-"
+        lines.append(f"| {r['state']} | {r['grid']}^3 | {config} | {r['density_all_rms']:.3%}{walls} | "
+                     f"{r['pressure_all_rms']:.3f} g | {r['acceleration_all_rms']:.3f} g, {r['acceleration_all_p99']:.3f} g"
+                     f"{awalls} | {r['pressure_rel_l2']:.2%} | {ms} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--grids", type=int, nargs="+", default=[32, 64])
@@ -167,6 +183,7 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3, help="timing rounds, interleaved (median reported)")
     ap.add_argument("--csv", type=Path, default=None)
     ap.add_argument("--against", default=None, help="also measure this git revision's own defaults")
+    ap.add_argument("--markdown", type=Path, default=None, help="write the table as markdown")
     args = ap.parse_args(argv)
     rows = []
     if args.against:
@@ -203,6 +220,8 @@ def main(argv=None):
     for row in rows:
         key = (row["grid"], row["sampling"], row["pressure_kernel"])
         row["tank_ms_step"] = float(np.median(times[key])) if key in times else float("nan")
+    if args.markdown:
+        args.markdown.write_text(markdown(rows))
     if args.csv:
         with open(args.csv, "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
