@@ -1,4 +1,4 @@
-"""Shader debugging dumps: every intermediate texture of one step, on disk (issue 7).
+"""Shader debugging dumps: every intermediate texture of one step, on disk.
 
 `dump(sim, DIR)` (also `sim.dump(DIR)` and `glsph dump SCENE --step K --out DIR`)
 runs the passes of the next step one at a time and writes, for every pass

@@ -3,7 +3,7 @@
 Two paths, both in float64, both following CONVENTIONS.md to the letter:
 
 - `evaluate` is Müller, Charypar & Gross (2003) by direct summation over all
-  pairs (DESIGN.md section 1): the physics the grid only approximates.
+  pairs (CONVENTIONS.md's kernels): the physics the grid only approximates.
 - The grid twin mirrors the GPU passes of Kolb & Cuntz (2005) one for one and
   under the same names: `density`, `color`, `force` splat particles into
   (nz, ny, nx[, 4]) fields, `sample` and `particle_density` read them back at
@@ -13,9 +13,9 @@ Two paths, both in float64, both following CONVENTIONS.md to the letter:
   the grid is refined.
 
 `collide`, `integrate` and `step` complete one simulation step. The oracle
-always samples with the exact trilinear rule; `sampling = "hardware"` and
-`precision` only change the GPU's rounding, not the mathematics, so they are
-ignored here.
+samples with the stencil `sampling` names (trilinear for "exact" and
+"hardware", Catmull-Rom for "cubic"); "hardware" and `precision` only change
+the GPU's rounding, not the mathematics.
 
 Arrays: positions and velocities are (N, 3) (a 4th column is accepted and
 ignored, except that `alive=None` then reads it as the alive flag, as in the

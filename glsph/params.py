@@ -55,10 +55,10 @@ class Params:
                                         # texelFetch of 8 cells; hardware: bilinear texture()
     pressure_kernel: str = "wendland"   # grad W of the pressure force: Müller's spiky, or
                                         # Wendland C2 (smooth at r = 0, so the grid resolves it)
-    self_correction: bool = True        # remove the particle's own interpolated splat (DESIGN.md 2);
+    self_correction: bool = True        # remove the particle's own interpolated splat (CONVENTIONS.md);
                                         # on the Pareto front at no measurable cost (docs/bench.md)
     split_pressure: bool = True         # p_i at the particle instead of p(x_c) at the cell: the force
-                                        # pass needs no density read and f_p is Müller's own (DESIGN.md 2)
+                                        # pass needs no density read and f_p is Müller's own
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
     walls: bool = False                 # solids count as liquid at rest (glsph/walls.py)
     precision: str = "float32"          # attachment format of the fields

@@ -1,6 +1,6 @@
-"""The GPU passes of one step (DESIGN.md section 4), one function each.
+"""The GPU passes of one step, one function each.
 
-    density -> [color, if surface tension] -> force -> integrate (A -> B) -> swap
+    mask -> density -> particle density -> [color, if surface tension] -> force -> integrate (A -> B) -> swap
 
 A Pipeline owns the compiled shader variants, the slice atlases and the
 texture-unit plan; the pass functions only bind, set the per-draw uniforms

@@ -1,6 +1,6 @@
 """Simulation: owns the GPU state and the passes; step() is the pass list.
 
-    density -> [color] -> force -> integrate (A -> B) -> swap      (DESIGN.md 4)
+    mask -> density -> particle density -> [color] -> force -> integrate (A -> B) -> swap
 
 Python only orchestrates: between passes and between steps the data stays on
 the GPU. Readbacks (read_particles, evaluate, read_fields) are for output,

@@ -1,6 +1,6 @@
 """`glsph stress`: where does the simulation stay stable, and for how long?
 
-Two measurements (issue 5):
+Two measurements:
 
 1. The largest stable dt per scene, grid, gas constant and viscosity, found by
    bisection in log space and compared with the CFL bound of glsph.timestep.

@@ -1,6 +1,6 @@
 """Tests of the float64 oracle (glsph/oracle.py) against hand-worked values and
-independent brute-force implementations written here from DESIGN.md section 1
-and CONVENTIONS.md, never through the oracle's own helpers."""
+independent brute-force implementations written here from the kernels and
+rules of CONVENTIONS.md, never through the oracle's own helpers."""
 import math
 
 import numpy as np
@@ -11,7 +11,7 @@ from glsph.obstacles import Annulus
 from glsph.params import FIELD_MARGIN, Params
 
 
-# ---------------------------------------------------------------- independent kernels (DESIGN.md 1)
+# ---------------------------------------------------------------- independent kernels (CONVENTIONS.md)
 
 def W(r, h):
     return 315 / (64 * math.pi * h ** 9) * (h * h - r * r) ** 3 if r <= h else 0.0

@@ -1,4 +1,4 @@
-"""Every speed-up gives the result of the unskipped pipeline (issue 6).
+"""Every speed-up gives the result of the unskipped pipeline.
 
 Each switch in Params (packed_density, sized_sprites, cull_empty_slabs,
 fuse_color_force, mask_cells) and each compiled-out term (no viscosity, no surface
