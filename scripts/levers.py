@@ -48,6 +48,7 @@ if __name__ == "__main__":
     sys.path.insert(0, str(ROOT))      # this checkout's glsph (a revision's own, under --against)
 
 import glsph  # noqa: E402
+import glsph.context  # noqa: E402
 from glsph import oracle  # noqa: E402
 from glsph.scenes import load_scene  # noqa: E402
 
@@ -160,6 +161,18 @@ def measure_revision(rev, grids):
     return json.loads(out.strip().splitlines()[-1])
 
 
+def _run_header(argv) -> str:
+    """What the table was measured on: command, commit, renderer, load, date."""
+    rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                         text=True).stdout.strip()
+    ctx = glsph.context.get_context()
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    args = " ".join(sys.argv[1:] if argv is None else argv)
+    return (f"# Accuracy levers, measured\n\n`python3 scripts/levers.py {args}` at {rev}, "
+            f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {ctx.info['GL_RENDERER']}, "
+            f"{os.cpu_count()} cores, load average {load} at the end. See docs/accuracy.md.\n\n")
+
+
 def markdown(rows) -> str:
     """One table row per state, grid and configuration, errors in physical units."""
     head = ("| state | grid | configuration | density RMS / rho_0 (at walls) | pressure force / m, RMS "
@@ -221,7 +234,7 @@ def main(argv=None):
         key = (row["grid"], row["sampling"], row["pressure_kernel"])
         row["tank_ms_step"] = float(np.median(times[key])) if key in times else float("nan")
     if args.markdown:
-        args.markdown.write_text(markdown(rows))
+        args.markdown.write_text(_run_header(argv) + markdown(rows))
     if args.csv:
         with open(args.csv, "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
