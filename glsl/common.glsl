@@ -86,6 +86,8 @@ vec3 cell_center(ivec3 cell) {
     return (vec3(cell - u_margin) + 0.5) * u_dx;
 }
 
+// Picks the attachment with a branch: indexing a sampler array with a
+// non-uniform index is undefined in GLSL.
 vec4 atlas_fetch(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, ivec3 cell) {
     ivec2 texel = tile_origin(cell.z >> 2) + cell.xy;
     int a = cell.z & 3;
