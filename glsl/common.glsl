@@ -7,6 +7,7 @@
 
 uniform float u_h;             // kernel radius
 uniform float u_h2;            // h^2
+uniform float u_inv_h;         // 1 / h
 uniform float u_poly6;         // 315 / (64 pi h^9)
 uniform float u_poly6_grad;    // -945 / (32 pi h^9)
 uniform float u_poly6_lapl;    // -945 / (32 pi h^9)
@@ -48,7 +49,7 @@ vec3 grad_spiky(vec3 r, float len) {
 // Wendland C2's gradient, -20 C/h^2 (1 - r/h)^3 r_vec: linear through r = 0,
 // so the field it splats has no kink at a particle for the sampling to miss.
 vec3 grad_wendland(vec3 r, float len) {
-    float d = max(1.0 - len / u_h, 0.0);
+    float d = max(1.0 - len * u_inv_h, 0.0);
     return (u_wendland_grad * d * d * d) * r;
 }
 

@@ -139,7 +139,7 @@ class Pipeline:
     def _constants(self) -> dict:
         p, k = self.params, kernel_constants(self.params.h)
         values = {
-            "u_h": p.h, "u_h2": p.h * p.h, "u_poly6": k.poly6, "u_poly6_grad": k.poly6_grad,
+            "u_h": p.h, "u_h2": p.h * p.h, "u_inv_h": 1.0 / p.h, "u_poly6": k.poly6, "u_poly6_grad": k.poly6_grad,
             "u_poly6_lapl": k.poly6_lapl, "u_spiky_grad": k.spiky_grad, "u_visc_lapl": k.visc_lapl,
             "u_wendland_grad": k.wendland_grad, "u_margin": FIELD_MARGIN,
             "u_mass": p.mass, "u_rest_density": p.rest_density, "u_gas_constant": p.gas_constant,
