@@ -1,0 +1,154 @@
+"""glsph.accuracy: the error metrics near rest, and bounds on today's GPU numerics.
+
+The settled states are shipped in tests/data (written by glsph.accuracy.load_state:
+the cup after 900 and the tank after 300 steps of Müller's direct sums, exact
+neighbours, with the scenes' wall field), so no test waits for a direct-sum run.
+Each bound is a named constant: what it was measured at, and the budget above it.
+The lead tightens them as the numerics improve.
+"""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from glsph import Params
+from glsph import accuracy as A
+
+DATA = Path(__file__).resolve().parent / "data"
+SHIPPED = {"cup": "cup_direct_900.npz", "tank": "tank_direct_300.npz"}
+
+# Total force per mass error |a_gpu - a_ref| / |g|, RMS over the particles, and the net
+# error |mean(a_gpu - a_ref)| / |g|, today's defaults (llvmpipe, float32):
+CUP_32_RMS_G = 0.90       # measured 0.858 g: a 5% budget (a 10% weaker pressure gives 0.927)
+CUP_32_NET_G = 0.36       # measured 0.316 g: 14% budget (10% weaker pressure: 0.415)
+CUP_64_RMS_G = 0.40       # measured 0.336 g: 19% budget (10% weaker pressure: 0.566)
+CUP_64_NET_G = 0.15       # measured 0.114 g: 32% budget (10% weaker pressure: 0.257)
+TANK_32_RMS_G = 2.80      # measured 2.62 g, most of it within 0.05 of the walls (4.7 g there)
+TANK_64_RMS_G = 1.90      # measured 1.76 g
+TANK_32_INSIDE_RMS_G = 0.62   # measured 0.568 g more than 0.05 from any wall
+TANK_64_INSIDE_RMS_G = 0.38   # measured 0.344 g
+# Density error |rho_gpu - rho_ref| / rho_0, RMS
+CUP_32_DENSITY = 0.0085   # measured 0.76%
+CUP_64_DENSITY = 0.0021   # measured 0.18%
+TANK_32_DENSITY_WALL = 0.066   # measured 6.0% within 0.05 of a wall (0.54% inside)
+TANK_64_DENSITY_WALL = 0.033   # measured 3.0%
+
+BOUNDS = {   # (state, n): {metric: bound}
+    ("cup", 32): {"total_g_rms": CUP_32_RMS_G, "total_net_g": CUP_32_NET_G, "density_rms": CUP_32_DENSITY},
+    ("cup", 64): {"total_g_rms": CUP_64_RMS_G, "total_net_g": CUP_64_NET_G, "density_rms": CUP_64_DENSITY},
+    ("tank", 32): {"total_g_rms": TANK_32_RMS_G, "total_g_rms_inside": TANK_32_INSIDE_RMS_G,
+                   "density_rms_wall": TANK_32_DENSITY_WALL},
+    ("tank", 64): {"total_g_rms": TANK_64_RMS_G, "total_g_rms_inside": TANK_64_INSIDE_RMS_G,
+                   "density_rms_wall": TANK_64_DENSITY_WALL},
+}
+
+
+def failures(m: dict, bounds: dict) -> list:
+    """The metrics over their bound (a NaN fails too: no number is no pass)."""
+    return [f"{k} = {m[k]:.4g} > {b:g}" for k, b in bounds.items() if not m[k] <= b]
+
+
+@pytest.fixture(scope="module")
+def measured(ctx):
+    """(state, n) -> (state, params, gpu terms, direct sums) for the shipped settled states."""
+    out = {}
+    for name, n in BOUNDS:
+        state = A.state_from_file(name, DATA / SHIPPED[name])
+        params = A.at_grid(state.params, n)
+        out[name, n] = (state, params, A.gpu_terms(state, params, ctx), A.reference(state, params))
+    return out
+
+
+def _metrics(entry, got=None):
+    state, params, gpu, ref = entry
+    near = A.wall_distance(state.position, params, state.obstacles) < A.WALL_BAND * params.h
+    return A.metrics(gpu if got is None else got, ref, params, state.alive, near)
+
+
+@pytest.mark.parametrize("key", list(BOUNDS), ids=lambda k: f"{k[0]}-{k[1]}")
+def test_force_error_near_rest(measured, key):
+    state = measured[key][0]
+    assert state.alive.sum() == 2400
+    m = _metrics(measured[key])
+    assert not failures(m, BOUNDS[key]), failures(m, BOUNDS[key])
+
+
+def weaker_pressure(got: dict, factor: float) -> dict:
+    """The GPU's result with its pressure force scaled by `factor`, and the acceleration
+    changed to match (a = (f_p + f_v + f_s) / rho + g, rho the GPU's density)."""
+    out = dict(got)
+    rho = np.where(got["density"] > 0, got["density"], 1.0)[:, None]
+    out["pressure_force"] = factor * got["pressure_force"]
+    out["acceleration"] = got["acceleration"] + (factor - 1.0) * got["pressure_force"] / rho
+    return out
+
+
+@pytest.mark.parametrize("n", [32, 64])
+def test_a_10_percent_pressure_error_fails_the_check(measured, n):
+    """The bounds are tight enough to catch f_p scaled by 0.9 at either grid."""
+    entry = measured["cup", n]
+    assert not failures(_metrics(entry), BOUNDS["cup", n])
+    bad = _metrics(entry, weaker_pressure(entry[2], 0.9))
+    assert failures(bad, {k: BOUNDS["cup", n][k] for k in ("total_g_rms", "total_net_g")})
+
+
+def test_metrics_in_units_of_g_and_rest_density():
+    """Known answers: every particle 0.5 g off in y and 2% dense, two near the wall."""
+    params = Params.create(n=32, rest_density=2.0)
+    g = 9.81
+    alive = np.array([True, True, True, True, False])
+    ref = {"density": np.full(5, 2.2), "acceleration": np.zeros((5, 3))}
+    for _, key in A.FORCE_TERMS:
+        ref[key] = np.zeros((5, 3))
+    ref["pressure_force"][:, 1] = 2.2 * g          # f/rho = g up: the particles rest
+    got = {k: v.copy() for k, v in ref.items()}
+    got["density"] = ref["density"] + 0.04          # 2% of rho_0 = 2
+    got["pressure_force"][:, 1] = got["density"] * 1.5 * g
+    got["acceleration"][:, 1] += 0.5 * g
+    got["density"][4] = np.nan                      # not alive: never counted
+    near = np.array([True, True, False, False, True])
+    m = A.metrics(got, ref, params, alive, near)
+    assert m["total_g_rms"] == pytest.approx(0.5) and m["total_g_p99"] == pytest.approx(0.5)
+    assert m["total_net_g"] == pytest.approx(0.5) and m["pressure_g_rms"] == pytest.approx(0.5)
+    assert m["pressure_ref_g_rms"] == pytest.approx(1.0) and m["total_ref_g_rms"] == pytest.approx(1.0)
+    assert m["viscosity_g_rms"] == 0.0
+    assert m["density_rms"] == pytest.approx(0.02) and m["compression_rms"] == pytest.approx(0.1)
+    assert m["density_vs_compression"] == pytest.approx(0.2)
+    assert m["wall_particles"] == 2 and m["density_rms_wall"] == pytest.approx(0.02)
+    # one particle wrong by 3 g: the RMS, the p99 and the inside/wall split see it
+    got["acceleration"][3, 0] += 3 * g
+    m = A.metrics(got, ref, params, alive, near)
+    assert m["total_g_rms_inside"] > m["total_g_rms_wall"] == pytest.approx(0.5)
+    assert m["total_g_p99"] > 2.5
+    got["acceleration"][0, 0] = np.inf              # non-finite: infinite error, not a smaller one
+    assert A.metrics(got, ref, params, alive, near)["total_g_rms"] == np.inf
+
+
+def test_wall_distance_box_and_cup():
+    from glsph.scenes import load_scene
+    cup = load_scene("cup")
+    x = np.array([[0.5, 0.5, 0.5], [0.02, 0.6, 0.5], [0.5, 0.08, 0.5], [0.5, 0.3, 0.5 + 0.24],
+                  [0.5, 0.6, 0.5]])
+    d = A.wall_distance(x, cup.params, cup.obstacles)
+    # the cup's axis: 0.26 from its inner wall; 0.1 above its rim: 0.26 across and 0.1 up
+    np.testing.assert_allclose(d, [0.26, 0.02, 0.03, 0.02, np.hypot(0.26, 0.1)], atol=1e-12)
+    assert A.wall_distance(x, cup.params)[0] == pytest.approx(0.5)    # the box alone
+
+
+def test_grid_at_scales_non_cubic_scenes():
+    from glsph.scenes import load_scene
+    dam = load_scene("dambreak").params
+    assert A.grid_at(dam, 32) == tuple(dam.grid) and A.grid_at(dam, 64) == (256, 80, 24)
+    assert A.grid_at(Params(), 64) == (64, 64, 64)
+
+
+def test_direct_states_are_cached_by_their_physics(tmp_path):
+    first = A._scene_state("tank", 2, 2, tmp_path, None)
+    path = tmp_path / "tank_direct_2.npz"
+    assert path.is_file()
+    again = A._scene_state("tank", 2, 2, tmp_path, None)     # read back, not rerun
+    np.testing.assert_array_equal(first.position, again.position)
+    assert not np.array_equal(first.position, A.state_from_file("tank", DATA / SHIPPED["tank"]).position)
+    changed = A.physics_key(first.params.replace(viscosity=0.3))
+    assert changed != A.physics_key(first.params)
+    assert A.physics_key(first.params.replace(sampling="hardware")) == A.physics_key(first.params)
