@@ -1,4 +1,6 @@
 """glsph.baseline against the oracle, and `glsph bench` on a tiny sweep."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -75,36 +77,43 @@ def test_neighbour_counts(rng):
 
 # ---- glsph bench on a tiny sweep ----
 
+DATA = Path(__file__).resolve().parent / "data"
+
+
 def test_bench_tiny_sweep(ctx, tmp_path):
-    from glsph import bench, passes
+    from glsph import accuracy, bench, passes
     original = dict(vars(passes))
+    case = bench.case
     groups = {
-        "grid": [bench.Case("cup", 16)],
-        "pareto": [bench.Case("cup", 16, self_correction=c) for c in (False, True)]
-                  + [bench.Case("cup", 16, precision="float16")],
-        "states": [bench.Case("tank", 16), bench.Case("cloud", 32, count=600, self_correction=True)],
-        "h": [bench.Case("cup", 16, h=0.15)],
-        "count": [bench.Case("block", 16, count=600)],
-        "regimes": [bench.Case("block", 16, h=0.092, count=600)],      # h < 2 dx: skipped, said why
+        "grid": [case("cup", 16)],
+        "pareto": [case("cup", 16, self_correction=c) for c in (False, True)] + [case("cup", 16, precision="float16")]
+                  + [case("cup", 16, no_such_knob=1)],          # a knob this Params lacks: skipped, said why
+        "accuracy": [case("tank", 16), case("cloud", 32, count=600)],
+        "h": [case("cup", 16, h=0.15)],
+        "count": [case("block", 16, count=600)],
+        "regimes": [case("block", 16, h=0.092, count=600)],      # h < 2 dx: skipped, said why
     }
-    settings = bench.Settings(out=tmp_path, settle=150, tank_settle=30, budget_s=0.3, min_steps=2, max_steps=3,
-                              baseline_budget_s=0.1)
+    shipped = {name: accuracy.state_from_file(name, DATA / f"{name}_direct_{steps}.npz")
+               for name, steps in (("cup", 900), ("tank", 300))}
+    settings = bench.Settings(out=tmp_path, budget_s=0.3, min_steps=2, max_steps=3, baseline_budget_s=0.1,
+                              states=shipped)
     lines = []
     rows = bench.run(groups, settings, log=lines.append, command="test")
     assert lines[0].startswith("renderer: ")
     assert vars(passes) == original, "the pass timer must put the pass functions back"
-    for name in ("results.csv", "results.md", "bench_pareto.png", "bench_figure4.png", "cup_settled_150.npz"):
+    for name in ("results.csv", "results.md", "bench_pareto.png", "bench_figure4.png"):
         assert (tmp_path / name).is_file(), name
 
     with open(tmp_path / "results.csv") as f:
         assert f.readline().strip().split(",") == bench.COLUMNS
     table = bench.read_csv(tmp_path / "results.csv")
-    assert len(table) == len(rows) == 8          # grid and pareto share the cup at 16^3
+    assert len(table) == len(rows) == 9          # grid and pareto share the cup at 16^3
     assert table[0]["group"] == "grid+pareto"
     measured = [r for r in table if "ms_step" in r]
     assert len(measured) == 7
     skipped = [r for r in table if "ms_step" not in r]
-    assert "h = 0.092" in skipped[0]["note"] and "two cells" in skipped[0]["note"]
+    assert any("no_such_knob" in r["note"] for r in skipped)
+    assert any("h = 0.092" in r["note"] and "two cells" in r["note"] for r in skipped)
     for r in measured:
         where = f"{r['state']} n={r['n']} {r['precision']}"
         assert r["ms_step"] > 0 and r["fps"] > 0 and r["passes"], where
@@ -112,16 +121,26 @@ def test_bench_tiny_sweep(ctx, tmp_path):
         assert all(r[f"fenced_{p}"] > 0 for p in ("density", "force", "integrate")), where
         assert r["baseline_ms"] > 0 and r["speedup"] > 0, where
         assert r["nonfinite"] == 0, where
-        for term in ("density", "acceleration", "force"):
-            for m in ("l2", "p99"):
-                assert np.isfinite(r[f"{term}_{m}"]), (where, term, m)
-        # stated bounds (docs/bench.md): 16^3 with h = 0.15-0.2 is only 2.4-3.2 cells per kernel radius
-        assert r["density_l2"] < 0.15, where
+        for key in ("total_g_rms", "total_g_p99", "pressure_g_rms", "viscosity_g_rms", "density_rms",
+                    "density_p99", "compression_rms", "acceleration_rel_l2"):
+            assert np.isfinite(r[key]), (where, key)
+        # stated bound (docs/bench.md): 16^3 with h = 0.15-0.2 is only 2.4-3.2 cells per kernel radius;
+        # measured up to 9.9% of rho_0 (the cup in float16)
+        assert r["density_rms"] < 0.12, where
+    cups = [r for r in measured if r["state"] == "cup" and r["group"] != "h"]
+    for r in cups:            # the Pareto axis: both settled states at the cup's knobs
+        assert 0 < min(r["cup_g_rms"], r["tank_g_rms"]) <= r["settled_g_rms"] <= max(r["cup_g_rms"], r["tank_g_rms"])
+        assert r["cup_g_rms"] == r["total_g_rms"]
+    tank = next(r for r in measured if r["state"] == "tank")
+    assert tank["wall_particles"] > 0 and tank["density_rms_wall"] > tank["density_rms_inside"]
     cloud = next(r for r in measured if r["state"] == "cloud")
-    assert cloud["density_l2"] < 0.02 and cloud["pressure_l2"] < 0.25 and cloud["viscosity_l2"] < 0.02
-    assert cloud["surface_l2"] < 0.15 and cloud["acceleration_l2"] < 0.25
+    # the cloud at 32^3 (600 particles): measured 1.54 g RMS total, 0.02 g surface, 0.69% density
+    assert cloud["density_rms"] < 0.008 and cloud["total_g_rms"] < 1.8 and cloud["surface_g_rms"] < 0.03
+    assert cloud["wall_particles"] == 0
     report = (tmp_path / "results.md").read_text()
-    assert "paper FPS" in report and "Pareto" in report
+    assert "paper FPS" in report and "Pareto front" in report and "Accuracy" in report
+    front = bench.pareto_front([r for r in measured if "pareto" in r["group"]])
+    assert front and all(f"{r['ms_step']:.1f} ms" in report for r in front)
     (tmp_path / "results.md").unlink()
     bench.rebuild(tmp_path, log=lines.append)           # --report-only: the same tables from the CSV
     assert (tmp_path / "results.md").read_text() == report
@@ -129,8 +148,8 @@ def test_bench_tiny_sweep(ctx, tmp_path):
 
 def test_pareto_front_and_errors():
     from glsph import bench
-    rows = [{"ms_step": t, "acceleration_l2": e} for t, e in ((1, 0.5), (2, 0.6), (2, 0.3), (3, 0.3), (4, 0.1))]
-    assert [(r["ms_step"], r["acceleration_l2"]) for r in bench.pareto_front(rows)] == [(1, 0.5), (2, 0.3), (4, 0.1)]
+    rows = [{"ms_step": t, "settled_g_rms": e} for t, e in ((1, 0.5), (2, 0.6), (2, 0.3), (3, 0.3), (4, 0.1))]
+    assert [(r["ms_step"], r["settled_g_rms"]) for r in bench.pareto_front(rows)] == [(1, 0.5), (2, 0.3), (4, 0.1)]
     alive = np.array([True, True, False])
     ref = {k: np.array([[1.0, 0, 0], [0, -1.0, 0], [5, 5, 5]]) for _, k in bench.TERMS if k != "force_per_mass"}
     ref["density"] = np.array([1.0, 2.0, 3.0])
@@ -138,8 +157,8 @@ def test_pareto_front_and_errors():
     got["surface_force"] = np.zeros((3, 3))
     ref["surface_force"] = np.zeros((3, 3))
     err = bench.rel_errors(got, ref, alive)
-    assert abs(err["density_l2"] - 0.01) < 1e-12 and abs(err["pressure_p99"] - 0.01) < 1e-12
-    assert np.isnan(err["surface_l2"])           # absent term: no error to state
+    assert abs(err["density_rel_l2"] - 0.01) < 1e-12 and abs(err["pressure_rel_p99"] - 0.01) < 1e-12
+    assert np.isnan(err["surface_rel_l2"])           # absent term: no error to state
 
 
 def test_bench_command_line(tmp_path, capsys):
