@@ -19,7 +19,7 @@ import tomllib
 from pathlib import Path
 from typing import Callable, NamedTuple
 
-from . import bench, dump, stress
+from . import bench, compare, dump, stress
 from .errors import GlsphError, ParameterError
 
 # Default length of `glsph render`: frames 1/20 s of simulated time apart (33 steps at
@@ -264,6 +264,7 @@ COMMANDS = [
     Command(dump.add_parser, dump.run),
     Command(bench.add_parser, bench.run_command),
     Command(stress.add_parser, stress.run_command),
+    Command(compare.add_parser, compare.run_command),
 ]
 
 
