@@ -38,7 +38,8 @@ def plot_pareto(rows, path, info):
         px, py = ax.px(r["ms_step"], r[PARETO_ERROR])
         ax.draw.ellipse((px - 9, py - 9, px + 9, py + 9), outline=INK, width=1)
         label = (f"{r['n']}^3{' corr' if r['self_correction'] else ''}{'' if _split(r) else ' p(x_c)'}"
-                 f"{' f16' if r['precision'] == 'float16' else ''}{' hw' if r['sampling'] == 'hardware' else ''}")
+                 f"{' f16' if r['precision'] == 'float16' else ''}{' hw' if r['sampling'] == 'hardware' else ''}"
+                 + (f" {r['knobs']}" if r.get("knobs") else ""))
         for dy in (-12, 16, -26, 30):        # first free spot beside the point, else no label
             box = ax.draw.textbbox((px + 12, py + dy), label, font=font(12), anchor="ld")
             if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in placed):
