@@ -50,7 +50,9 @@ FORCE_TERMS = (("pressure", "pressure_force"), ("viscosity", "viscosity_force"),
 GPU_ONLY = frozenset({"precision", "sampling", "self_correction", "split_pressure", "packed_density",
                       "sized_sprites", "cull_empty_slabs", "fuse_color_force", "mask_cells", "adaptive_dt"})
 SEED = 20050104
-CUP_SETTLE, CUP_POUR, TANK_SETTLE = 900, 400, 300     # direct-sum steps (the cup's pour takes about 600)
+# direct-sum steps: the cup pours for about 1.3 s (870 steps); at 900 steps its liquid still
+# moves at 1.1 m/s RMS, at 1800 (2.7 s) at 0.08 m/s; the tank starts as a lattice at rest
+CUP_SETTLE, CUP_POUR, TANK_SETTLE = 1800, 400, 300
 DAMBREAK_T = 1.0
 STIFF_STEPS = 5
 SETTLED = ("cup", "tank")                              # the states near rest: the Pareto axis

@@ -35,7 +35,7 @@ from .accuracy import direct_run, grid_at
 from .errors import ParameterError
 
 SCENES = ("cup", "tank", "dambreak", "drop")
-DEFAULT_STEPS = {"cup": 900, "tank": 1000, "dambreak": 2450, "drop": 1500}
+DEFAULT_STEPS = {"cup": 1800, "tank": 1000, "dambreak": 2450, "drop": 1500}
 COLORS = {"gpu": (30, 110, 200), "direct": (40, 150, 60), "data": (20, 20, 20), "line": (150, 150, 150)}
 FILL_LEVEL = 0.5             # the fill fraction that marks the liquid's surface
 
@@ -144,29 +144,55 @@ def _count_in_cup(position, alive, scene) -> int:
 
 # ---------------------------------------------------------------- tank, dam break, drop (glsph.validation)
 
+def _settle(run, steps, samples, gap, log, start):
+    """Advance a validation Run by `steps` (progress every 200), then record `samples` states
+    `gap` steps apart."""
+    while run.steps < steps:
+        run.advance(min(200, steps - run.steps))
+        _log(log, start, f"{run.scene.name}, {run.method}: step {run.steps}/{steps + samples * gap}")
+    states = []
+    for _ in range(samples):
+        run.advance(gap)
+        states.append(run.state())
+    return states
+
+
 def run_tank(steps, grid=None, log=None, start=None):
-    """The tank settled for `steps` steps, then its profile averaged over steps / 4 more."""
+    """The tank settled for `steps` steps, then its pressure profile averaged over 5 states
+    in steps / 4 more (glsph.validation.hydrostatic_profile, bins one lattice spacing high:
+    finer bins alias with the particles' layers)."""
     from .scenes import load_scene
     start = time.perf_counter() if start is None else start
     params = load_scene("tank").params
-    overrides = {} if grid is None else {"grid": grid_at(params, grid)}
-    settle, average = steps * params.dt, 0.25 * steps * params.dt
+    sc = load_scene("tank", **({} if grid is None else {"grid": grid_at(params, grid)}))
+    p = sc.params
+    spacing = (p.mass / p.rest_density) ** (1.0 / 3.0)
     res = {}
     for method in ("gpu", "direct"):
-        _log(log, start, f"tank, {method}: settling {steps} steps, averaging {steps // 4}")
-        res[method] = V.run_tank(settle, average, 5, method=method, scene="tank", **overrides)
-    g, d = res["gpu"], res["direct"]
-    scale = g["rest_density"] * g["g"] * g["H"]
+        run = V.Run(sc, method)
+        try:
+            states = _settle(run, steps, 5, max(1, steps // 20), log, start)
+        finally:
+            run.release()
+        prof = V.hydrostatic_profile(states, p, bin_width=spacing)
+        v = states[-1]["velocity"][states[-1]["alive"]]
+        res[method] = (prof, float(np.sqrt(np.mean(np.sum(v ** 2, axis=1)))), 1e3 * run.seconds / run.steps)
+    (g, vg, mg), (d, vd, md) = res["gpu"], res["direct"]
+    H = int(sc.alive.sum()) * p.mass / (p.rest_density * p.domain[0] * p.domain[2])
+    scale = p.rest_density * float(np.linalg.norm(p.gravity)) * H
     ok = (g["bin_count"] > 0) & (d["bin_count"] > 0)
-    depth = g["H"] - g["y"]
-    numbers = {"steps": steps, "grid": "x".join(map(str, g["grid"])), "H_m": g["H"],
-               "p_half_rms_difference": _rms((0.5 * g["p_sph"] - 0.5 * d["p_sph"])[ok]) / scale,
-               "p_half_bulk_gpu": g["p_half_bulk"], "p_half_bulk_direct": d["p_half_bulk"],
-               "top_over_H_gpu": g["top_over_H"], "top_over_H_direct": d["top_over_H"],
-               "v_rms_end_gpu": float(g["v_rms"][-1]), "v_rms_end_direct": float(d["v_rms"][-1]),
-               "gpu_ms_per_step": g["ms_per_step"], "direct_ms_per_step": d["ms_per_step"]}
-    curves = {"pressure": (depth[ok], 0.5 * g["p_sph"][ok], 0.5 * d["p_sph"][ok]),
-              "hydrostatic": (depth[ok], g["p_line"][ok], g["p_line"][ok])}
+    depth = H - g["y"][ok]
+    line = scale * np.clip(depth / H, 0.0, None)
+    numbers = {"steps": steps, "grid": "x".join(map(str, p.grid)), "H_m": H,
+               "p_half_rms_difference": _rms(0.5 * (g["p_sph"] - d["p_sph"])[ok]) / scale,
+               "p_half_floor_gpu": 0.5 * float(g["p_sph"][ok][0]) / scale,
+               "p_half_floor_direct": 0.5 * float(d["p_sph"][ok][0]) / scale,
+               "p_half_vs_hydrostatic_rms_gpu": _rms(0.5 * g["p_sph"][ok] - line) / scale,
+               "p_half_vs_hydrostatic_rms_direct": _rms(0.5 * d["p_sph"][ok] - line) / scale,
+               "top_over_H_gpu": g["top"] / H, "top_over_H_direct": d["top"] / H,
+               "v_rms_end_gpu": vg, "v_rms_end_direct": vd, "gpu_ms_per_step": mg, "direct_ms_per_step": md}
+    curves = {"pressure": (depth, 0.5 * g["p_sph"][ok], 0.5 * d["p_sph"][ok]),
+              "hydrostatic": (depth, line, line)}
     panels = [dict(curve="pressure", title="tank: p_i / 2 against depth (grey: rho_0 g (H - y))",
                    xlabel="depth H - y (m)", ylabel="pressure (kPa)", extra="hydrostatic")]
     return numbers, curves, panels
@@ -317,3 +343,46 @@ def add_parser(subparsers):
 def run_command(args) -> int:
     run(args.scene, args.out, args.steps, args.grid)
     return 0
+
+
+# ---------------------------------------------------------------- the report (scripts/compare.py)
+
+WHAT = {"cup": "fill height over the pour and the settled fill profile",
+        "tank": "pressure p_i / 2 against depth after settling",
+        "dambreak": "surge front z / a against T", "drop": "l = 4 amplitude and its period"}
+
+
+def _value(v):
+    if v is None or v == "":
+        return "-"
+    if isinstance(v, (int, np.integer)) or isinstance(v, str):
+        return str(v)
+    return f"{v:.4g}" if math.isfinite(v) else "-"
+
+
+def markdown(results: dict, command: str, info: str, images: str) -> str:
+    """docs/compare.md from {scene: numbers}: every number run() returned, per scene."""
+    md = ["# glsph against the direct sums: what a user sees\n",
+          "Each scene runs twice from the same start: on the GPU (`glsph.Simulation`, the scene's defaults) "
+          "and by Müller's float64 direct sums with exact neighbours (`glsph.baseline.step`, the same wall "
+          "field, emitter and collisions). The direct sums are the model's own truth; what differs is the "
+          "grid's error, accumulated over the run. Differences are in the quantity's unit (m, a, "
+          "rho_0 g H, s), never a ratio to a value that can vanish.\n",
+          f"Command: `{command}`; {info}.\n",
+          "| scene | compared | steps | grid | seconds | GPU ms/step | direct ms/step |", "|---|---|---|---|---|---|---|"]
+    for scene, n in results.items():
+        md.append(f"| {scene} | {WHAT[scene]} | {n['steps']} | {n['grid']} | {n['seconds']:.0f} | "
+                  f"{_value(n['gpu_ms_per_step'])} | {_value(n['direct_ms_per_step'])} |")
+    md.append("\nThe ms per step are each run's own (stepping and readback for the curves), on a shared machine: "
+              "they say how long the comparison takes, not how fast either method is.\n")
+    for scene, n in results.items():
+        md.append(f"\n## {scene}: {WHAT[scene]}\n\n![{scene}]({images}/{scene}.png)\n")
+        md.append("| quantity | value |\n|---|---|")
+        md.extend(f"| {k} | {_value(v)} |" for k, v in n.items()
+                  if k not in ("steps", "grid", "seconds", "gpu_ms_per_step", "direct_ms_per_step"))
+        md.append("")
+    md.append("\nNames: `_gpu` / `_direct` the two runs; `_difference` GPU minus direct at the end; "
+              "`_rms_difference` RMS over the curve (the cup's fill height over time, its profile over height; "
+              "the tank's p_i / 2 over depth, in rho_0 g H; the dam break's front over T, in a; the drop's a4 "
+              "over t). The curves are in DIR/SCENE_curves.csv.\n")
+    return "\n".join(md)

@@ -15,7 +15,7 @@ from glsph import Params
 from glsph import accuracy as A
 
 DATA = Path(__file__).resolve().parent / "data"
-SHIPPED = {"cup": "cup_direct_900.npz", "tank": "tank_direct_300.npz"}
+SHIPPED = {"cup": "cup_direct_1800.npz", "tank": "tank_direct_300.npz"}
 
 # Total force per mass error |a_gpu - a_ref| / |g|, RMS over the particles, and the net
 # error |mean(a_gpu - a_ref)| / |g|, today's defaults (llvmpipe, float32):

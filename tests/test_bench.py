@@ -94,7 +94,7 @@ def test_bench_tiny_sweep(ctx, tmp_path):
         "regimes": [case("block", 16, h=0.092, count=600)],      # h < 2 dx: skipped, said why
     }
     shipped = {name: accuracy.state_from_file(name, DATA / f"{name}_direct_{steps}.npz")
-               for name, steps in (("cup", 900), ("tank", 300))}
+               for name, steps in (("cup", 1800), ("tank", 300))}
     settings = bench.Settings(out=tmp_path, budget_s=0.3, min_steps=2, max_steps=3, baseline_budget_s=0.1,
                               states=shipped)
     lines = []
