@@ -1,7 +1,7 @@
 """glsph.accuracy: the error metrics near rest, and bounds on today's GPU numerics.
 
 The settled states are shipped in tests/data (written by glsph.accuracy.load_state:
-the cup after 900 and the tank after 300 steps of Müller's direct sums, exact
+the cup after 1800 and the tank after 300 steps of Müller's direct sums, exact
 neighbours, with the scenes' wall field), so no test waits for a direct-sum run.
 Each bound is a named constant: what it was measured at, and the budget above it.
 The lead tightens them as the numerics improve.
@@ -18,18 +18,19 @@ DATA = Path(__file__).resolve().parent / "data"
 SHIPPED = {"cup": "cup_direct_1800.npz", "tank": "tank_direct_300.npz"}
 
 # Total force per mass error |a_gpu - a_ref| / |g|, RMS over the particles, and the net
-# error |mean(a_gpu - a_ref)| / |g|, today's defaults (llvmpipe, float32):
-CUP_32_RMS_G = 0.90       # measured 0.858 g: a 5% budget (a 10% weaker pressure gives 0.927)
-CUP_32_NET_G = 0.36       # measured 0.316 g: 14% budget (10% weaker pressure: 0.415)
-CUP_64_RMS_G = 0.40       # measured 0.336 g: 19% budget (10% weaker pressure: 0.566)
-CUP_64_NET_G = 0.15       # measured 0.114 g: 32% budget (10% weaker pressure: 0.257)
+# error |mean(a_gpu - a_ref)| / |g|, today's defaults (llvmpipe, float32); "weak p" is
+# what the same GPU result gives with its pressure force scaled by 0.9:
+CUP_32_RMS_G = 0.70       # measured 0.642 g: a 9% budget (weak p: 0.674, under it: the net catches it)
+CUP_32_NET_G = 0.40       # measured 0.363 g: 10% budget (weak p: 0.423)
+CUP_64_RMS_G = 0.26       # measured 0.218 g: 19% budget (weak p: 0.425)
+CUP_64_NET_G = 0.13       # measured 0.104 g: 25% budget (weak p: 0.225)
 TANK_32_RMS_G = 2.80      # measured 2.62 g, most of it within 0.05 of the walls (4.7 g there)
 TANK_64_RMS_G = 1.90      # measured 1.76 g
 TANK_32_INSIDE_RMS_G = 0.62   # measured 0.568 g more than 0.05 from any wall
 TANK_64_INSIDE_RMS_G = 0.38   # measured 0.344 g
 # Density error |rho_gpu - rho_ref| / rho_0, RMS
-CUP_32_DENSITY = 0.0085   # measured 0.76%
-CUP_64_DENSITY = 0.0021   # measured 0.18%
+CUP_32_DENSITY = 0.0070   # measured 0.64%
+CUP_64_DENSITY = 0.0020   # measured 0.17%
 TANK_32_DENSITY_WALL = 0.066   # measured 6.0% within 0.05 of a wall (0.54% inside)
 TANK_64_DENSITY_WALL = 0.033   # measured 3.0%
 
