@@ -178,6 +178,11 @@ def _config(row) -> tuple:
     return (row["n"], *(row.get(k) for k in BASE_KNOBS), row.get("knobs", ""))
 
 
+def _order(row) -> tuple:
+    """Grid first (as a number), then the knobs as text."""
+    return (row["n"], *(str(c) for c in _config(row)[1:]))
+
+
 def _both(row, key):
     return f"{_g(row.get(key + '_rms'))} / {_g(row.get(key + '_p99'))}"
 
@@ -280,7 +285,7 @@ def _pareto_section(rows):
     lines = [[("* " if id(r) in front else "") + f"{r['n']}^3", _knobs(r), _ms(r["ms_step"]),
               _both(r, "total_g"), _g(r.get("tank_g_rms")), _g(r.get(PARETO_ERROR)), _g(r.get("total_net_g")),
               _pct(r.get("density_rms")), _fmt(r.get("acceleration_rel_l2")), r.get("nonfinite", 0)]
-             for r in sorted(pareto, key=lambda r: tuple(str(c) for c in _config(r)))]
+             for r in sorted(pareto, key=_order)]
     return ["\n## Error against time: the settled cup and tank, every knob\n",
             "`*` marks the Pareto front of (ms per step of the cup, force error in g RMS over the settled cup "
             "and tank together).\n",
@@ -327,7 +332,7 @@ def _regimes_section(rows):
 
 
 def _states_section(rows):
-    states = sorted((r for r in rows if _in(r, "states")), key=lambda r: (r["state"], *map(str, _config(r))))
+    states = sorted((r for r in rows if _in(r, "states")), key=lambda r: (r["state"], _order(r)))
     if not states:
         return []
     lines = [[r["state"], r["particles"], f"{r['n']}^3", _knobs(r), _ms(r["ms_step"]), _both(r, "total_g"),
