@@ -15,10 +15,9 @@ glsph.validation's "direct" method). What is compared is what a user sees:
 - drop: the l = 4 amplitude a4 over time and its fitted period
   (glsph.validation.run_drop), beside Rayleigh's.
 
-`run(scene, out, steps, grid)` writes SCENE.png (the curves), SCENE_curves.csv
-(curve, x, gpu, direct) and SCENE_numbers.csv (name, value) into `out` and
-returns the numbers. Differences are stated as differences in the quantity's own
-unit, never as a ratio to a value that can vanish.
+`run(scene, out, steps, grid)` writes SCENE.png, SCENE_curves.csv (curve, x, gpu,
+direct) and SCENE_numbers.csv (name, value) into `out` and returns the numbers,
+differences in the quantity's own unit (never a ratio to a value that can vanish).
 """
 from __future__ import annotations
 
@@ -265,6 +264,19 @@ def write_csvs(out: Path, scene: str, numbers: dict, curves: dict):
             w.writerows([[repr(float(c)) if isinstance(c, (float, np.floating)) else c for c in row]
                          for row in rows])
         os.replace(tmp, out / name)
+
+
+def read_numbers(path) -> dict:
+    """SCENE_numbers.csv back as {name: number, or the text where it is none}."""
+    out = {}
+    with open(path, newline="") as f:
+        for row in csv.DictReader(f):
+            v = row["value"]
+            try:
+                out[row["name"]] = int(v) if v.lstrip("-").isdigit() else float(v)
+            except ValueError:
+                out[row["name"]] = v if v else None
+    return out
 
 
 def plot(path: Path, curves: dict, panels: list):
