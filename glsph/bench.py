@@ -353,7 +353,8 @@ def add_parser(subparsers):
 
 
 def _options(p):
-    p.add_argument("--quick", action="store_true", help="a small sweep (under 3 minutes on llvmpipe, 2 cores)")
+    p.add_argument("--quick", action="store_true", help="a small sweep (a few minutes on llvmpipe, 2 cores; the "
+                   "first run also builds the direct-sum states)")
     p.add_argument("--out", type=Path, default=Path("bench"), metavar="DIR",
                    help="output folder (default ./bench); the direct-sum states are cached there")
     p.add_argument("--budget", type=float, metavar="SECONDS",
@@ -375,7 +376,8 @@ def run_command(args) -> int:
     if args.quick:
         settings.max_steps, settings.min_steps = 12, 4
         settings.baseline_budget_s = 1.0
-    flags = [("--quick" if args.quick else ""), f"--out {args.out}", (f"--budget {args.budget:g}" if args.budget else ""), ("--no-baseline" if args.no_baseline else "")]
+    flags = [("--quick" if args.quick else ""), f"--out {args.out}", (f"--budget {args.budget:g}" if args.budget else ""),
+             ("--no-baseline" if args.no_baseline else "")]
     groups = sweep(args.quick)
     if args.only:
         wanted = [g.strip() for g in args.only.split(",") if g.strip()]
