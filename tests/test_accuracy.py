@@ -3,8 +3,8 @@
 The settled states are shipped in tests/data (written by glsph.accuracy.load_state:
 the cup after 1800 and the tank after 300 steps of Müller's direct sums, exact
 neighbours, with the scenes' wall field), so no test waits for a direct-sum run.
-Each bound is a named constant: what it was measured at, and the budget above it.
-The lead tightens them as the numerics improve.
+The bounds are the accuracy goals (stated where they are defined), with what
+the defaults measure noted beside them.
 """
 from pathlib import Path
 
@@ -17,31 +17,25 @@ from glsph import accuracy as A
 DATA = Path(__file__).resolve().parent / "data"
 SHIPPED = {"cup": "cup_direct_1800.npz", "tank": "tank_direct_300.npz"}
 
-# Total force per mass error |a_gpu - a_ref| / |g|, RMS over the particles, and the net
-# error |mean(a_gpu - a_ref)| / |g|, today's defaults (llvmpipe, float32); "weak p" is
-# what the same GPU result gives with its pressure force scaled by 0.9:
-CUP_32_RMS_G = 0.70       # measured 0.642 g: a 9% budget (weak p: 0.674, under it: the net catches it)
-CUP_32_NET_G = 0.40       # measured 0.363 g: 10% budget (weak p: 0.423)
-CUP_64_RMS_G = 0.26       # measured 0.218 g: 19% budget (weak p: 0.425)
-CUP_64_NET_G = 0.13       # measured 0.104 g: 25% budget (weak p: 0.225)
-TANK_32_RMS_G = 2.80      # measured 2.62 g, most of it within 0.05 of the walls (4.7 g there)
-TANK_64_RMS_G = 1.90      # measured 1.76 g
-TANK_32_INSIDE_RMS_G = 0.62   # measured 0.568 g more than 0.05 from any wall
-TANK_64_INSIDE_RMS_G = 0.38   # measured 0.344 g
-# Density error |rho_gpu - rho_ref| / rho_0, RMS
-CUP_32_DENSITY = 0.0070   # measured 0.64%
-CUP_64_DENSITY = 0.0020   # measured 0.17%
-TANK_32_DENSITY_WALL = 0.066   # measured 6.0% within 0.05 of a wall (0.54% inside)
-TANK_64_DENSITY_WALL = 0.033   # measured 3.0%
+# Bounds from the accuracy goals, not from the code's output: near rest the force
+# per mass may be off by at most 0.15 g RMS at 32^3 and 0.05 g at 64^3, and the
+# density by 0.1% of rho_0 (a tenth of the 1% compression a weakly compressible
+# liquid is allowed), particles on the walls included. The mean error (net) may be
+# a third of the RMS bound: a bias that large would drift a liquid at rest.
+# Measured with the defaults (Catmull-Rom, Wendland, llvmpipe float32): cup 0.083 /
+# 0.010 g RMS at 32^3 / 64^3 (wall band 0.097 / 0.015 g), tank 0.053 / 0.0063 g;
+# density 0.062% / 0.006% (cup), 0.037% / 0.005% (tank). With the GPU's pressure
+# force scaled by 0.9 the cup reads 0.203 / 0.326 g and the tank 0.242 / 0.227 g.
+FORCE_32_G, FORCE_64_G = 0.15, 0.05
+DENSITY = 0.001
 
-BOUNDS = {   # (state, n): {metric: bound}
-    ("cup", 32): {"total_g_rms": CUP_32_RMS_G, "total_net_g": CUP_32_NET_G, "density_rms": CUP_32_DENSITY},
-    ("cup", 64): {"total_g_rms": CUP_64_RMS_G, "total_net_g": CUP_64_NET_G, "density_rms": CUP_64_DENSITY},
-    ("tank", 32): {"total_g_rms": TANK_32_RMS_G, "total_g_rms_inside": TANK_32_INSIDE_RMS_G,
-                   "density_rms_wall": TANK_32_DENSITY_WALL},
-    ("tank", 64): {"total_g_rms": TANK_64_RMS_G, "total_g_rms_inside": TANK_64_INSIDE_RMS_G,
-                   "density_rms_wall": TANK_64_DENSITY_WALL},
-}
+def _bounds(n):
+    force = FORCE_32_G if n == 32 else FORCE_64_G
+    return {"total_g_rms": force, "total_g_rms_wall": force, "total_net_g": force / 3,
+            "density_rms": DENSITY, "density_rms_wall": DENSITY}
+
+
+BOUNDS = {(state, n): _bounds(n) for state in ("cup", "tank") for n in (32, 64)}
 
 
 def failures(m: dict, bounds: dict) -> list:
@@ -84,13 +78,13 @@ def weaker_pressure(got: dict, factor: float) -> dict:
     return out
 
 
-@pytest.mark.parametrize("n", [32, 64])
-def test_a_10_percent_pressure_error_fails_the_check(measured, n):
-    """The bounds are tight enough to catch f_p scaled by 0.9 at either grid."""
-    entry = measured["cup", n]
-    assert not failures(_metrics(entry), BOUNDS["cup", n])
+@pytest.mark.parametrize("key", list(BOUNDS), ids=lambda k: f"{k[0]}-{k[1]}")
+def test_a_10_percent_pressure_error_fails_the_check(measured, key):
+    """The bounds are tight enough to catch f_p scaled by 0.9 on either state and grid."""
+    entry = measured[key]
+    assert not failures(_metrics(entry), BOUNDS[key])
     bad = _metrics(entry, weaker_pressure(entry[2], 0.9))
-    assert failures(bad, {k: BOUNDS["cup", n][k] for k in ("total_g_rms", "total_net_g")})
+    assert failures(bad, {"total_g_rms": BOUNDS[key]["total_g_rms"]})
 
 
 def test_metrics_in_units_of_g_and_rest_density():
