@@ -33,7 +33,7 @@ import numpy as np
 
 from . import accuracy, baseline
 from .accuracy import State, block_dims, block_state, cloud_state  # noqa: F401 (the bench's states)
-from .bench_report import (COLUMNS, PAPER_FPS, TERMS, describe, machine, pareto_front, read_csv,  # noqa: F401
+from .bench_report import (BASE_KNOBS, COLUMNS, PAPER_FPS, TERMS, describe, machine, pareto_front, read_csv,  # noqa: F401
                            report, write_csv)
 from .bench_plots import rebuild, write_outputs  # noqa: F401 (--report-only)
 from .bench_timing import neighbours, time_simulation
@@ -42,16 +42,19 @@ from .params import Params
 
 # the core's switches that change speed but not the result; off = the paper's scheme
 SPEED_SWITCHES = ("packed_density", "sized_sprites", "cull_empty_slabs", "mask_cells", "fuse_color_force")
-# the paper's scheme = these off and its own summands: p(x_c) in the force field
-PAPER_SUMMANDS = {"split_pressure": False}
+# the paper's scheme = these off and its own summands: p(x_c) in the force field, the
+# particle's own splat left in, trilinear sampling and Müller's spiky gradient
+PAPER_SUMMANDS = {"split_pressure": False, "self_correction": False, "sampling": "exact",
+                  "pressure_kernel": "spiky"}
 # The knobs tried at every grid of the Pareto sweep: Params fields and values. A new knob is
 # one more entry (a field this Params lacks is reported as skipped, not an error).
-KNOBS = ([dict(precision=p, sampling=s, self_correction=c)
-          for p in ("float32", "float16") for s in ("exact", "hardware") for c in (False, True)]
-         + [dict(split_pressure=False, self_correction=c) for c in (False, True)])     # p(x_c) in F
-QUICK_KNOBS = [dict(self_correction=c) for c in (False, True)] + [dict(split_pressure=False),
-                                                                   dict(sampling="hardware")]
-BASE_KNOBS = ("precision", "sampling", "self_correction", "split_pressure")
+KNOBS = ([dict(sampling=s, pressure_kernel=k) for s in ("cubic", "exact", "hardware")
+          for k in ("wendland", "spiky")]
+         + [dict(precision="float16"), dict(self_correction=False), dict(split_pressure=False),
+            dict(sampling="exact", pressure_kernel="spiky", self_correction=False)])
+QUICK_KNOBS = [dict(), dict(sampling="exact", pressure_kernel="spiky"), dict(sampling="cubic", pressure_kernel="spiky"),
+               dict(sampling="exact", pressure_kernel="wendland"), dict(self_correction=False),
+               dict(split_pressure=False)]
 BLOCK_SPACING = 0.04           # 2448 particles: 17 x 12 x 12 at 0.04 (0.68 x 0.48 x 0.48)
 H_REGIME_SPACINGS = 2.3        # the small-kernel regime: h = 2.3 spacings, about 46 neighbours
 
@@ -92,11 +95,11 @@ def sweep(quick: bool) -> dict:
         groups["regimes"] = [case("block", 32, count=2448), case("block", 32, h=small_h, count=2448)]
         return groups
     groups["pareto"] = ([case("cup", n, **k) for n in (16, 32, 64) for k in KNOBS]
-                        + [case("cup", 128, self_correction=c) for c in (False, True)])
+                        + [case("cup", 128), case("cup", 128, sampling="exact", pressure_kernel="spiky")])
     if any(s in fs for s in SPEED_SWITCHES):
         groups["paper_scheme"] = [case("cup", n, speedups=False) for n in (16, 32, 64)]
-    groups["states"] = ([case(s, n, self_correction=c) for s in ("tank", "cloud") for n in (16, 32, 64)
-                         for c in (False, True)]
+    groups["states"] = ([case(s, n, **k) for s in ("tank", "cloud") for n in (16, 32, 64)
+                         for k in (dict(), dict(sampling="exact", pressure_kernel="spiky"), dict(self_correction=False))]
                         + [case(s, 32, precision="float16") for s in ("tank", "cloud")]
                         + [case(s, n, split_pressure=False) for s in ("tank", "cloud") for n in (32, 64)])
     groups["h"] = [case("cup", 32, h=h) for h in (0.0625, 0.08, 0.1, 0.125, 0.15, 0.2, 0.25, 0.3, 0.4)]

@@ -20,7 +20,8 @@ from .params import Params
 PAPER_FPS = {16: 14.5, 32: 12.0, 64: 2.3}          # GeForce 6800 GT, the cup, 2400 particles, h = 0.2
 PAPER_CARD = "GeForce 6800 GT"
 GOAL_FACTOR = {16: 2.0, 32: 2.0, 64: 1.0}           # the goals: 2x the paper at 16^3 and 32^3, 1x at 64^3
-BASE_KNOBS = ("precision", "sampling", "self_correction", "split_pressure")
+# the Params fields every row names (other knobs go into the row's "knobs" column)
+BASE_KNOBS = ("precision", "sampling", "pressure_kernel", "self_correction", "split_pressure")
 # relative errors (the old headline): L2 over the particles and p99 of |g - r| / max(|r|, rms |r|)
 TERMS = (("density", "density"), ("pressure", "pressure_force"), ("viscosity", "viscosity_force"),
          ("surface", "surface_force"), ("acceleration", "acceleration"), ("force", "force_per_mass"))
@@ -357,14 +358,17 @@ def summary(rows: list) -> str:
     pareto = [r for r in rows if _in(r, "pareto")]
     by = {_config(r): r for r in pareto}
     d = Params()
-    base = (d.precision, d.sampling, d.self_correction, d.split_pressure)
+    base = tuple(getattr(d, k) for k in BASE_KNOBS)
     lines = []
     for n in sorted({r["n"] for r in pareto}):
         r = by.get((n, *base, ""))
         if r:
             lines.append(f"- Defaults at {n}^3 ({_knobs(r)}): force error {_g(r.get('cup_g_rms'))} g RMS on the "
                          f"settled cup, {_g(r.get('tank_g_rms'))} g on the settled tank; {r['ms_step']:.1f} ms/step.")
-    variants = (("self-correction off", dict(self_correction=False)), ("p(x_c) in F", dict(split_pressure=False)),
+    variants = (("trilinear sampling and the spiky gradient (the earlier defaults)",
+                 dict(sampling="exact", pressure_kernel="spiky")),
+                ("the spiky gradient", dict(pressure_kernel="spiky")), ("trilinear sampling", dict(sampling="exact")),
+                ("self-correction off", dict(self_correction=False)), ("p(x_c) in F", dict(split_pressure=False)),
                 ("hardware sampling", dict(sampling="hardware")), ("float16", dict(precision="float16")))
     for n in sorted({r["n"] for r in pareto}):
         a = by.get((n, *base, ""))

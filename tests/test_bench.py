@@ -132,7 +132,9 @@ def test_bench_tiny_sweep(ctx, tmp_path):
         assert 0 < min(r["cup_g_rms"], r["tank_g_rms"]) <= r["settled_g_rms"] <= max(r["cup_g_rms"], r["tank_g_rms"])
         assert r["cup_g_rms"] == r["total_g_rms"]
     tank = next(r for r in measured if r["state"] == "tank")
-    assert tank["wall_particles"] > 0 and tank["density_rms_wall"] > tank["density_rms_inside"]
+    # the field's margin samples particles on the walls as well as inside (measured at
+    # 16^3: 0.32% at the walls, 0.58% inside; clamped sampling had the walls 10x worse)
+    assert tank["wall_particles"] > 0 and tank["density_rms_wall"] < 2 * tank["density_rms_inside"]
     cloud = next(r for r in measured if r["state"] == "cloud")
     # the cloud at 32^3 (600 particles): measured 1.54 g RMS total, 0.02 g surface, 0.69% density
     assert cloud["density_rms"] < 0.008 and cloud["total_g_rms"] < 1.8 and cloud["surface_g_rms"] < 0.03
