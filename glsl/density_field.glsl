@@ -88,16 +88,16 @@ float sample_density(vec3 p) {
 #endif
 
 #if defined(HAS_WALLS)
-// The walls' G in the force field's layout (xyz; slice k in attachment k % 4,
-// tile k / 4). Their density is already in the density field: the density
-// pass starts from it instead of from zero.
+// The walls' G (xyz) and L_w (w) in the force field's layout (slice k in
+// attachment k % 4, tile k / 4). Their density is already in the density
+// field: the density pass starts from it instead of from zero.
 uniform sampler2D u_wall0;
 uniform sampler2D u_wall1;
 uniform sampler2D u_wall2;
 uniform sampler2D u_wall3;
 
-vec3 sample_wall_gradient(vec3 p) {
-    return sample_field(u_wall0, u_wall1, u_wall2, u_wall3, p).xyz;
+vec4 sample_wall(vec3 p) {
+    return sample_field(u_wall0, u_wall1, u_wall2, u_wall3, p);
 }
 #endif
 

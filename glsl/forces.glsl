@@ -3,7 +3,7 @@
 // not separable (viscosity's -mu v_i F.w, the surface force's normalisation).
 //
 // Macros read: SPLIT_PRESSURE, FORCE_SPLIT, HAS_SURFACE_TENSION, SELF_CORRECTION,
-// HAS_WALLS, HAS_VISCOSITY (and those of density_field.glsl and common.glsl).
+// HAS_WALLS, WALL_NO_SLIP, HAS_VISCOSITY (and those of density_field.glsl and common.glsl).
 #include "density_field.glsl"
 
 uniform sampler2D u_force0;
@@ -81,10 +81,14 @@ Forces particle_forces(vec3 p, vec3 v, float rho) {
 #endif
     f.pressure = F.xyz;
 #if defined(HAS_WALLS)
-    // the walls' pressure, mirrored from the particle: -p_i G(P_i)
-    f.pressure -= pressure_i * sample_wall_gradient(p);
+    // the walls' pressure: -(p_i / rho_i) G(P_i), G = grad D_w (glsph/walls.py)
+    vec4 wall = sample_wall(p);
+    f.pressure -= (pressure_i / f.density) * wall.xyz;
 #endif
 #if defined(HAS_VISCOSITY)
+#if defined(WALL_NO_SLIP)
+    F.w += wall.w;          // no-slip walls: liquid at rest, -mu v_i L_w
+#endif
     f.viscosity = -u_viscosity * v * F.w;
 #else
     f.viscosity = vec3(0.0);

@@ -176,7 +176,8 @@ def evaluate(positions, velocities, params, alive=None, walls=None):
             cl += _both(i, j, lc * rj, lc * ri, n)
 
     if walls is not None:
-        fp -= p[:, None] * oracle.sample(walls[..., :3], xs, params)
+        wf, wv = oracle.wall_forces(walls, xs, np.stack(vs, axis=1), rho, params)
+        fp, fv = fp + wf, fv + wv
     fs = np.zeros((n, 3))
     if surface:
         norm = np.linalg.norm(cn, axis=1)

@@ -223,9 +223,22 @@ def evaluate(positions, velocities, params, alive=None, walls=None):
             _accumulate(i, (m / rho[j])[:, None] * _grad_poly6(kc, rvec, r2), n, cn)
             cl += np.bincount(i, weights=m / rho[j] * _lapl_poly6(kc, r2), minlength=n)
     if walls is not None:
-        fp -= p[:, None] * sample(walls[..., :3], x, params)
+        wf, wv = wall_forces(walls, x, v, rho, params)
+        fp, fv = fp + wf, fv + wv
     fs = _surface(cn, cl, params)
     return _pack(alive, rho, fp, fv, fs, params)
+
+
+def wall_forces(walls, x, v, rho, params):
+    """The walls' pressure and viscosity forces at particles x (N, 3) of density rho:
+    -(p_i / rho_i) G(x_i), and with no-slip walls -mu v_i L_w(x_i) (else 0); G and L_w
+    are sampled from the static wall field (glsph.walls) like every field."""
+    s = sample(walls, x, params)
+    fp = -(_pressure(rho, params) / rho)[:, None] * s[:, 0:3]
+    fv = np.zeros_like(fp)
+    if not params.wall_slip:
+        fv = -params.viscosity * _xyz(v) * s[:, 4:5]
+    return fp, fv
 
 
 def _surface(n_vec, lapl, params):
@@ -391,7 +404,7 @@ def evaluate_grid(positions, velocities, params, alive=None, walls=None):
     """The grid path of one step's force evaluation, same keys as `evaluate`:
     density pass -> [colour pass if sigma > 0] -> force pass -> per-particle terms.
     With `walls` the static wall density joins the density field everywhere it is
-    read, and each particle feels -p_i G(P_i) (glsph/walls.py)."""
+    read, and each particle feels `wall_forces` (glsph/walls.py)."""
     alive = _alive(alive, positions)
     x, v = _xyz(positions)[alive], _xyz(velocities)[alive]
     D = density(x, None, params)
@@ -401,7 +414,8 @@ def evaluate_grid(positions, velocities, params, alive=None, walls=None):
     parts = _force_parts(x, v, None, D, params)
     fp, fv = particle_forces(parts, D, x, v, rho, params)
     if walls is not None:
-        fp -= _pressure(rho, params)[:, None] * sample(walls[..., :3], x, params)
+        wf, wv = wall_forces(walls, x, v, rho, params)
+        fp, fv = fp + wf, fv + wv
     if params.surface_tension > 0:
         cs = particle_color(color(x, None, D, params), D, x, rho, params)
         fs = _surface(cs[:, :3], cs[:, 3], params)

@@ -80,13 +80,13 @@ class Pipeline:
         self.color_atlas = (SliceAtlas(ctx, grid, 4, dtype, linear, "color", depth=depth)
                             if self.has_surface_tension else None)
         self.masking = self.mask is not None   # read_fields() turns it off for whole fields
-        # walls: the static boundary field (G, D_w), computed once on the CPU
+        # walls: the static boundary field (G, D_w, L_w), computed once on the CPU
         self.walls = self.wall_atlas = self.density_base = None
         if params.walls:
             from .walls import wall_field
             self.walls = wall_field(params, self.obstacles)
             self.wall_atlas = SliceAtlas(ctx, grid, 4, "f4", linear, "wall gradient")
-            self.wall_atlas.write(self.walls.astype("f4"))
+            self.wall_atlas.write(self.walls[..., (0, 1, 2, 4)].astype("f4"))   # G, L_w
             # the density pass starts from the walls' density, in the density layout
             self.density_base = SliceAtlas(ctx, grid, 1, "f4", False, "wall density", pack=self.density_atlas.layout.pack)
             self.density_base.write(self.walls[..., 3].astype("f4"))
@@ -134,6 +134,8 @@ class Pipeline:
             d["MASK_CELLS"] = True
         if self.params.walls:
             d["HAS_WALLS"] = True
+            if not self.params.wall_slip:
+                d["WALL_NO_SLIP"] = True
         return d
 
     def _constants(self) -> dict:

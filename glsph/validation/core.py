@@ -45,7 +45,7 @@ class Run:
         self.scene, self.method, self.params = scene, method, scene.params
         self.sim = None
         if method == "gpu":
-            from .simulation import Simulation
+            from ..simulation import Simulation
             self.sim = Simulation(scene.params, scene.position, scene.velocity, scene.alive,
                                   scene.obstacles, scene=scene)
         else:
@@ -58,7 +58,7 @@ class Run:
             # direct sums too: sampled at the particles, as on the GPU
             self.walls = None
             if getattr(scene.params, "walls", False):
-                from .walls import wall_field
+                from ..walls import wall_field
                 self.walls = wall_field(scene.params, scene.obstacles)
         self.seconds = 0.0          # wall-clock time spent stepping
 
