@@ -38,8 +38,12 @@ Richardson extrapolation, (4 F(s/2) - F(s)) / 3, which takes the error from
 thinner than h (the cup's is 0.06 against h = 0.2) with air behind it, so it
 is taken as the half-space beyond its nearest face instead: D_w = f(d) and
 G = g(d) n at distance d from the face with outward normal n, f and g being
-the 1-D integrals of the kernels over a half-space. Contributions of several
-obstacles add up (a concave corner counts its overlap twice).
+the 1-D integrals of the kernels over a half-space; where that half-space
+reaches through the box's floor or ceiling (a base standing on the floor),
+the part the box already counts is taken out. Contributions of several
+obstacles add up, and flat faces stand in for curved ones: a concave corner
+(the cup's wall on its base) counts its overlap twice, and a curved wall is
+off by its curvature over h (measured in tests/test_walls.py).
 """
 from __future__ import annotations
 
@@ -49,34 +53,6 @@ import numpy as np
 
 from .kernels import kernel_constants
 from .params import FIELD_MARGIN
-
-
-def _fine_axes(params, refine):
-    """Fine sample points covering the field grid (margin included) plus h."""
-    s = params.dx / refine
-    pad = math.ceil((params.h + FIELD_MARGIN * params.dx) / s) + 1
-    axes = [np.arange(-pad, refine * n + pad + 1) * s for n in params.grid]
-    return s, pad, axes
-
-
-def _solid(params, axes):
-    """Solid fraction at the fine points: 1 outside the box, 1/2 on its faces."""
-    liquid = np.ones([len(a) for a in axes])
-    for axis, (coords, L) in enumerate(zip(axes, params.domain)):
-        f = np.where((coords > 0) & (coords < L), 1.0, 0.0)
-        f[np.isclose(coords, 0.0, atol=1e-12) | np.isclose(coords, L, atol=1e-12 * L)] = 0.5
-        shape = [1, 1, 1]
-        shape[axis] = len(coords)
-        liquid = liquid * f.reshape(shape)
-    return 1.0 - liquid          # indexed [x, y, z]
-
-
-def _convolve(field, kernel):
-    """Full linear convolution by FFT (no wrap-around)."""
-    shape = [a + b - 1 for a, b in zip(field.shape, kernel.shape)]
-    axes = (0, 1, 2)
-    spectrum = np.fft.rfftn(field, shape, axes) * np.fft.rfftn(kernel, shape, axes)
-    return np.fft.irfftn(spectrum, shape, axes)
 
 
 def half_space_profiles(params, samples=4001):
@@ -124,8 +100,29 @@ def _gradient_stencil(params, kc, r):
         return np.where((r < h) & (r > 0), kc.spiky_grad * (h - r) ** 2 / r, 0.0)
 
 
+def cylinder_profiles(params, R, concave, samples=65, Q=64):
+    """Like half_space_profiles for a curved face: the solid rho > R seen from rho = R - d
+    (concave, inside a cup's wall) or rho < R from rho = R + d (convex), by the midpoint
+    rule on Q^3 points over the kernel's cube; g is G's component along the outward normal."""
+    h = params.h
+    s = 2 * h / Q
+    axis = -h + (np.arange(Q) + 0.5) * s
+    u = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
+    k = _kernels(params, u)
+    d = np.linspace(0.0, h, samples)
+    out = np.zeros((4, samples))
+    for n, di in enumerate(d):
+        x = R - di if concave else R + di
+        rho = np.hypot(x + u[:, 0], u[:, 2])
+        solid = rho > R if concave else rho < R
+        out[:, n] = [k[3][solid].sum(), (-1.0 if concave else 1.0) * k[0][solid].sum(), k[4][solid].sum(), 0.0]
+    out *= s ** 3
+    return d, out[0], out[1], out[2]
+
+
 def obstacle_field(params, obstacles, centres) -> np.ndarray:
-    """(N, 5) half-space wall terms (G, D_w, L_w) of the obstacles at points (N, 3)."""
+    """(N, 5) wall terms (G, D_w, L_w) of the obstacles at points (N, 3): each face as a
+    half-space, a radial face as the cylinder it is (cylinder_profiles)."""
     d_tab, f_tab, g_tab, l_tab = half_space_profiles(params)
     out = np.zeros((len(centres), 5))
     for o in obstacles:
@@ -140,46 +137,87 @@ def obstacle_field(params, obstacles, centres) -> np.ndarray:
         with np.errstate(invalid="ignore", divide="ignore"):
             nr, ny = np.where(dist > 0, dr / dist, 0.0), np.where(dist > 0, dy / dist, 1.0)
         normal = np.column_stack([nr * radial[:, 0], ny, nr * radial[:, 1]])
-        g = np.interp(dist, d_tab, g_tab)
+        g, f, lw = (np.interp(dist, d_tab, t) for t in (g_tab, f_tab, l_tab))
+        for concave, R, face in ((True, o.r_in, (dr < 0) & (dy == 0)), (False, o.r_out, (dr > 0) & (dy == 0))):
+            face &= near
+            if R > 0 and face.any():
+                dc, fc, gc, lc = cylinder_profiles(params, R, concave)
+                g[face], f[face], lw[face] = (np.interp(dist[face], dc, t) for t in (gc, fc, lc))
         out[near, :3] += g[near, None] * normal[near]
-        out[near, 3] += np.interp(dist, d_tab, f_tab)[near]
-        out[near, 4] += np.interp(dist, d_tab, l_tab)[near]
+        out[near, 3] += f[near]
+        out[near, 4] += lw[near]
+        # a top face's half-space reaches below the floor, a bottom face's above the
+        # ceiling: the box's own field counts those already
+        y, Ly = centres[:, 1], params.domain[1]
+        for face, depth, sign in ((ny > 0.999, y, 1.0), (ny < -0.999, Ly - y, -1.0)):
+            both = near & face & (depth >= 0) & (depth < params.h)
+            out[both, 1] -= sign * np.interp(depth[both], d_tab, g_tab)
+            out[both, 3] -= np.interp(depth[both], d_tab, f_tab)
+            out[both, 4] -= np.interp(depth[both], d_tab, l_tab)
     return out
 
 
-def _box_field(params, refine):
-    """(nx, ny, nz, 5) box-wall terms at the field grid's cell centres by the trapezoid
-    rule on a fine grid of spacing dx / refine (refine even: cell centres are fine points)."""
-    s, pad, axes = _fine_axes(params, refine)
-    solid = _solid(params, axes)
-    kc, h = kernel_constants(params.h), params.h
-    R = math.ceil(h / s)
-    d = np.arange(-R, R + 1) * s
-    DX, DY, DZ = np.meshgrid(d, d, d, indexing="ij")
-    r = np.sqrt(DX ** 2 + DY ** 2 + DZ ** 2)
-    dV = s ** 3
-    poly6 = np.where(r < h, kc.poly6 * (h * h - r * r) ** 3, 0.0) * params.rest_density * dV
-    lapl = np.where(r < h, kc.visc_lapl * (h - r), 0.0) * dV
-    grad = _gradient_stencil(params, kc, r) * params.rest_density * dV
-    # field cell centre (i - M + 1/2) dx is fine point refine (i - M) + refine/2
-    # (+ pad); the full convolution is offset by R
-    picks = [R + pad + refine * (np.arange(n) - FIELD_MARGIN) + refine // 2 for n in params.field_grid]
-    sel = np.ix_(*picks)
-    out = np.empty(tuple(params.field_grid) + (5,))
-    out[..., 3] = _convolve(solid, poly6)[sel]
-    out[..., 4] = _convolve(solid, lapl)[sel]
-    for c, D in enumerate((DX, DY, DZ)):
-        out[..., c] = _convolve(solid, grad * D)[sel]
-    return out
+def _kernels(params, u):
+    """The five kernels of the field's channels at offsets u = y - x (..., 3) from the
+    point x to a solid point y: G's grad W(x - y) (xyz, times rho_0), rho_0 W_poly6 and
+    lapl W_visc."""
+    kc, h, rho0 = kernel_constants(params.h), params.h, params.rest_density
+    r = np.sqrt(np.sum(u * u, axis=-1))
+    grad = _gradient_stencil(params, kc, r) * rho0
+    return [-grad * u[..., 0], -grad * u[..., 1], -grad * u[..., 2],
+            np.where(r < h, kc.poly6 * (h * h - r * r) ** 3, 0.0) * rho0,
+            np.where(r < h, kc.visc_lapl * (h - r), 0.0)]
+
+
+def _cumulative_tables(params, sub):
+    """C[a, b, c] = integral of each kernel over u_x < e_a, u_y < e_b, u_z < e_c, with the
+    edges e_j = (j - m - 1/2) dx half-integer multiples of dx covering [-h, h]: by the
+    midpoint rule on sub^3 points per dx^3 cell, then cumulative sums. Returns m, C (5, K, K, K)."""
+    dx = params.dx
+    m = math.ceil(params.h / dx - 0.5)
+    K = 2 * m + 1                                   # cells of dx between the edges
+    s = dx / sub
+    mid = -(m + 0.5) * dx + (np.arange(K * sub) + 0.5) * s
+    tables = np.zeros((5, K + 1, K + 1, K + 1))
+    for a in range(K):                              # one slab of x at a time: bounded memory
+        ux = mid[a * sub:(a + 1) * sub]
+        U = np.stack(np.meshgrid(ux, mid, mid, indexing="ij"), axis=-1)
+        for c, k in enumerate(_kernels(params, U)):
+            cells = k.reshape(sub, K, sub, K, sub).sum(axis=(0, 2, 4)) * s ** 3
+            tables[c, a + 1, 1:, 1:] = cells.cumsum(axis=0).cumsum(axis=1)
+    return m, tables.cumsum(axis=1)
+
+
+def _box_field(params, sub=None):
+    """(5, nz, ny, nx) integrals of the kernels over the solid outside the box at the field
+    grid's cell centres: the whole space less the box, the box's integral by inclusion-
+    exclusion of the cumulative tables (its faces fall on the tables' edges exactly)."""
+    sub = sub or max(2, math.ceil(50 * params.dx / params.h))    # fine spacing under h / 50
+    m, C = _cumulative_tables(params, sub)
+    K = C.shape[1] - 1
+    idx = []
+    for n in params.field_grid:                     # lo and hi offsets of the box per cell
+        i = np.arange(n) - FIELD_MARGIN             # centre (i + 1/2) dx; faces at 0 and n_dom dx
+        n_dom = n - 2 * FIELD_MARGIN
+        lo = np.clip(-i - 1 + m + 1, 0, K)          # offset -(i + 1/2) dx = e_j for j = m - i
+        hi = np.clip(n_dom - i - 1 + m + 1, 0, K)   # offset (n_dom - i - 1/2) dx
+        idx.append((lo, hi))
+    (xl, xh), (yl, yh), (zl, zh) = idx
+    full = C[:, K, K, K]
+    box = np.zeros((5, len(zl), len(yl), len(xl)))
+    for bits in range(8):
+        ix = xh if bits & 1 else xl
+        iy = yh if bits & 2 else yl
+        iz = zh if bits & 4 else zl
+        sign = (-1) ** (3 - bin(bits).count("1"))
+        box += sign * C[:, ix[None, None, :], iy[None, :, None], iz[:, None, None]]
+    return full[:, None, None, None] - box
 
 
 def wall_field(params, obstacles=()) -> np.ndarray:
     """(nz, ny, nx, 5) at the field grid's cell centres (margin included):
     [0:3] = G, [3] = D_w, [4] = L_w."""
-    out = _box_field(params, 2)
-    if params.h / params.dx < 8:                    # Richardson: the trapezoid error ~ s^2
-        out = (4.0 * _box_field(params, 4) - out) / 3.0
-    out = np.ascontiguousarray(out.transpose(2, 1, 0, 3))   # [x, y, z] -> [z, y, x]
+    out = np.ascontiguousarray(np.moveaxis(_box_field(params), 0, -1))   # [z, y, x, channel]
     if obstacles:
         nx, ny, nz = params.field_grid
         k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")

@@ -1,60 +1,119 @@
-"""The static wall field against integrals worked out by hand.
+"""The static wall field against a brute-force quadrature written here.
 
-Above an infinite floor at height y the solid's density is
-rho_0 int_y^h (pi/4) poly6 (h^2 - z^2)^4 dz (poly6 integrated over a plane at
-distance z), and by the divergence theorem G_y = -int_plane W_p dA with
-W_p the pressure kernel (spiky, 15/(pi h^6) (h - r)^3, or Wendland C2); both
-are 1-D integrals done here by the trapezoid rule, independent of the FFT in
-glsph.walls. Field cell j has its centre at (j - FIELD_MARGIN + 0.5) dx.
+D_w, G and L_w at field cells next to a floor, an edge, a corner (three planes),
+in the field's margin, and by the cup's floor and its annular wall, against the
+kernels summed by the midpoint rule over the solid within h of the cell: a cube
+of Q^3 points around it, the solid tested point by point. Nothing of
+glsph.walls is used but the field itself. Field cell (i, j, k) has its centre at
+((i, j, k) - FIELD_MARGIN + 0.5) dx.
 """
 import numpy as np
 import pytest
 
 from glsph import Params
 from glsph.kernels import kernel_constants
-from glsph.obstacles import Annulus
-from glsph.params import FIELD_MARGIN
+from glsph.obstacles import cup
+from glsph.params import FIELD_MARGIN as M
 from glsph.walls import wall_field
 
+Q = 128          # quadrature points per axis across 2h
 
-def floor_values(p, y):
+
+def kernels(p, u):
+    """grad W(x - y) of G's kernel (times rho_0), rho_0 W_poly6 and lapl W_visc at u = y - x."""
     kc, h = kernel_constants(p.h), p.h
-    z = np.linspace(y, h, 20001)
-    density = p.rest_density * np.trapezoid(np.pi / 4 * kc.poly6 * (h * h - z * z) ** 4, z)
-    rho = np.linspace(0, np.sqrt(h * h - y * y), 20001)
-    r = np.sqrt(rho ** 2 + y * y)
-    if p.pressure_kernel == "wendland":
-        q = r / h
-        w_p = 21 / (2 * np.pi * h ** 3) * (1 - q) ** 4 * (1 + 4 * q)
+    r = np.sqrt(np.sum(u * u, axis=-1))
+    inside = r < h
+    if p.wall_force == "gradient":
+        factor = kc.poly6_grad * (h * h - r * r) ** 2
     else:
-        w_p = 15 / (np.pi * h ** 6) * (h - r) ** 3
-    gy = -np.trapezoid(w_p * 2 * np.pi * rho, rho)
-    return density, gy
+        factor = kc.wendland_grad * (1 - r / h) ** 3
+    grad = -np.where(inside, factor, 0.0)[..., None] * u * p.rest_density
+    density = np.where(inside, kc.poly6 * (h * h - r * r) ** 3, 0.0) * p.rest_density
+    lapl = np.where(inside, kc.visc_lapl * (h - r), 0.0)
+    return grad, density, lapl
 
 
-@pytest.mark.parametrize("n,kernel", [(32, "spiky"), (64, "spiky"), (32, "wendland")])
-def test_floor_matches_the_half_space_integrals(n, kernel):
-    p = Params.create(n=n, h=0.2, rest_density=1.0, pressure_kernel=kernel)
+def quadrature(p, x, solid):
+    """(G, D_w, L_w) at x: the midpoint rule on Q^3 points over [x - h, x + h]^3."""
+    s = 2 * p.h / Q
+    axis = -p.h + (np.arange(Q) + 0.5) * s
+    G, D, L = np.zeros(3), 0.0, 0.0
+    for ux in axis:                               # slab by slab: bounded memory
+        u = np.stack(np.meshgrid([ux], axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
+        keep = solid(x + u)
+        grad, density, lapl = kernels(p, u[keep])
+        G += grad.sum(axis=0)
+        D += density.sum()
+        L += lapl.sum()
+    return G * s ** 3, D * s ** 3, L * s ** 3
+
+
+def outside_box(p):
+    L = np.asarray(p.domain)
+    return lambda y: ((y < 0) | (y > L)).any(axis=1)
+
+
+def centre(p, cell):
+    return (np.asarray(cell, float) - M + 0.5) * p.dx
+
+
+def check(p, W, cell, solid, scale):
+    """The field at `cell` (i, j, k) against the quadrature: within 2% of the value, or of
+    2% of the value at the wall (`scale`, per channel) where the value itself is small."""
+    G, D, L = quadrature(p, centre(p, cell), solid)
+    i, j, k = cell
+    got = W[k, j, i]
+    for name, want, have, ref in (("D_w", D, got[3], scale[0]), ("L_w", L, got[4], scale[2])):
+        assert abs(have - want) <= 0.02 * max(abs(want), 0.1 * ref), (name, cell, have, want)
+    err = np.linalg.norm(got[:3] - G)
+    assert err <= 0.02 * max(np.linalg.norm(G), 0.1 * scale[1]), ("G", cell, got[:3], G)
+
+
+def wall_scale(p):
+    """D_w, |G| and L_w at the first cell above the box's floor, in the middle of it."""
+    W, c = wall_field(p), p.grid[0] // 2 + M
+    return W[c, M, c, 3], abs(W[c, M, c, 1]), W[c, M, c, 4]
+
+
+@pytest.mark.parametrize("force", ["gradient", "mirror"])
+def test_box_floor_edge_corner_and_margin_match_the_quadrature(force):
+    p = Params.create(n=32, h=0.2, walls=True, wall_force=force)
     W = wall_field(p)
-    M = FIELD_MARGIN
-    c = n // 2 + M
-    for j in (0, 1, 3):
-        density, gy = floor_values(p, (j + 0.5) * p.dx)
-        # the FFT's trapezoid rule on its dx/2 grid converges as dx^2: measured
-        # 1.9% (spiky) and 2.6% (Wendland) at 3.5 cells above the floor at 32^3, a
-        # quarter of that on a dx/4 grid; 3% bounds it
-        assert W[c, j + M, c, 3] == pytest.approx(density, rel=0.03, abs=1e-3)
-        assert W[c, j + M, c, 1] == pytest.approx(gy, rel=0.03, abs=1e-2)
-        assert abs(W[c, j + M, c, 0]) < 1e-9 and abs(W[c, j + M, c, 2]) < 1e-9
+    scale = wall_scale(p)
+    solid = outside_box(p)
+    c = 16 + M
+    cells = [(c, M + j, c) for j in (-1, 0, 1, 3)]                    # floor, one cell in the margin
+    cells += [(M, M + 1, c), (M - 1, M, c)]                           # the edge x = y = 0
+    cells += [(M, M, M), (M + 1, M, M + 2), (M - 1, M - 1, M + 1)]    # the corner x = y = z = 0
+    cells += [(M + 33 - 1, M + 32 - 2, M + 32 - 1)]                   # the far corner
+    for cell in cells:
+        check(p, W, cell, solid, scale)
     assert np.abs(W[c, c, c]).max() < 1e-9, "no wall within h of the centre"
-    assert W[M, M, M, 3] > W[c, M, c, 3], "a corner has more solid around it than a face"
 
 
-def test_obstacles_count_as_solid():
-    p = Params.create(n=32, h=0.2)
-    disc = Annulus((0.5, 0.5), 0.0, 0.2, 0.4, 0.5)
-    plain, with_disc = wall_field(p), wall_field(p, (disc,))
-    M = FIELD_MARGIN
-    k, j, i = 16 + M, int(0.55 / p.dx) + M, 16 + M   # just above the disc, in the middle
-    assert plain[k, j, i, 3] < 1e-9 < with_disc[k, j, i, 3]
-    assert with_disc[k, j, i, 1] < 0, "G points into the solid below"
+def test_cup_floor_and_wall_match_the_quadrature():
+    """The cup (wall 0.06 thick, h = 0.2): a wall thinner than h counts as solid all the
+    way behind its face (a liquid inside the cup sees no air through it), so the
+    solid for a cell inside is the box's outside, the base and everything beyond
+    the inner face up to the rim."""
+    p = Params.create(n=32, h=0.2, walls=True)
+    wall, base = cup()
+    W = wall_field(p, (wall, base))
+    scale = wall_scale(p)
+    box = outside_box(p)
+    cx, cz = wall.center
+
+    def solid(y):
+        rho = np.hypot(y[:, 0] - cx, y[:, 2] - cz)
+        beyond_wall = (rho > wall.r_in) & (y[:, 1] < wall.y1)
+        return box(y) | beyond_wall | ((rho < base.r_out) & (y[:, 1] < base.y1))
+
+    c = 16 + M                                   # x = z = 0.516, 0.016 off the axis
+    j_base = M + int(round(base.y1 / p.dx))      # first cell above the base's top
+    cells = [(c, j_base, c), (c, j_base + 2, c)]                      # the cup's floor
+    i_wall = M + int((cx + wall.r_in) / p.dx) - 1                     # last cell inside the wall
+    j_mid = M + int(0.3 / p.dx)                                       # more than h from base and rim
+    cells += [(i_wall, j_mid, c), (i_wall - 2, j_mid, c)]             # the annular wall
+    for cell in cells:
+        check(p, W, cell, solid, scale)
