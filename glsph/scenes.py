@@ -119,26 +119,29 @@ def _spray_spec() -> dict:
 
 def _dambreak_spec() -> dict:
     """Martin & Moyce's (1952) collapsing column, n^2 = 2: water a = 0.1 m wide and
-    2a high against the back wall (x = 0) of a tank 8a long, released at t = 0.
-    glsph.validation compares its surge front with their data."""
+    2a high against the back wall (x = 0) of a tank 15a long, settled behind a gate
+    at x = a and released at t = 0. glsph.validation compares its surge front with
+    their data."""
     a = 0.1
     return {
         "name": "dambreak",
-        "description": "a water column 0.1 m wide and 0.2 m high collapsing along a tank 0.8 m long "
-                       "(Martin & Moyce 1952), 2592 particles, 128x40x12 grid",
+        "description": "a water column 0.1 m wide and 0.2 m high, settled behind a gate, collapsing along "
+                       "a tank 1.5 m long (Martin & Moyce 1952), 2592 particles, 240x40x12 grid",
         # The column is 12 particles wide, 24 high and 9 deep (the tank is 0.75 a
-        # deep in z; the flow runs along x), h = 2.4 spacings = 3.2 cells: a
-        # lattice at mass rho_0 s^3 then measures rho_0 to 0.1%. gas_constant 400
-        # is a sound speed of 20 m/s, ten times sqrt(2 g 2a); viscosity 1e-3
+        # deep in z; the flow runs along x), h = 2.4 spacings = 3.2 cells. gas_constant
+        # 400 is a sound speed of 20 m/s, ten times sqrt(2 g 2a); viscosity 1e-3
         # (nu = 1e-3 m^2/s, Monaghan's alpha h c / 8 with alpha = 0.02) damps the
-        # grid's noise. Slip walls, no friction. The wall field (walls) is off: with
-        # it the front runs ahead of both the data and shallow-water theory
-        # (docs/validation.md).
-        "params": {"grid": [128, 40, 12], "domain": [8 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
+        # grid's noise. Walls on, slip (wall_slip = false gives the floor friction).
+        # The particles start where the column settled behind the gate with the
+        # walls on (glsph/data/dambreak_settled.npz, scripts/settle_dambreak.py),
+        # not on the lattice, which reads up to 4% over rest density at the walls.
+        # The tank is long enough for the data's last point (Z = 14 at T = 9.2).
+        "params": {"grid": [240, 40, 12], "domain": [15 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
                    "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.6e-4,
-                   "restitution": 0.0, "clamp_pressure": True, "walls": False},
-        "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12}],
-        "camera": {"eye": [0.4, 0.2, 1.1], "target": [0.4, 0.06, 0.0375], "fov": 40.0},
+                   "restitution": 0.0, "clamp_pressure": True, "walls": True},
+        "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12,
+                   "settled": "dambreak_settled.npz"}],
+        "camera": {"eye": [0.75, 0.3, 1.9], "target": [0.75, 0.06, 0.0375], "fov": 40.0},
     }
 
 
@@ -198,7 +201,8 @@ def scene_from_toml(text: str) -> Scene:
 
 
 _TOP_KEYS = {"name", "description", "params", "block", "emitter", "obstacle", "camera"}
-_BLOCK_KEYS = {"lo", "hi", "spacing", "velocity", "jitter"}
+_BLOCK_KEYS = {"lo", "hi", "spacing", "velocity", "jitter", "settled"}
+DATA = Path(__file__).resolve().parent / "data"
 _EMITTER_KEYS = {"center", "radius", "velocity", "spacing", "count", "jitter", "start"}
 _CAMERA_KEYS = {"eye", "target", "fov"}
 
@@ -301,6 +305,17 @@ def _lattice_block(where, block, params, rng):
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     grid += rng.uniform(-jitter, jitter, grid.shape) * s
     grid = np.clip(grid, 0.0, L)
+    if "settled" in block:
+        # the same particles after settling (glsph/data, written by scripts/settle_dambreak.py)
+        path = DATA / str(block["settled"])
+        if not path.is_file():
+            raise ParameterError(f"{where}: settled state {path.name} is not in {DATA}")
+        with np.load(path) as data:
+            settled = np.asarray(data["position"], np.float64)
+        if settled.shape != grid.shape:
+            raise ParameterError(f"{where}: settled state {path.name} has {len(settled)} particles, "
+                                 f"the block {len(grid)}")
+        grid = np.clip(settled, 0.0, L)
     return grid, np.tile(v, (len(grid), 1))
 
 

@@ -87,6 +87,15 @@ class Run:
                 self._steps += 1
         self.seconds += _time.perf_counter() - start
 
+    def damp(self, factor):
+        """Multiply every velocity by `factor` (settling a start state; not a physical step)."""
+        if self.sim is not None:
+            pos, vel = self.sim.state.download()
+            vel[:, :3] *= factor
+            self.sim.state.upload_rows(pos, vel)
+        else:
+            self.v *= factor
+
     def state(self):
         """position (N, 3), velocity (N, 3), density (N,): rho_i of the last step (the
         density at the positions before it, as the GPU's velocity.w), alive (N,)."""
@@ -111,3 +120,18 @@ def _info(run, scene):
             "self_correction": p.self_correction, "sampling": p.sampling, "precision": p.precision,
             "steps": run.steps, "seconds": run.seconds,
             "ms_per_step": 1e3 * run.seconds / max(run.steps, 1)}
+
+
+def settle(run, t_settle, tau=0.01, every=10):
+    """Step `run` for t_settle with its velocities damped as exp(-t / tau) (every `every`
+    steps): the lattice start's compression waves are taken out, the liquid finds the
+    positions its own forces, walls included, hold at rest. The clock is reset after."""
+    p = run.params
+    steps = int(round(t_settle / p.dt))
+    factor = float(np.exp(-every * p.dt / tau))
+    while run.steps < steps:
+        run.advance(min(every, steps - run.steps))
+        run.damp(factor)
+    st = run.state()
+    # float32 positions on a face may round a hair beyond it
+    return np.clip(st["position"], 0.0, np.asarray(p.domain)), st["velocity"] * 0.0

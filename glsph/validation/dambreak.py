@@ -1,12 +1,13 @@
 """1. Dam break: the surge front of a collapsing column against Martin & Moyce (1952)."""
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
 
 from ..scenes import SCENES, build_scene
-from .core import Run, _info, martin_moyce
+from .core import Run, _info, martin_moyce, settle
 
 
 def dambreak_geometry(scene):
@@ -26,6 +27,7 @@ def dambreak_spec(spacing_per_a=None, **params):
     spec = SCENES["dambreak"]()
     if spacing_per_a is not None:
         block = spec["block"][0]
+        block.pop("settled", None)              # the shipped state is for a / 12
         a = float(block["hi"][0]) - float(block["lo"][0])
         old = float(block["spacing"])
         s = a / spacing_per_a
@@ -43,14 +45,49 @@ def dambreak_front(position, alive, a, spacing):
     return float((np.asarray(position)[alive, 0].max() + 0.5 * spacing) / a)
 
 
-def run_dambreak(T_end=5.5, method="gpu", dT=0.05, spacing_per_a=None, **overrides):
+def gate_spec(spec):
+    """A dam-break description cut at the gate: the tank exactly a long, so that the
+    gate at x = a is a wall like the others; the lattice start (no settled state)."""
+    spec = copy.deepcopy(spec)
+    spec["block"][0].pop("settled", None)
+    a = float(spec["block"][0]["hi"][0])
+    nx = round(spec["params"]["grid"][0] * a / spec["params"]["domain"][0])
+    spec["params"]["grid"] = [nx] + list(spec["params"]["grid"][1:])
+    spec["params"]["domain"] = [a] + list(spec["params"]["domain"][1:])
+    spec["name"] = spec.get("name", "dambreak") + "-gate"
+    return spec
+
+
+def settle_dambreak(spec=None, method="gpu", t_settle=0.2, tau=0.01, **overrides):
+    """The column settled behind the gate, as the experimenters started: the lattice in
+    gate_spec(spec), walls as the spec and overrides say, damped for t_settle (glsph.
+    validation.core.settle). Returns the positions (N, 3)."""
+    sc = build_scene(gate_spec(spec or dambreak_spec()), **overrides)
+    run = Run(sc, method)
+    try:
+        position, _ = settle(run, t_settle, tau)
+    finally:
+        run.release()
+    return position
+
+
+def run_dambreak(T_end=5.5, method="gpu", dT=0.05, spacing_per_a=None, start=None, **overrides):
     """Run the dam break to T = T_end; sample the front every dT (dimensionless).
 
     `spacing_per_a` refines the particles (dambreak_spec); `overrides` are Params
-    fields (grid=DAMBREAK_FINE_GRID for the finer grid). Returns T, Z (front),
-    rho_p99 and rho_max (99th percentile and maximum of rho_i / rho_0 over the
-    particles), a, spacing, tank length L, the final state and the run's info."""
-    sc = build_scene(dambreak_spec(spacing_per_a), **overrides)
+    fields (grid=DAMBREAK_FINE_GRID for the finer grid). `start`: "shipped" (the
+    scene's settled state, the default at a / 12), "settle" (settled now behind the
+    gate with this method and overrides, the default otherwise) or "lattice".
+    Returns T, Z (front), rho_p99 and rho_max (99th percentile and maximum of
+    rho_i / rho_0 over the particles), a, spacing, tank length L, the final state
+    and the run's info."""
+    spec = dambreak_spec(spacing_per_a)
+    start = start or ("shipped" if "settled" in spec["block"][0] else "settle")
+    if start != "shipped":
+        spec["block"][0].pop("settled", None)
+    sc = build_scene(spec, **overrides)
+    if start == "settle":
+        sc.position[:, :3] = settle_dambreak(spec, method, **overrides)
     a, s, L = dambreak_geometry(sc)
     g = float(np.linalg.norm(sc.params.gravity))
     t_scale = math.sqrt(2 * g / a)                  # T = t * t_scale
@@ -70,7 +107,7 @@ def run_dambreak(T_end=5.5, method="gpu", dT=0.05, spacing_per_a=None, **overrid
     finally:
         run.release()
     return {"T": np.array(T), "Z": np.array(Z), "rho_p99": np.array(p99), "rho_max": np.array(pmax),
-            "a": a, "spacing": s, "L": L, "g": g, "final": final, **_info(run, sc)}
+            "a": a, "spacing": s, "L": L, "g": g, "final": final, "start": start, **_info(run, sc)}
 
 
 def front_error(result, data=None, wall_margin=0.5):
@@ -144,11 +181,8 @@ def column_at_rest(t_end=0.125, method="direct", every=0.005, **overrides):
     """The dambreak column held by a gate: the scene in a box exactly a wide (the
     gate at x = a is a wall like the others), as a check that the column can stand.
     Returns t, v_rms (m/s) and the column's top (the 99.5th percentile of y, in a)."""
-    spec = dambreak_spec()
+    spec = gate_spec(dambreak_spec())
     a = float(spec["block"][0]["hi"][0])
-    nx = round(spec["params"]["grid"][0] * a / spec["params"]["domain"][0])
-    spec["params"]["grid"] = [nx] + list(spec["params"]["grid"][1:])
-    spec["params"]["domain"] = [a] + list(spec["params"]["domain"][1:])
     sc = build_scene(spec, **overrides)
     run = Run(sc, method)
     chunk = max(1, int(round(every / sc.params.dt)))
