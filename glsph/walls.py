@@ -26,24 +26,24 @@ All are fixed once the domain and the obstacles are, so they are computed
 here once, in float64 on the CPU, and sampled on the GPU like the other
 fields (CONVENTIONS.md).
 
-Outside the domain box the solid is really there, so its integrals are
-convolutions of the solid's indicator with the kernels on fine grids of
-spacing dx/2 and dx/4 (dx/2 alone when h spans 8 cells or more: its error is
-then as small), done by FFT;
-the box's faces fall on grid points and are weighted 1/2 (the trapezoid rule,
-whose error falls as the spacing squared), and the two are combined by
-Richardson extrapolation, (4 F(s/2) - F(s)) / 3, which takes the error from
-2-3% at a wall to under 0.2% (tests/test_walls.py checks it against a direct
-3-D quadrature) at about eight times the cost of the dx/2 grid alone. An obstacle's wall may be
+Outside the domain box the solid is really there: its integral is that over
+all space less that over the box, and the box's, by inclusion-exclusion over
+its eight corners, is read from cumulative tables of each kernel,
+C(a, b, c) = integral over u_x < a, u_y < b, u_z < c, whose edges are the
+half-integer multiples of dx at which the faces lie from every cell centre
+(midpoint rule on sub-cells of at most h/50). It agrees with a direct 3-D
+quadrature to 0.1% at floors, edges, corners and in the margin
+(tests/test_walls.py) and takes about a second. An obstacle's wall may be
 thinner than h (the cup's is 0.06 against h = 0.2) with air behind it, so it
 is taken as the half-space beyond its nearest face instead: D_w = f(d) and
 G = g(d) n at distance d from the face with outward normal n, f and g being
 the 1-D integrals of the kernels over a half-space; where that half-space
 reaches through the box's floor or ceiling (a base standing on the floor),
-the part the box already counts is taken out. Contributions of several
-obstacles add up, and flat faces stand in for curved ones: a concave corner
-(the cup's wall on its base) counts its overlap twice, and a curved wall is
-off by its curvature over h (measured in tests/test_walls.py).
+the part the box already counts is taken out. A radial face is taken as the
+whole cylinder it lies on (cylinder_profiles, a 3-D quadrature per face).
+Contributions of several obstacles add up: a concave corner between two
+obstacles (the cup's wall on its base) counts its overlap twice, 13-22% too
+much D_w within h of the corner.
 """
 from __future__ import annotations
 
