@@ -134,9 +134,11 @@ def test_step_collisions_and_emission_match_oracle(ctx, rng):
 
 
 @pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"packed_density": False, "self_correction": True},
-                                {"split_pressure": False}, {"sampling": "cubic", "pressure_kernel": "wendland"}])
+                                {"split_pressure": False}, {"sampling": "cubic", "pressure_kernel": "wendland"},
+                                {"wall_slip": False}, {"wall_force": "mirror"}])
 def test_walls_match_the_grid_oracle(ctx, rng, kw):
-    """With walls the GPU adds the static wall density and -p_i G as the oracle does."""
+    """With walls the GPU adds the static wall density, -(p_i / rho_i) G and, with no-slip
+    walls, -mu v_i L_w as the oracle does."""
     # a sparse cloud over the whole box, rest density below its own: p > 0 everywhere
     params = cloud_params(n=32, walls=True, clamp_pressure=True, rest_density=0.05, **kw)
     x, v = cloud(rng, 500, 0.0, 1.0)        # reaching every wall
