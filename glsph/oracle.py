@@ -236,7 +236,7 @@ def wall_forces(walls, x, v, rho, params):
     s = sample(walls, x, params)
     fp = -(_pressure(rho, params) / rho)[:, None] * s[:, 0:3]
     fv = np.zeros_like(fp)
-    if not params.wall_slip:
+    if params.no_slip != "none":
         fv = -params.viscosity * _xyz(v) * s[:, 4:5]
     return fp, fv
 

@@ -24,6 +24,7 @@ PRESSURE_KERNELS = ("spiky", "wendland")
 FIELD_MARGIN = 2
 PRECISIONS = ("float32", "float16")
 WALL_FORCES = ("gradient", "mirror")
+NO_SLIP = ("none", "floor", "all")
 
 
 def _vec3(name, value):
@@ -63,7 +64,7 @@ class Params:
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
     walls: bool = False                 # solids count as liquid at rest (glsph/walls.py)
     wall_force: str = "gradient"        # -(p_i/rho_i) grad D_w (conservative); mirror: -(p_i/rho_i) G_p
-    wall_slip: bool = True              # False: no-slip walls, the wall's viscosity -mu v_i L_w
+    no_slip: str = "none"               # walls with friction (-mu v_i L_w): none, floor (y = 0) or all
     precision: str = "float32"          # attachment format of the fields
     # speed-ups that leave the result unchanged (up to float32 rounding); off = the paper's scheme
     packed_density: bool = True         # four density slices per texel: 16 slices per draw
@@ -120,10 +121,10 @@ class Params:
                 f"h = {self.h:g} must be at most half the smallest domain side ({0.5 * min(self.domain):g})")
         for name, allowed in (("integrator", INTEGRATORS), ("sampling", SAMPLINGS),
                               ("precision", PRECISIONS), ("pressure_kernel", PRESSURE_KERNELS),
-                              ("wall_force", WALL_FORCES)):
+                              ("wall_force", WALL_FORCES), ("no_slip", NO_SLIP)):
             if getattr(self, name) not in allowed:
                 raise ParameterError(f"{name} = {getattr(self, name)!r} must be one of {allowed}")
-        for name in ("self_correction", "split_pressure", "clamp_pressure", "walls", "wall_slip", "packed_density", "sized_sprites",
+        for name in ("self_correction", "split_pressure", "clamp_pressure", "walls", "packed_density", "sized_sprites",
                      "cull_empty_slabs", "fuse_color_force", "adaptive_dt",
                      "mask_cells"):
             if not isinstance(getattr(self, name), bool):

@@ -134,7 +134,7 @@ class Pipeline:
             d["MASK_CELLS"] = True
         if self.params.walls:
             d["HAS_WALLS"] = True
-            if not self.params.wall_slip:
+            if self.params.no_slip != "none":
                 d["WALL_NO_SLIP"] = True
         return d
 

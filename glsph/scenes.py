@@ -131,7 +131,7 @@ def _dambreak_spec() -> dict:
         # deep in z; the flow runs along x), h = 2.4 spacings = 3.2 cells. gas_constant
         # 400 is a sound speed of 20 m/s, ten times sqrt(2 g 2a); viscosity 1e-3
         # (nu = 1e-3 m^2/s, Monaghan's alpha h c / 8 with alpha = 0.02) damps the
-        # grid's noise. Walls on, slip (wall_slip = false gives the floor friction).
+        # grid's noise. Walls on, slip (no_slip = "floor" gives the floor friction).
         # The particles start where the column settled behind the gate with the
         # walls on (glsph/data/dambreak_settled.npz, scripts/settle_dambreak.py),
         # not on the lattice, which reads up to 4% over rest density at the walls.

@@ -19,9 +19,11 @@ then conservative with the density it acts through (`wall_force =
 wall's pressure mirrored from the particle) takes G = rho_0 integral_solid
 grad W_p dy with W_p the pressure kernel instead; it is not the gradient of
 anything that enters rho_i and, measured, feeds energy into a liquid at rest
-(docs/validation.md). With no-slip walls (`wall_slip = False`) the wall is
+(docs/validation.md). With no-slip walls (`no_slip = "all"`) the wall is
 liquid at rest for the viscosity too: f_v += -mu v_i L_w(x_i) (Müller's
-viscosity term with v_w = 0 and m_w / rho_w = dy).
+viscosity term with v_w = 0 and m_w / rho_w = dy); with `no_slip = "floor"`
+L_w is the floor's alone (y < 0), so that a thin slice of a wide tank has
+friction on its floor but not on the side walls that only bound the slice.
 All are fixed once the domain and the obstacles are, so they are computed
 here once, in float64 on the CPU, and sampled on the GPU like the other
 fields (CONVENTIONS.md).
@@ -188,7 +190,7 @@ def _cumulative_tables(params, sub):
     return m, tables.cumsum(axis=1)
 
 
-def _box_field(params, sub=None):
+def _box_field(params, sub=None, floor_only=False):
     """(5, nz, ny, nx) integrals of the kernels over the solid outside the box at the field
     grid's cell centres: the whole space less the box, the box's integral by inclusion-
     exclusion of the cumulative tables (its faces fall on the tables' edges exactly)."""
@@ -203,6 +205,9 @@ def _box_field(params, sub=None):
         hi = np.clip(n_dom - i - 1 + m + 1, 0, K)   # offset (n_dom - i - 1/2) dx
         idx.append((lo, hi))
     (xl, xh), (yl, yh), (zl, zh) = idx
+    if floor_only:                                  # the liquid is all of y > 0: solid y < 0 only
+        xl, zl, yh = 0 * xl, 0 * zl, np.full_like(yh, K)
+        xh, zh = np.full_like(xh, K), np.full_like(zh, K)
     full = C[:, K, K, K]
     box = np.zeros((5, len(zl), len(yl), len(xl)))
     for bits in range(8):
@@ -218,9 +223,14 @@ def wall_field(params, obstacles=()) -> np.ndarray:
     """(nz, ny, nx, 5) at the field grid's cell centres (margin included):
     [0:3] = G, [3] = D_w, [4] = L_w."""
     out = np.ascontiguousarray(np.moveaxis(_box_field(params), 0, -1))   # [z, y, x, channel]
+    if params.no_slip == "floor":
+        out[..., 4] = _box_field(params, floor_only=True)[4]
     if obstacles:
         nx, ny, nz = params.field_grid
         k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
         centres = (np.column_stack([i.ravel(), j.ravel(), k.ravel()]) - FIELD_MARGIN + 0.5) * params.dx
-        out += obstacle_field(params, obstacles, centres).reshape(out.shape)
+        extra = obstacle_field(params, obstacles, centres).reshape(out.shape)
+        if params.no_slip == "floor":
+            extra[..., 4] = 0.0                     # friction on the box's floor alone
+        out += extra
     return out

@@ -30,7 +30,7 @@ from glsph.validation.rest import energy_growth, run_rest  # noqa: E402
 
 COLORS = {"gpu": (30, 110, 200), "gpu_noslip": (214, 96, 20), "direct": (40, 150, 60),
           "gpu_mirror": (150, 150, 150), "direct_small": (130, 60, 170), "data": (20, 20, 20)}
-LABELS = {"gpu": "glsph, walls on, slip", "gpu_noslip": "glsph, walls on, no-slip",
+LABELS = {"gpu": "glsph, walls on, slip", "gpu_noslip": "glsph, walls on, no-slip floor",
           "direct": "direct sums, walls on, slip", "gpu_mirror": "glsph, mirror wall force (old)",
           "direct_small": "direct sums, column a/2 wide"}
 
@@ -60,7 +60,7 @@ def dambreak_runs(quick):
     T_gpu, T_direct = (2.6, 2.6) if quick else (9.3, 5.5)
     runs = {"gpu": V.run_dambreak(T_gpu)}
     log("dam break: gpu")
-    runs["gpu_noslip"] = V.run_dambreak(T_gpu, wall_slip=False)
+    runs["gpu_noslip"] = V.run_dambreak(T_gpu, no_slip="floor")
     log("dam break: gpu no-slip")
     runs["direct"] = V.run_dambreak(T_direct, method="direct")
     log("dam break: direct sums")

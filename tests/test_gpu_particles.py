@@ -135,7 +135,7 @@ def test_step_collisions_and_emission_match_oracle(ctx, rng):
 
 @pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"packed_density": False, "self_correction": True},
                                 {"split_pressure": False}, {"sampling": "cubic", "pressure_kernel": "wendland"},
-                                {"wall_slip": False}, {"wall_force": "mirror"}])
+                                {"no_slip": "all"}, {"wall_force": "mirror"}])
 def test_walls_match_the_grid_oracle(ctx, rng, kw):
     """With walls the GPU adds the static wall density, -(p_i / rho_i) G and, with no-slip
     walls, -mu v_i L_w as the oracle does."""

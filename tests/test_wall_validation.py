@@ -1,0 +1,92 @@
+"""The walls at work: a column at rest, the settled dam break, no-slip friction.
+
+Bounds come from the runs of scripts/validate_walls.py (docs/validation.md,
+sections 1 and 4) and from Martin & Moyce's (1952) own scatter: their two
+column sizes (n^2 = 2, a = 2.25 in and 4.5 in) differ by about 0.2 a.
+"""
+import numpy as np
+import pytest
+
+from glsph import Params, oracle
+from glsph import validation as V
+from glsph.scenes import build_scene, load_scene
+from glsph.validation.rest import rest_column_spec, run_rest
+from glsph.walls import wall_field
+
+
+def shipped():
+    sc = load_scene("dambreak")
+    return sc, sc.position[:, :3].copy()
+
+
+def test_the_settled_state_is_the_scene_start():
+    """The scene starts from the column settled behind the gate: the lattice's particles,
+    at rest, none beyond the gate at x = a, and moved off the lattice (it is not the
+    lattice under another name)."""
+    sc, x = shipped()
+    spec = V.dambreak_spec()
+    spec["block"][0].pop("settled")
+    lattice = build_scene(spec).position
+    a, s, _ = V.dambreak_geometry(sc)
+    assert len(x) == len(lattice) and sc.params.walls
+    assert np.abs(sc.velocity).max() == 0.0
+    assert x[:, 0].max() <= a + 1e-6
+    moved = np.linalg.norm(x - lattice, axis=1)
+    assert np.median(moved) > 0.01 * s
+    # settled: the column still stands about 2a high (it sinks to 1.4 a without walls)
+    assert np.percentile(x[:, 1], 99.5) / a > 1.85
+
+
+def test_column_at_rest_stays_at_rest(ctx):
+    """The settled column in its closed box, walls on, 0.1 s on the GPU. Measured (2 s
+    runs, docs/validation.md): kinetic energy 0.016 g a per unit mass at 0.1 s, about
+    0.03 g a from 0.3 s to 1 s, flat; from the lattice the same column reached 0.1-0.3
+    g a in 0.1-0.3 s. The bound 0.05 g a is three times the measurement at 0.1 s and
+    fails if the walls feed the column again. Density next to the walls: the goal,
+    within 2% of rho_0 (measured 0.2%)."""
+    _, x = shipped()
+    r = run_rest(0.1, "gpu", every=0.02, state=(np.clip(x, 0, [0.1, 0.25, 0.075]), np.zeros_like(x)))
+    assert r["kinetic"][-1] < 0.05, r["kinetic"]
+    assert np.all(np.abs(r["rho_wall"] - 1.0) < 0.02), r["rho_wall"]
+    assert r["top"][-1] > 1.85
+
+
+def test_settled_dambreak_front_follows_martin_moyce(ctx):
+    """Up to T = 2.1 on the GPU from the shipped settled state: the front within 0.25 a
+    of the data at each of its three points (measured +0.12, +0.18, +0.21 a; the
+    experiment's own two column sizes differ by about 0.2 a)."""
+    r = V.run_dambreak(T_end=2.1)
+    assert r["start"] == "shipped"
+    e = V.front_error(r)
+    assert e["points"] == 3
+    assert np.all(np.abs(e["err"]) < 0.25), e["err"]
+    assert np.nanmax(r["rho_p99"]) < 1.10
+
+
+def test_no_slip_walls_drag_and_slip_walls_do_not():
+    """A layer sliding along the floor at uniform velocity: slip walls exert no viscous
+    force on it (Müller's viscosity sees no velocity difference), no-slip walls pull it
+    back, -mu v L_w, and only near the floor (within h plus the two cells the cubic
+    sampling stencil reaches)."""
+    p = Params.create(n=16, h=0.2, mass=0.05 ** 3, viscosity=0.1, walls=True)
+    W = wall_field(p)
+    g = (np.arange(20) + 0.5) * 0.05
+    x = np.stack(np.meshgrid(g, [0.025, 0.075, 0.45], g, indexing="ij"), -1).reshape(-1, 3)
+    v = np.tile([1.0, 0.0, 0.0], (len(x), 1))
+    slip = oracle.evaluate(x, v, p, walls=W)["viscosity_force"]
+    noslip = oracle.evaluate(x, v, p.replace(no_slip="all"), walls=W)["viscosity_force"]
+    assert np.abs(slip).max() < 1e-9
+    reach = p.h + 2 * p.dx
+    inner = (np.minimum(x[:, [0, 2]], 1.0 - x[:, [0, 2]]) > reach).all(axis=1)   # no side wall in reach
+    near = inner & (x[:, 1] < p.h)
+    assert near.sum() > 50
+    assert np.all(noslip[near, 0] < 0) and np.abs(noslip[inner & ~near]).max() < 1e-9
+    np.testing.assert_allclose(noslip[:, 1:], 0.0, atol=1e-12)
+
+
+def test_rest_column_box_is_the_column():
+    spec = rest_column_spec(0.05)
+    assert spec["params"]["domain"][0] == pytest.approx(0.05)
+    assert spec["block"][0]["hi"][1] == pytest.approx(0.1)
+    with pytest.raises(ValueError):
+        rest_column_spec(0.03)
