@@ -134,7 +134,7 @@ def _dambreak_spec() -> dict:
         # grid's noise. Walls on, slip (no_slip = "floor" gives the floor friction).
         # The particles start where the column settled behind the gate with the
         # walls on (glsph/data/dambreak_settled.npz, scripts/settle_dambreak.py),
-        # not on the lattice, which reads up to 4% over rest density at the walls.
+        # not on the lattice, which reads up to 3.7% over rest density at the walls.
         # The tank is long enough for the data's last point (Z = 14 at T = 9.2).
         "params": {"grid": [240, 40, 12], "domain": [15 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
                    "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.6e-4,

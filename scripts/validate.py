@@ -26,7 +26,6 @@ import numpy as np  # noqa: E402
 from glsph import validation as V  # noqa: E402
 from glsph.plot import INK, Axes, limits  # noqa: E402
 
-CSV = ROOT.parent / "shared" / "validation" / "martin_moyce_1952.csv"
 COLORS = {"data": (20, 20, 20), "coarse": (214, 96, 20), "fine": (30, 110, 200), "direct": (40, 150, 60),
           "direct_fine": (130, 60, 170), "walls": (240, 170, 120), "walls_direct": (150, 210, 150),
           "nowalls": (214, 96, 20), "line": (20, 20, 20), "weight": (150, 150, 150), "raw": (160, 190, 230)}
@@ -62,7 +61,7 @@ def dambreak_runs(quick):
     check = timed("dam break, oracle check", V.oracle_check, 3 if quick else 20)
     columns = {w: timed(f"column behind a gate, walls {'on' if w else 'off'}", V.column_at_rest,
                         0.05 if quick else 0.125, walls=w) for w in (True, False)}
-    data = V.martin_moyce(CSV if CSV.exists() else None)
+    data = V.martin_moyce()
     start_density = V.initial_density(walls=True)
     return {"runs": runs, "check": check, "data": data, "columns": columns, "start_density": start_density,
             "errors": {k: V.front_error(r, data) for k, r in runs.items()},

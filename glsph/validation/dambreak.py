@@ -164,10 +164,14 @@ def oracle_check(steps=20, **overrides):
             "seconds": ref.seconds, "direct_seconds": direct.seconds, "count": int(alive.sum())}
 
 
-def initial_density(method="direct", **overrides):
-    """rho_i / rho_0 of the dambreak scene's lattice at t = 0 (walls included when on):
-    the maximum, and the pressure k (rho_i - rho_0) it gives."""
-    sc = build_scene(dambreak_spec(), **overrides)
+def initial_density(method="direct", start="lattice", **overrides):
+    """rho_i / rho_0 of the dambreak scene at t = 0 (walls included when on), from its
+    lattice or (start="shipped") its settled state: the maximum, and the pressure
+    k (rho_i - rho_0) it gives."""
+    spec = dambreak_spec()
+    if start == "lattice":
+        spec["block"][0].pop("settled", None)
+    sc = build_scene(spec, **overrides)
     run = Run(sc, method)
     try:
         run.advance(1)                          # rho_i of the first step is the lattice's
