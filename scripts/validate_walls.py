@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The walls' validation: a column at rest, the settled dam break, the wall field.
 
-    python3 scripts/validate_walls.py            # about 40 min on llvmpipe, 2 cores
+    python3 scripts/validate_walls.py            # about 45 min on llvmpipe, 2 shared cores
     python3 scripts/validate_walls.py --quick    # shorter runs, a look only
 
 Writes docs/images/validation_walls_rest.png (kinetic energy and density next
@@ -29,10 +29,11 @@ from glsph.scenes import DATA  # noqa: E402
 from glsph.validation.rest import energy_growth, run_rest  # noqa: E402
 
 COLORS = {"gpu": (30, 110, 200), "gpu_noslip": (214, 96, 20), "direct": (40, 150, 60),
-          "gpu_mirror": (150, 150, 150), "direct_small": (130, 60, 170), "data": (20, 20, 20)}
+          "gpu_mirror": (150, 150, 150), "direct_small": (130, 60, 170), "gpu_visc": (214, 96, 20),
+          "data": (20, 20, 20)}
 LABELS = {"gpu": "glsph, walls on, slip", "gpu_noslip": "glsph, walls on, no-slip floor",
           "direct": "direct sums, walls on, slip", "gpu_mirror": "glsph, mirror wall force (old)",
-          "direct_small": "direct sums, column a/2 wide"}
+          "direct_small": "direct sums, column a/2 wide", "gpu_visc": "glsph, viscosity 0.01 (10x)"}
 
 
 def log(message):
@@ -46,12 +47,14 @@ def shipped_state():
 
 
 def rest_runs(quick):
-    t = 0.2 if quick else 2.0
+    t = 0.2 if quick else 1.0
     runs = {"gpu": run_rest(t, "gpu", state=shipped_state())}
     log("rest: gpu")
-    runs["gpu_mirror"] = run_rest(t / 4, "gpu", state=shipped_state(), wall_force="mirror")
+    runs["gpu_mirror"] = run_rest(0.3 * t, "gpu", state=shipped_state(), wall_force="mirror")
     log("rest: gpu mirror")
-    runs["direct_small"] = run_rest(t / 4, "direct", width=0.05, t_settle=0.1)
+    runs["gpu_visc"] = run_rest(0.3 * t, "gpu", state=shipped_state(), viscosity=0.01)
+    log("rest: gpu, viscosity 0.01")
+    runs["direct_small"] = run_rest(0.4 * t, "direct", width=0.05, t_settle=0.15)
     log("rest: direct sums")
     return runs
 

@@ -60,7 +60,9 @@ def run_rest(t_end=2.0, method="gpu", every=0.02, width=0.1, state=None, t_settl
     to a wall), rho_mean, top (the 99.5th percentile of y over a), and the run's info."""
     sc = build_scene(rest_column_spec(width), **overrides)
     if state is not None:
-        sc.position[:, :3], sc.velocity[:, :3] = state[0], state[1]
+        # float32 states may lie a rounding beyond a face
+        sc.position[:, :3] = np.clip(state[0], 0.0, np.asarray(sc.params.domain))
+        sc.velocity[:, :3] = state[1]
     p, a = sc.params, width
     s = float(sc.spec["block"][0]["spacing"])
     g = float(np.linalg.norm(p.gravity))
