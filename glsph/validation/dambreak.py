@@ -17,7 +17,7 @@ def dambreak_geometry(scene):
     return a, float(block["spacing"]), scene.params.domain[0]
 
 
-DAMBREAK_FINE_GRID = (256, 80, 24)     # the dambreak scene's grid (128, 40, 12) refined twice
+DAMBREAK_FINE_GRID = (480, 80, 24)     # the dambreak scene's grid (240, 40, 12) refined twice
 
 
 def dambreak_spec(spacing_per_a=None, **params):
