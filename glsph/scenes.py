@@ -132,10 +132,9 @@ def _dambreak_spec() -> dict:
         # 400 is a sound speed of 20 m/s, ten times sqrt(2 g 2a); viscosity 1e-3
         # (nu = 1e-3 m^2/s, Monaghan's alpha h c / 8 with alpha = 0.02) damps the
         # grid's noise. Walls on, slip (no_slip = "floor" gives the floor friction).
-        # The particles start where the column settled behind the gate with the
-        # walls on (glsph/data/dambreak_settled.npz, scripts/settle_dambreak.py),
-        # not on the lattice, which reads up to 3.7% over rest density at the walls.
-        # The tank is long enough for the data's last point (Z = 14 at T = 9.2).
+        # The particles start where the column settled behind the gate, walls on,
+        # not on the lattice (3.7% over rest density at the walls); the tank is
+        # long enough for the data's last point (Z = 14 at T = 9.2).
         "params": {"grid": [240, 40, 12], "domain": [15 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
                    "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.6e-4,
                    "restitution": 0.0, "clamp_pressure": True, "walls": True},
@@ -305,16 +304,11 @@ def _lattice_block(where, block, params, rng):
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     grid += rng.uniform(-jitter, jitter, grid.shape) * s
     grid = np.clip(grid, 0.0, L)
-    if "settled" in block:
-        # the same particles after settling (glsph/data, written by scripts/settle_dambreak.py)
+    if "settled" in block:     # the same particles after settling (glsph/data, scripts/settle_dambreak.py)
         path = DATA / str(block["settled"])
-        if not path.is_file():
-            raise ParameterError(f"{where}: settled state {path.name} is not in {DATA}")
-        with np.load(path) as data:
-            settled = np.asarray(data["position"], np.float64)
-        if settled.shape != grid.shape:
-            raise ParameterError(f"{where}: settled state {path.name} has {len(settled)} particles, "
-                                 f"the block {len(grid)}")
+        settled = np.load(path)["position"].astype(np.float64) if path.is_file() else None
+        if settled is None or settled.shape != grid.shape:
+            raise ParameterError(f"{where}: settled state {path.name} is missing or not {len(grid)} particles")
         grid = np.clip(settled, 0.0, L)
     return grid, np.tile(v, (len(grid), 1))
 
