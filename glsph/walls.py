@@ -7,24 +7,45 @@ is not liquid space (outside the domain box, inside obstacles) counts as
 liquid at rest density rho_0 that neither moves nor splats:
 
     wall density   D_w(x) = rho_0 integral_solid W_poly6(|x - y|) dy
-    wall gradient  G(x)   = integral_solid grad W_p(x - y) dy    (W_p the pressure kernel)
+    wall gradient  G(x)   = grad D_w = rho_0 integral_solid grad W_poly6(x - y) dy
+    wall viscosity L_w(x) = integral_solid lapl W_visc(|x - y|) dy
 
 D_w is added to the density field (at every cell and at every particle), and
-each particle feels the wall's pressure as f_w = -p_i G(x_i): Müller's
-symmetric pressure term with the wall's pressure mirrored from the particle
-(p_w = p_i) and m_w / rho_w = dy. Both are fixed once the domain and the
-obstacles are, so they are computed here once, in float64 on the CPU, and
-sampled on the GPU like the other fields (CONVENTIONS.md).
+each particle feels the wall's pressure as f_w = -(p_i / rho_i) G(x_i), i.e.
+the acceleration -(p_i / rho_i^2) grad D_w: the derivative of the particle's
+internal energy through the wall part of its own density. The wall force is
+then conservative with the density it acts through (`wall_force =
+"gradient"`). The older Müller-style mirror (`wall_force = "mirror"`, the
+wall's pressure mirrored from the particle) takes G = rho_0 integral_solid
+grad W_p dy with W_p the pressure kernel instead; it is not the gradient of
+anything that enters rho_i and, measured, feeds energy into a liquid at rest
+(docs/validation.md). With no-slip walls (`no_slip = "all"`) the wall is
+liquid at rest for the viscosity too: f_v += -mu v_i L_w(x_i) (Müller's
+viscosity term with v_w = 0 and m_w / rho_w = dy); with `no_slip = "floor"`
+L_w is the floor's alone (y < 0), so that a thin slice of a wide tank has
+friction on its floor but not on the side walls that only bound the slice.
+All are fixed once the domain and the obstacles are, so they are computed
+here once, in float64 on the CPU, and sampled on the GPU like the other
+fields (CONVENTIONS.md).
 
-Outside the domain box the solid is really there, so its integrals are
-convolutions of the solid's indicator with the kernels on a grid of spacing
-dx/2 (dx when h spans 8 cells or more), done by FFT; the box's faces fall on
-grid points and are weighted 1/2 (trapezoid rule). An obstacle's wall may be
+Outside the domain box the solid is really there: its integral is that over
+all space less that over the box, and the box's, by inclusion-exclusion over
+its eight corners, is read from cumulative tables of each kernel,
+C(a, b, c) = integral over u_x < a, u_y < b, u_z < c, whose edges are the
+half-integer multiples of dx at which the faces lie from every cell centre
+(midpoint rule on sub-cells of at most h/50). It agrees with a direct 3-D
+quadrature to 0.1% at floors, edges, corners and in the margin
+(tests/test_walls.py) and takes about a second. An obstacle's wall may be
 thinner than h (the cup's is 0.06 against h = 0.2) with air behind it, so it
 is taken as the half-space beyond its nearest face instead: D_w = f(d) and
 G = g(d) n at distance d from the face with outward normal n, f and g being
-the 1-D integrals of the kernels over a half-space. Contributions of several
-obstacles add up (a concave corner counts its overlap twice).
+the 1-D integrals of the kernels over a half-space; where that half-space
+reaches through the box's floor or ceiling (a base standing on the floor),
+the part the box already counts is taken out. A radial face is taken as the
+whole cylinder it lies on (cylinder_profiles, a 3-D quadrature per face).
+Contributions of several obstacles add up: a concave corner between two
+obstacles (the cup's wall on its base) counts its overlap twice, 13-22% too
+much D_w within h of the corner.
 """
 from __future__ import annotations
 
@@ -36,52 +57,29 @@ from .kernels import kernel_constants
 from .params import FIELD_MARGIN
 
 
-def _fine_axes(params, refine):
-    """Fine sample points covering the field grid (margin included) plus h."""
-    s = params.dx / refine
-    pad = math.ceil((params.h + FIELD_MARGIN * params.dx) / s) + 1
-    axes = [np.arange(-pad, refine * n + pad + 1) * s for n in params.grid]
-    return s, pad, axes
-
-
-def _solid(params, axes):
-    """Solid fraction at the fine points: 1 outside the box, 1/2 on its faces."""
-    liquid = np.ones([len(a) for a in axes])
-    for axis, (coords, L) in enumerate(zip(axes, params.domain)):
-        f = np.where((coords > 0) & (coords < L), 1.0, 0.0)
-        f[np.isclose(coords, 0.0, atol=1e-12) | np.isclose(coords, L, atol=1e-12 * L)] = 0.5
-        shape = [1, 1, 1]
-        shape[axis] = len(coords)
-        liquid = liquid * f.reshape(shape)
-    return 1.0 - liquid          # indexed [x, y, z]
-
-
-def _convolve(field, kernel):
-    """Full linear convolution by FFT (no wrap-around)."""
-    shape = [a + b - 1 for a, b in zip(field.shape, kernel.shape)]
-    axes = (0, 1, 2)
-    spectrum = np.fft.rfftn(field, shape, axes) * np.fft.rfftn(kernel, shape, axes)
-    return np.fft.irfftn(spectrum, shape, axes)
-
-
 def half_space_profiles(params, samples=4001):
-    """f(d) = rho_0 int_{half-space at distance d} W_poly6 and g(d) = the normal
-    component of int grad W_spiky over it, tabulated for 0 <= d <= h."""
-    kc, h = kernel_constants(params.h), params.h
+    """f(d) = D_w, g(d) = the normal component of G and l(d) = L_w over a half-space at
+    distance d, tabulated for 0 <= d <= h (1-D integrals, by the trapezoid rule)."""
+    kc, h, rho0 = kernel_constants(params.h), params.h, params.rest_density
     d = np.linspace(0.0, h, samples)
-    z = np.linspace(0.0, h, samples)
     # poly6 over the plane at distance z: (pi/4) poly6 (h^2 - z^2)^4
-    plane = np.pi / 4 * kc.poly6 * (h * h - z * z) ** 4
-    cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (plane[1:] + plane[:-1]) * np.diff(z))])
-    f = params.rest_density * (cumulative[-1] - np.interp(d, z, cumulative))
+    plane = np.pi / 4 * kc.poly6 * (h * h - d * d) ** 4
+    cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (plane[1:] + plane[:-1]) * np.diff(d))])
+    f = rho0 * (cumulative[-1] - cumulative)
+    # lapl W_visc over the plane at distance z: 2 pi c (h^3/6 - h z^2/2 + z^3/3)
+    vplane = 2 * np.pi * kc.visc_lapl * (h ** 3 / 6 - h * d * d / 2 + d ** 3 / 3)
+    vcum = np.concatenate([[0.0], np.cumsum(0.5 * (vplane[1:] + vplane[:-1]) * np.diff(d))])
+    lw = vcum[-1] - vcum
+    if params.wall_force == "gradient":
+        return d, f, -rho0 * plane, lw          # g = df/dd with the sign of the outward normal
     # by the divergence theorem the normal component is -int_plane W_p dA, W_p the
     # pressure kernel over the plane at distance d: 2 pi int W_p(r) rho drho
     g = np.empty_like(d)
     for i, di in enumerate(d):
         rho = np.linspace(0.0, np.sqrt(max(h * h - di * di, 0.0)), 401)
         r = np.sqrt(rho ** 2 + di * di)
-        g[i] = -np.trapezoid(2.0 * np.pi * _pressure_kernel(params, kc, r) * rho, rho)
-    return d, f, g
+        g[i] = -rho0 * np.trapezoid(2.0 * np.pi * _pressure_kernel(params, kc, r) * rho, rho)
+    return d, f, g, lw
 
 
 def _pressure_kernel(params, kc, r):
@@ -92,18 +90,43 @@ def _pressure_kernel(params, kc, r):
     return 15.0 / (np.pi * kc.h ** 6) * np.clip(kc.h - r, 0.0, None) ** 3
 
 
-def _pressure_gradient_stencil(params, kc, r):
-    """grad W_p(r_vec) / r_vec component-wise factor on the fine stencil (0 at r = 0 for spiky)."""
+def _gradient_stencil(params, kc, r):
+    """grad W(r_vec) / r_vec component-wise factor of G's kernel (poly6 for the gradient
+    wall force, else the pressure kernel; 0 at r = 0 for spiky)."""
+    h = params.h
     with np.errstate(invalid="ignore", divide="ignore"):
+        if params.wall_force == "gradient":
+            return np.where(r < h, kc.poly6_grad * (h * h - r * r) ** 2, 0.0)
         if params.pressure_kernel == "wendland":
-            return np.where(r < params.h, kc.wendland_grad * (1 - r / params.h) ** 3, 0.0)
-        return np.where((r < params.h) & (r > 0), kc.spiky_grad * (params.h - r) ** 2 / r, 0.0)
+            return np.where(r < h, kc.wendland_grad * (1 - r / h) ** 3, 0.0)
+        return np.where((r < h) & (r > 0), kc.spiky_grad * (h - r) ** 2 / r, 0.0)
+
+
+def cylinder_profiles(params, R, concave, samples=65, Q=64):
+    """Like half_space_profiles for a curved face: the solid rho > R seen from rho = R - d
+    (concave, inside a cup's wall) or rho < R from rho = R + d (convex), by the midpoint
+    rule on Q^3 points over the kernel's cube; g is G's component along the outward normal."""
+    h = params.h
+    s = 2 * h / Q
+    axis = -h + (np.arange(Q) + 0.5) * s
+    u = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
+    k = _kernels(params, u)
+    d = np.linspace(0.0, h, samples)
+    out = np.zeros((4, samples))
+    for n, di in enumerate(d):
+        x = R - di if concave else R + di
+        rho = np.hypot(x + u[:, 0], u[:, 2])
+        solid = rho > R if concave else rho < R
+        out[:, n] = [k[3][solid].sum(), (-1.0 if concave else 1.0) * k[0][solid].sum(), k[4][solid].sum(), 0.0]
+    out *= s ** 3
+    return d, out[0], out[1], out[2]
 
 
 def obstacle_field(params, obstacles, centres) -> np.ndarray:
-    """(N, 4) half-space wall terms of the obstacles at points (N, 3)."""
-    d_tab, f_tab, g_tab = half_space_profiles(params)
-    out = np.zeros((len(centres), 4))
+    """(N, 5) wall terms (G, D_w, L_w) of the obstacles at points (N, 3): each face as a
+    half-space, a radial face as the cylinder it is (cylinder_profiles)."""
+    d_tab, f_tab, g_tab, l_tab = half_space_profiles(params)
+    out = np.zeros((len(centres), 5))
     for o in obstacles:
         ox, oz = centres[:, 0] - o.center[0], centres[:, 2] - o.center[1]
         rho = np.hypot(ox, oz)
@@ -116,46 +139,98 @@ def obstacle_field(params, obstacles, centres) -> np.ndarray:
         with np.errstate(invalid="ignore", divide="ignore"):
             nr, ny = np.where(dist > 0, dr / dist, 0.0), np.where(dist > 0, dy / dist, 1.0)
         normal = np.column_stack([nr * radial[:, 0], ny, nr * radial[:, 1]])
-        f = np.interp(dist, d_tab, f_tab)
-        g = np.interp(dist, d_tab, g_tab)
-        out[near, 3] += f[near]
+        g, f, lw = (np.interp(dist, d_tab, t) for t in (g_tab, f_tab, l_tab))
+        for concave, R, face in ((True, o.r_in, (dr < 0) & (dy == 0)), (False, o.r_out, (dr > 0) & (dy == 0))):
+            face &= near
+            if R > 0 and face.any():
+                dc, fc, gc, lc = cylinder_profiles(params, R, concave)
+                g[face], f[face], lw[face] = (np.interp(dist[face], dc, t) for t in (gc, fc, lc))
         out[near, :3] += g[near, None] * normal[near]
+        out[near, 3] += f[near]
+        out[near, 4] += lw[near]
+        # a top face's half-space reaches below the floor, a bottom face's above the
+        # ceiling: the box's own field counts those already
+        y, Ly = centres[:, 1], params.domain[1]
+        for face, depth, sign in ((ny > 0.999, y, 1.0), (ny < -0.999, Ly - y, -1.0)):
+            both = near & face & (depth >= 0) & (depth < params.h)
+            out[both, 1] -= sign * np.interp(depth[both], d_tab, g_tab)
+            out[both, 3] -= np.interp(depth[both], d_tab, f_tab)
+            out[both, 4] -= np.interp(depth[both], d_tab, l_tab)
     return out
 
 
+def _kernels(params, u):
+    """The five kernels of the field's channels at offsets u = y - x (..., 3) from the
+    point x to a solid point y: G's grad W(x - y) (xyz, times rho_0), rho_0 W_poly6 and
+    lapl W_visc."""
+    kc, h, rho0 = kernel_constants(params.h), params.h, params.rest_density
+    r = np.sqrt(np.sum(u * u, axis=-1))
+    grad = _gradient_stencil(params, kc, r) * rho0
+    return [-grad * u[..., 0], -grad * u[..., 1], -grad * u[..., 2],
+            np.where(r < h, kc.poly6 * (h * h - r * r) ** 3, 0.0) * rho0,
+            np.where(r < h, kc.visc_lapl * (h - r), 0.0)]
+
+
+def _cumulative_tables(params, sub):
+    """C[a, b, c] = integral of each kernel over u_x < e_a, u_y < e_b, u_z < e_c, with the
+    edges e_j = (j - m - 1/2) dx half-integer multiples of dx covering [-h, h]: by the
+    midpoint rule on sub^3 points per dx^3 cell, then cumulative sums. Returns m, C (5, K, K, K)."""
+    dx = params.dx
+    m = math.ceil(params.h / dx - 0.5)
+    K = 2 * m + 1                                   # cells of dx between the edges
+    s = dx / sub
+    mid = -(m + 0.5) * dx + (np.arange(K * sub) + 0.5) * s
+    tables = np.zeros((5, K + 1, K + 1, K + 1))
+    for a in range(K):                              # one slab of x at a time: bounded memory
+        ux = mid[a * sub:(a + 1) * sub]
+        U = np.stack(np.meshgrid(ux, mid, mid, indexing="ij"), axis=-1)
+        for c, k in enumerate(_kernels(params, U)):
+            cells = k.reshape(sub, K, sub, K, sub).sum(axis=(0, 2, 4)) * s ** 3
+            tables[c, a + 1, 1:, 1:] = cells.cumsum(axis=0).cumsum(axis=1)
+    return m, tables.cumsum(axis=1)
+
+
+def _box_field(params, sub=None, floor_only=False):
+    """(5, nz, ny, nx) integrals of the kernels over the solid outside the box at the field
+    grid's cell centres: the whole space less the box, the box's integral by inclusion-
+    exclusion of the cumulative tables (its faces fall on the tables' edges exactly)."""
+    sub = sub or max(2, math.ceil(50 * params.dx / params.h))    # fine spacing under h / 50
+    m, C = _cumulative_tables(params, sub)
+    K = C.shape[1] - 1
+    idx = []
+    for n in params.field_grid:                     # lo and hi offsets of the box per cell
+        i = np.arange(n) - FIELD_MARGIN             # centre (i + 1/2) dx; faces at 0 and n_dom dx
+        n_dom = n - 2 * FIELD_MARGIN
+        lo = np.clip(-i - 1 + m + 1, 0, K)          # offset -(i + 1/2) dx = e_j for j = m - i
+        hi = np.clip(n_dom - i - 1 + m + 1, 0, K)   # offset (n_dom - i - 1/2) dx
+        idx.append((lo, hi))
+    (xl, xh), (yl, yh), (zl, zh) = idx
+    if floor_only:                                  # the liquid is all of y > 0: solid y < 0 only
+        xl, zl, yh = 0 * xl, 0 * zl, np.full_like(yh, K)
+        xh, zh = np.full_like(xh, K), np.full_like(zh, K)
+    full = C[:, K, K, K]
+    box = np.zeros((5, len(zl), len(yl), len(xl)))
+    for bits in range(8):
+        ix = xh if bits & 1 else xl
+        iy = yh if bits & 2 else yl
+        iz = zh if bits & 4 else zl
+        sign = (-1) ** (3 - bin(bits).count("1"))
+        box += sign * C[:, ix[None, None, :], iy[None, :, None], iz[:, None, None]]
+    return full[:, None, None, None] - box
+
+
 def wall_field(params, obstacles=()) -> np.ndarray:
-    """(nz, ny, nx, 4) at the field grid's cell centres (margin included):
-    xyz = G, w = D_w."""
-    refine = 2 if params.h / params.dx < 8 else 1
-    s, pad, axes = _fine_axes(params, refine)
-    solid = _solid(params, axes)
-    kc = kernel_constants(params.h)
-    R = math.ceil(params.h / s)
-    d = np.arange(-R, R + 1) * s
-    DX, DY, DZ = np.meshgrid(d, d, d, indexing="ij")
-    r = np.sqrt(DX ** 2 + DY ** 2 + DZ ** 2)
-    inside = r < params.h
-    dV = s ** 3
-    poly6 = np.where(inside, kc.poly6 * (params.h ** 2 - r ** 2) ** 3, 0.0) * params.rest_density * dV
-    grad = _pressure_gradient_stencil(params, kc, r) * dV
-    grid = params.field_grid
-    out = np.empty(tuple(grid) + (4,))
-    # field cell centre (i - M + 1/2) dx is fine point refine (i - M) + refine/2
-    # (+ pad); the full convolution is offset by R
-    picks = [R + pad + refine * (np.arange(n) - FIELD_MARGIN) + refine // 2 for n in grid]
-    if refine == 1:
-        # cell centres sit between fine points when refine = 1: shift the grid by s/2
-        axes = [a + 0.5 * s for a in axes]
-        solid = _solid(params, axes)
-        picks = [R + pad + np.arange(n) - FIELD_MARGIN for n in grid]
-    sel = np.ix_(*picks)
-    out[..., 3] = _convolve(solid, poly6)[sel]
-    for c, D in enumerate((DX, DY, DZ)):
-        out[..., c] = _convolve(solid, grad * D)[sel]
-    out = np.ascontiguousarray(out.transpose(2, 1, 0, 3))   # [x, y, z] -> [z, y, x]
+    """(nz, ny, nx, 5) at the field grid's cell centres (margin included):
+    [0:3] = G, [3] = D_w, [4] = L_w."""
+    out = np.ascontiguousarray(np.moveaxis(_box_field(params), 0, -1))   # [z, y, x, channel]
+    if params.no_slip == "floor":
+        out[..., 4] = _box_field(params, floor_only=True)[4]
     if obstacles:
-        nx, ny, nz = grid
+        nx, ny, nz = params.field_grid
         k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
         centres = (np.column_stack([i.ravel(), j.ravel(), k.ravel()]) - FIELD_MARGIN + 0.5) * params.dx
-        out += obstacle_field(params, obstacles, centres).reshape(out.shape)
+        extra = obstacle_field(params, obstacles, centres).reshape(out.shape)
+        if params.no_slip == "floor":
+            extra[..., 4] = 0.0                     # friction on the box's floor alone
+        out += extra
     return out
