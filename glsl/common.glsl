@@ -2,11 +2,12 @@
 // addressing and field sampling (CONVENTIONS.md). Constants arrive as
 // uniforms computed once on the CPU (glsph/kernels.py, glsph/passes.py).
 //
-// Macros read: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND
-// (pressure_kernel), CLAMP_PRESSURE (clamp_pressure).
+// Macros: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND (pressure_kernel)
+// Macros: CLAMP_PRESSURE (clamp_pressure); the stencil size is derived here, not injected
 
 uniform float u_h;             // kernel radius
 uniform float u_h2;            // h^2
+uniform float u_inv_h;         // 1 / h
 uniform float u_poly6;         // 315 / (64 pi h^9)
 uniform float u_poly6_grad;    // -945 / (32 pi h^9)
 uniform float u_poly6_lapl;    // -945 / (32 pi h^9)
@@ -48,7 +49,7 @@ vec3 grad_spiky(vec3 r, float len) {
 // Wendland C2's gradient, -20 C/h^2 (1 - r/h)^3 r_vec: linear through r = 0,
 // so the field it splats has no kink at a particle for the sampling to miss.
 vec3 grad_wendland(vec3 r, float len) {
-    float d = max(1.0 - len / u_h, 0.0);
+    float d = max(1.0 - len * u_inv_h, 0.0);
     return (u_wendland_grad * d * d * d) * r;
 }
 
@@ -86,6 +87,8 @@ vec3 cell_center(ivec3 cell) {
     return (vec3(cell - u_margin) + 0.5) * u_dx;
 }
 
+// Picks the attachment with a branch: indexing a sampler array with a
+// non-uniform index is undefined in GLSL.
 vec4 atlas_fetch(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, ivec3 cell) {
     ivec2 texel = tile_origin(cell.z >> 2) + cell.xy;
     int a = cell.z & 3;

@@ -19,7 +19,7 @@ import tomllib
 from pathlib import Path
 from typing import Callable, NamedTuple
 
-from . import bench, dump, stress
+from . import bench, compare, dump, stress
 from .errors import GlsphError, ParameterError
 
 # Default length of `glsph render`: frames 1/20 s of simulated time apart (33 steps at
@@ -121,8 +121,8 @@ RENDER_OPTIONS = ("frames", "steps_per_frame", "size", "style", "color", "color_
 
 
 def add_render_parser(subparsers):
-    from .export import FORMATS
     from .render import STYLES
+    from .render.job import EXPORTS
     from .render.colormap import QUANTITIES
     p = subparsers.add_parser(
         "render", help="simulate a scene and write a PNG sequence, a GIF and frames.json",
@@ -138,8 +138,8 @@ def add_render_parser(subparsers):
                         "time, 33 steps at the cup's dt = 0.0015)")
     p.add_argument("--size", type=image_size, metavar="WxH",
                    help=f"image size in pixels (default {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]})")
-    p.add_argument("--style", choices=STYLES, help="particles, the free surface, or both side by side "
-                                                   "(default particles)")
+    p.add_argument("--style", choices=STYLES, help="particles, the free surface, both side by side, or the "
+                                                   "surface mesh (glsph.mesh) (default particles)")
     p.add_argument("--color", choices=sorted(QUANTITIES), help="what colours the particles (default speed)")
     p.add_argument("--color-range", type=value_range, metavar="LO,HI",
                    help="values at the ends of the colour bar (default: speed 0 to free fall over the domain "
@@ -150,7 +150,8 @@ def add_render_parser(subparsers):
     add_run_limits(p)
     p.add_argument("--force", action="store_true",
                    help=f"run even with dt over {DT_REFUSE_FACTOR:g}x the stability bound")
-    p.add_argument("--export", choices=FORMATS, help="also write each frame's particles as PLY or legacy VTK")
+    p.add_argument("--export", choices=EXPORTS, help="also write each frame's particles as PLY or legacy VTK, "
+                                                     "or (mesh) its liquid surface as DIR/surface_NNNNN.ply")
     p.add_argument("--checkpoint-every", type=positive_int, metavar="N",
                    help=f"checkpoint every N frames (default {DEFAULT_CHECKPOINT_EVERY}; also at the end and on Ctrl-C)")
     p.add_argument("--resume", action="store_true", help="continue from DIR's checkpoint; --frames may grow")
@@ -338,6 +339,7 @@ COMMANDS = [
     Command(dump.add_parser, dump.run),
     Command(bench.add_parser, bench.run_command),
     Command(stress.add_parser, stress.run_command),
+    Command(compare.add_parser, compare.run_command),
 ]
 
 

@@ -23,6 +23,8 @@ PRESSURE_KERNELS = ("spiky", "wendland")
 # really hold the splatted sums, instead of clamped copies half a cell inside.
 FIELD_MARGIN = 2
 PRECISIONS = ("float32", "float16")
+WALL_FORCES = ("gradient", "mirror")
+NO_SLIP = ("none", "floor", "all")
 
 
 def _vec3(name, value):
@@ -49,12 +51,14 @@ class Params:
                                         # texelFetch of 8 cells; hardware: bilinear texture()
     pressure_kernel: str = "wendland"   # grad W of the pressure force: Müller's spiky, or
                                         # Wendland C2 (smooth at r = 0, so the grid resolves it)
-    self_correction: bool = True        # remove the particle's own interpolated splat (DESIGN.md 2);
+    self_correction: bool = True        # remove the particle's own interpolated splat (CONVENTIONS.md);
                                         # on the Pareto front at no measurable cost (docs/bench.md)
     split_pressure: bool = True         # p_i at the particle instead of p(x_c) at the cell: the force
-                                        # pass needs no density read and f_p is Müller's own (DESIGN.md 2)
+                                        # pass needs no density read and f_p is Müller's own
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
     walls: bool = False                 # solids count as liquid at rest (glsph/walls.py)
+    wall_force: str = "gradient"        # -(p_i/rho_i) grad D_w (conservative); mirror: -(p_i/rho_i) G_p
+    no_slip: str = "none"               # walls with friction (-mu v_i L_w): none, floor (y = 0) or all
     precision: str = "float32"          # attachment format of the fields
     # speed-ups that leave the result unchanged (up to float32 rounding); off = the paper's scheme
     packed_density: bool = True         # four density slices per texel: 16 slices per draw
@@ -102,7 +106,8 @@ class Params:
             raise ParameterError(
                 f"h = {self.h:g} must be at most half the smallest domain side ({0.5 * min(self.domain):g})")
         for name, allowed in (("integrator", INTEGRATORS), ("sampling", SAMPLINGS),
-                              ("precision", PRECISIONS), ("pressure_kernel", PRESSURE_KERNELS)):
+                              ("precision", PRECISIONS), ("pressure_kernel", PRESSURE_KERNELS),
+                              ("wall_force", WALL_FORCES), ("no_slip", NO_SLIP)):
             inputs.choice(name, getattr(self, name), allowed)
         for name in ("self_correction", "split_pressure", "clamp_pressure", "walls", "packed_density", "sized_sprites",
                      "cull_empty_slabs", "fuse_color_force", "adaptive_dt",

@@ -1,6 +1,6 @@
-"""The GPU passes of one step (DESIGN.md section 4), one function each.
+"""The GPU passes of one step, one function each.
 
-    density -> [color, if surface tension] -> force -> integrate (A -> B) -> swap
+    mask -> density -> particle density -> [color, if surface tension] -> force -> integrate (A -> B) -> swap
 
 A Pipeline owns the compiled shader variants, the slice atlases and the
 texture-unit plan; the pass functions only bind, set the per-draw uniforms
@@ -80,13 +80,13 @@ class Pipeline:
         self.color_atlas = (SliceAtlas(ctx, grid, 4, dtype, linear, "color", depth=depth)
                             if self.has_surface_tension else None)
         self.masking = self.mask is not None   # read_fields() turns it off for whole fields
-        # walls: the static boundary field (G, D_w), computed once on the CPU
+        # walls: the static boundary field (G, D_w, L_w), computed once on the CPU
         self.walls = self.wall_atlas = self.density_base = None
         if params.walls:
             from .walls import wall_field
             self.walls = wall_field(params, self.obstacles)
             self.wall_atlas = SliceAtlas(ctx, grid, 4, "f4", linear, "wall gradient")
-            self.wall_atlas.write(self.walls.astype("f4"))
+            self.wall_atlas.write(self.walls[..., (0, 1, 2, 4)].astype("f4"))   # G, L_w
             # the density pass starts from the walls' density, in the density layout
             self.density_base = SliceAtlas(ctx, grid, 1, "f4", False, "wall density", pack=self.density_atlas.layout.pack)
             self.density_base.write(self.walls[..., 3].astype("f4"))
@@ -134,12 +134,14 @@ class Pipeline:
             d["MASK_CELLS"] = True
         if self.params.walls:
             d["HAS_WALLS"] = True
+            if self.params.no_slip != "none":
+                d["WALL_NO_SLIP"] = True
         return d
 
     def _constants(self) -> dict:
         p, k = self.params, kernel_constants(self.params.h)
         values = {
-            "u_h": p.h, "u_h2": p.h * p.h, "u_poly6": k.poly6, "u_poly6_grad": k.poly6_grad,
+            "u_h": p.h, "u_h2": p.h * p.h, "u_inv_h": 1.0 / p.h, "u_poly6": k.poly6, "u_poly6_grad": k.poly6_grad,
             "u_poly6_lapl": k.poly6_lapl, "u_spiky_grad": k.spiky_grad, "u_visc_lapl": k.visc_lapl,
             "u_wendland_grad": k.wendland_grad, "u_margin": FIELD_MARGIN,
             "u_mass": p.mass, "u_rest_density": p.rest_density, "u_gas_constant": p.gas_constant,
@@ -161,7 +163,8 @@ class Pipeline:
     def program(self, vertex: str, fragment: str, **defines):
         key = (vertex, fragment, tuple(sorted(defines.items())))
         if key not in self.cache:
-            prog = build_program(self.ctx, vertex, fragment, {**self._common_defines(), **defines})
+            # the scene's flags go to the programs whose files read them
+            prog = build_program(self.ctx, vertex, fragment, defines, optional=self._common_defines())
             set_uniforms(prog, self.constants)   # constants once, not per draw
             self.cache[key] = prog
         return self.cache[key]
@@ -372,12 +375,12 @@ def particle_density(pipe: Pipeline):
 def color(pipe: Pipeline):
     pipe.bind_state(pipe.state.current)
     pipe.bind_density()
-    pipe.splat(pipe.program("splat.vert", "color.frag", PASS_COLOR=True), pipe.color_atlas, _slabs(pipe))
+    pipe.splat(pipe.program("splat.vert", "color.frag"), pipe.color_atlas, _slabs(pipe))
 
 
 def force(pipe: Pipeline, part: str = "all"):
     """part: "all" (the step), or "pressure" / "viscosity" for evaluate()."""
-    defines = {"PASS_FORCE": True}
+    defines = {}
     target = pipe.force_target or pipe.force_atlas
     if part == "pressure":
         defines["FORCE_PRESSURE_ONLY"] = True
@@ -396,7 +399,7 @@ def color_force(pipe: Pipeline):
     """The colour and force passes in one draw per group, eight attachments."""
     pipe.bind_state(pipe.state.current)
     pipe.bind_density()
-    program = pipe.program("splat.vert", "color_force.frag", PASS_COLOR=True, PASS_FORCE=True)
+    program = pipe.program("splat.vert", "color_force.frag")
     pipe.splat(program, pipe.fused, _slabs(pipe))
 
 

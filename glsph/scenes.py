@@ -122,26 +122,28 @@ def _spray_spec() -> dict:
 
 def _dambreak_spec() -> dict:
     """Martin & Moyce's (1952) collapsing column, n^2 = 2: water a = 0.1 m wide and
-    2a high against the back wall (x = 0) of a tank 8a long, released at t = 0.
-    glsph.validation compares its surge front with their data."""
+    2a high against the back wall (x = 0) of a tank 15a long, settled behind a gate
+    at x = a and released at t = 0. glsph.validation compares its surge front with
+    their data."""
     a = 0.1
     return {
         "name": "dambreak",
-        "description": "a water column 0.1 m wide and 0.2 m high collapsing along a tank 0.8 m long "
-                       "(Martin & Moyce 1952), 2592 particles, 128x40x12 grid",
+        "description": "a water column 0.1 m wide and 0.2 m high, settled behind a gate, collapsing along "
+                       "a tank 1.5 m long (Martin & Moyce 1952), 2592 particles, 240x40x12 grid",
         # The column is 12 particles wide, 24 high and 9 deep (the tank is 0.75 a
-        # deep in z; the flow runs along x), h = 2.4 spacings = 3.2 cells: a
-        # lattice at mass rho_0 s^3 then measures rho_0 to 0.1%. gas_constant 400
-        # is a sound speed of 20 m/s, ten times sqrt(2 g 2a); viscosity 1e-3
+        # deep in z; the flow runs along x), h = 2.4 spacings = 3.2 cells. gas_constant
+        # 400 is a sound speed of 20 m/s, ten times sqrt(2 g 2a); viscosity 1e-3
         # (nu = 1e-3 m^2/s, Monaghan's alpha h c / 8 with alpha = 0.02) damps the
-        # grid's noise. Slip walls, no friction. The wall field (walls) is off: with
-        # it the front runs ahead of both the data and shallow-water theory
-        # (docs/validation.md).
-        "params": {"grid": [128, 40, 12], "domain": [8 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
+        # grid's noise. Walls on, slip (no_slip = "floor" gives the floor friction).
+        # The particles start where the column settled behind the gate, walls on,
+        # not on the lattice (3.7% over rest density at the walls); the tank is
+        # long enough for the data's last point (Z = 14 at T = 9.2).
+        "params": {"grid": [240, 40, 12], "domain": [15 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
                    "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.6e-4,
-                   "restitution": 0.0, "clamp_pressure": True, "walls": False},
-        "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12}],
-        "camera": {"eye": [0.4, 0.2, 1.1], "target": [0.4, 0.06, 0.0375], "fov": 40.0},
+                   "restitution": 0.0, "clamp_pressure": True, "walls": True},
+        "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12,
+                   "settled": "dambreak_settled.npz"}],
+        "camera": {"eye": [0.75, 0.3, 1.9], "target": [0.75, 0.06, 0.0375], "fov": 40.0},
     }
 
 
@@ -189,18 +191,16 @@ def load_scene(name_or_path, **overrides) -> Scene:
     if not path.is_file():
         raise ParameterError(f"scene {key!r} is neither a built-in scene ({', '.join(SCENES)}) nor a file")
     try:
-        text = path.read_text()
-        spec = tomllib.loads(text)
+        spec = tomllib.loads(text := path.read_text())
     except UnicodeDecodeError as exc:
         raise ParameterError(f"{path}: not a text file ({exc.reason})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path}: not valid TOML: {exc}") from None
     spec.setdefault("name", path.stem)
-    source = inputs.Source(path, text)
     try:
         return build_scene(spec, **overrides)
     except ParameterError as exc:
-        raise source.locate(exc) from None
+        raise inputs.Source(path, text).locate(exc) from None
 
 
 def scene_from_toml(text: str) -> Scene:
@@ -212,7 +212,8 @@ def scene_from_toml(text: str) -> Scene:
 
 
 _TOP_KEYS = {"name", "description", "params", "block", "emitter", "obstacle", "camera"}
-_BLOCK_KEYS = {"lo", "hi", "spacing", "velocity", "jitter"}
+_BLOCK_KEYS = {"lo", "hi", "spacing", "velocity", "jitter", "settled"}
+DATA = Path(__file__).resolve().parent / "data"
 _EMITTER_KEYS = {"center", "radius", "velocity", "spacing", "count", "jitter", "start"}
 _CAMERA_KEYS = {"eye", "target", "fov"}
 MIN_SPACING = 1e-6
@@ -223,10 +224,9 @@ def _params(spec, overrides) -> Params:
     bad = set(overrides) - param_names()
     if bad:
         raise ParameterError(f"unknown parameter override(s) {sorted(bad)}; allowed: {sorted(param_names())}")
-    if "n" in overrides:
-        raw.pop("grid", None)
-    if "grid" in overrides:
-        raw.pop("n", None)
+    for given, dropped in (("n", "grid"), ("grid", "n")):    # an override's n replaces the file's grid
+        if given in overrides:
+            raw.pop(dropped, None)
     raw.update(overrides)
     if "mass" not in raw:
         # a lattice at the first block's (or the emitter's) spacing sits at the rest density
@@ -256,22 +256,14 @@ def build_scene(spec: dict, **overrides) -> Scene:
     params = _params(spec, overrides)
     rng = np.random.default_rng(SEED)
 
-    pos, vel, emit = [], [], []
-    budget = inputs.MAX_PARTICLES
+    parts, budget = [], inputs.MAX_PARTICLES      # (position, velocity, emit time) per source
     for b, block in enumerate(blocks):
         p, v = _lattice_block(Key("block", None, b), block, params, rng, budget)
         budget -= len(p)
-        pos.append(p)
-        vel.append(v)
-        emit.append(np.full(len(p), -np.inf))
+        parts.append((p, v, np.full(len(p), -np.inf)))
     if emitter is not None:
-        p, v, t = _emitter_particles(emitter, params, rng, budget)
-        pos.append(p)
-        vel.append(v)
-        emit.append(t)
-    position = np.concatenate(pos)
-    velocity = np.concatenate(vel)
-    emit_time = np.concatenate(emit)
+        parts.append(_emitter_particles(emitter, params, rng, budget))
+    position, velocity, emit_time = (np.concatenate(c) for c in zip(*parts))
     alive = np.isneginf(emit_time)
     obstacles = _obstacles(inputs.tables(Key("obstacle"), spec.get("obstacle", [])))
     camera = _camera(spec.get("camera", {}), params.domain)
@@ -285,12 +277,13 @@ def build_scene(spec: dict, **overrides) -> Scene:
 def _camera(camera, L):
     key = Key("camera")
     inputs.known_keys(key, camera, _CAMERA_KEYS)
-    out = {"eye": inputs.vector(key.sub("eye"), camera.get("eye", [0.5 * L[0], 1.1 * L[1], 0.5 * L[2] + 2.2 * max(L)])),
-           "target": inputs.vector(key.sub("target"), camera.get("target", [0.5 * c for c in L])),
+    out = {"eye": list(inputs.vector(key.sub("eye"), camera.get("eye", [0.5 * L[0], 1.1 * L[1],
+                                                                         0.5 * L[2] + 2.2 * max(L)]))),
+           "target": list(inputs.vector(key.sub("target"), camera.get("target", [0.5 * c for c in L]))),
            "fov": inputs.number(key.sub("fov"), camera.get("fov", 40.0), 5.0, 150.0)}
     if max(abs(a - b) for a, b in zip(out["eye"], out["target"])) < 1e-9 * max(1.0, *map(abs, out["eye"])):
-        inputs.fail(key.sub("target"), list(out["target"]), "a point away from camera.eye")
-    return {"eye": list(out["eye"]), "target": list(out["target"]), "fov": out["fov"]}
+        inputs.fail(key.sub("target"), out["target"], "a point away from camera.eye")
+    return out
 
 
 def _lattice_block(key, block, params, rng, budget):
@@ -318,6 +311,16 @@ def _lattice_block(key, block, params, rng, budget):
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     grid += rng.uniform(-jitter, jitter, grid.shape) * s
     grid = np.clip(grid, 0.0, L)
+    if "settled" in block:     # the same particles after settling (glsph/data, scripts/settle_dambreak.py)
+        path = DATA / inputs.string(key.sub("settled"), block["settled"])
+        try:
+            settled = np.load(path)["position"].astype(np.float64)
+        except (OSError, ValueError, KeyError, EOFError):
+            settled = None
+        if settled is None or settled.shape != grid.shape:
+            raise ParameterError(f"{key}: settled state {path.name} is missing or not {len(grid)} particles",
+                                 key=key.sub("settled"))
+        grid = np.clip(settled, 0.0, L)
     return grid, np.tile(v, (len(grid), 1))
 
 
@@ -365,8 +368,7 @@ def _emitter_particles(emitter, params, rng, budget):
     step_index = np.maximum(np.ceil(t / params.dt - 1e-9), 1.0)
     emit_time = (step_index - 0.5) * params.dt
     if not np.isfinite(emit_time).all():
-        raise ParameterError(f"[emitter] start = {start:g} s is too late to represent (emit times overflow)",
-                             key=key.sub("start"))
+        inputs.fail(key.sub("start"), start, "a start time whose emission times stay finite")
     return pos, np.tile(v, (count, 1)), emit_time
 
 
@@ -391,8 +393,7 @@ def _obstacles(entries):
     return tuple(out)
 
 
-def _located(key, make, *args, **kw):
-    """Obstacles check themselves; their errors get the [[obstacle]] key."""
+def _located(key, make, *args, **kw):      # obstacles check themselves: their errors get the key
     try:
         return make(*args, **kw)
     except ParameterError as exc:

@@ -19,11 +19,13 @@ from pathlib import Path
 from .. import export, frames
 from ..errors import OutputError, ParameterError
 from ..health import HealthError
+from ..mesh import write_mesh_ply
 from .camera import Camera
 from .progress import Progress
 from .renderer import Renderer
 
 CHECKPOINT_NAME = "checkpoint.npz"
+EXPORTS = (*export.FORMATS, "mesh")   # particle files, or the surface mesh (glsph.mesh)
 MAX_GIF_FPS = 50.0                  # GIF delays are in 1/100 s; browsers slow down anything faster
 
 
@@ -45,8 +47,8 @@ class RenderSettings:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < lo:
                 raise ParameterError(f"{name.replace('_', '-')} must be an integer >= {lo}, got {value!r}")
-        if self.export is not None and self.export not in export.FORMATS:
-            raise ParameterError(f"export {self.export!r} must be one of {', '.join(export.FORMATS)}")
+        if self.export is not None and self.export not in EXPORTS:
+            raise ParameterError(f"export {self.export!r} must be one of {', '.join(EXPORTS)}")
         object.__setattr__(self, "size", tuple(self.size))
         if self.color_range is not None:
             object.__setattr__(self, "color_range", tuple(self.color_range))
@@ -127,7 +129,9 @@ class RenderJob:
     def _frame_entry(sim, index: int, settings) -> dict:
         entry = {"index": index, "file": frames.FRAME_PATTERN.format(index),
                  "time": sim.time, "steps_done": sim.steps_done}
-        if settings.export:
+        if settings.export == "mesh":
+            entry["export"] = frames.SURFACE_PATTERN.format(index)
+        elif settings.export:
             entry["export"] = f"particles_{index:05d}.{settings.export}"
         return entry
 
@@ -165,8 +169,9 @@ class RenderJob:
         s, sim = self.settings, self.sim
         name = self.log.header["scene"]
         t1 = time.perf_counter()
+        mesh = sim.surface_mesh() if s.style == "mesh" else None
         image = self.renderer.render(sim.state.current.position, sim.state.current.velocity, sim.count,
-                                     caption=f"{name}  t = {sim.time:.3f} s")
+                                     caption=f"{name}  t = {sim.time:.3f} s", mesh=mesh)
         t2 = time.perf_counter()
         entry = self._frame_entry(sim, index, s)
         written = [self.out / entry["file"]] + ([self.out / entry["export"]] if s.export else [])
@@ -174,7 +179,11 @@ class RenderJob:
         stopping = self.stop_requested and not last   # read once: a signal may set it any time
         try:
             self._write(written[0], frames.write_png, written[0], image)
-            if s.export:
+            if s.export == "mesh":
+                self._write(written[1], write_mesh_ply, written[1],
+                            *(mesh if mesh is not None else sim.surface_mesh()),
+                            comment=f"glsph {name} frame {index} t = {sim.time:.6f}")
+            elif s.export:
                 self._write(written[1], export.write, s.export, written[1], sim.read_particles(),
                             f"glsph {name} frame {index} t = {sim.time:.6f}")
             self.log.add(entry)
@@ -191,11 +200,11 @@ class RenderJob:
         self.timing["output"] += time.perf_counter() - t2
         return stopping
 
-    def _write(self, path, write, *args):
+    def _write(self, path, write, *args, **kw):
         """Run one file write; an OSError (folder full, read-only, removed) becomes an
         OutputError that names the file. Writes are atomic: nothing partial stays."""
         try:
-            write(*args)
+            write(*args, **kw)
         except OSError as exc:
             kept = self.log.checkpoint["frame"] if self.log.checkpoint else None
             raise OutputError(f"cannot write {path}: {exc.strerror or exc} (is {self.out} full or read-only?); "
