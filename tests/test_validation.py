@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from glsph import validation as V
+from glsph.scenes import SCENES
 
 CSV = Path(__file__).resolve().parents[2] / "shared" / "validation" / "martin_moyce_1952.csv"
 
@@ -121,7 +122,7 @@ def test_hydrostatic_tank(ctx):
     Mutation caught: the pressure force quartered (u_wendland_grad / 4 in
     passes.py's constants) pushes the pressure profile past the clamp's bound."""
     r = V.run_tank(0.5, 0.1, samples=3, scene="tank")
-    spec = V.SCENES["tank"]()
+    spec = SCENES["tank"]()
     H, s, h = spec["block"][0]["hi"][1], spec["block"][0]["spacing"], spec["params"]["h"]
     c2, g = spec["params"]["gas_constant"], 9.81
     assert r["top_over_H"] > 1 - (0.123 * h + s / 2) / H
