@@ -120,7 +120,7 @@ def test_hydrostatic_tank(ctx):
       worst the clamped top h carries none: rms sqrt((h/H)^3 / 3);
     - the squeeze's potential energy bounds the motion: v_rms < sqrt(2 g 0.123 h).
     Mutation caught: the pressure force quartered (u_wendland_grad / 4 in
-    passes.py's constants) pushes the pressure profile past the clamp's bound."""
+    passes.py's constants) compresses the floor layer past its density budget."""
     r = V.run_tank(0.5, 0.1, samples=3, scene="tank")
     spec = SCENES["tank"]()
     H, s, h = spec["block"][0]["hi"][1], spec["block"][0]["spacing"], spec["params"]["h"]
