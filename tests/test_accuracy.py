@@ -22,10 +22,10 @@ SHIPPED = {"cup": "cup_direct_1800.npz", "tank": "tank_direct_300.npz"}
 # density by 0.1% of rho_0 (a tenth of the 1% compression a weakly compressible
 # liquid is allowed), particles on the walls included. The mean error (net) may be
 # a third of the RMS bound: a bias that large would drift a liquid at rest.
-# Measured with the defaults (Catmull-Rom, Wendland, llvmpipe float32): cup 0.083 /
-# 0.010 g RMS at 32^3 / 64^3 (wall band 0.097 / 0.015 g), tank 0.053 / 0.0063 g;
-# density 0.062% / 0.006% (cup), 0.037% / 0.005% (tank). With the GPU's pressure
-# force scaled by 0.9 the cup reads 0.203 / 0.326 g and the tank 0.242 / 0.227 g.
+# Measured with the defaults (Catmull-Rom, Wendland, the wall force grad D_w, llvmpipe
+# float32): cup 0.111 / 0.019 g RMS at 32^3 / 64^3 (wall band 0.129 / 0.028 g), tank
+# 0.051 / 0.0062 g; density 0.062% / 0.006% (cup), 0.037% / 0.005% (tank). With the
+# GPU's pressure force scaled by 0.9 the cup reads 0.540 / 0.598 g, the tank 0.192 / 0.171 g.
 FORCE_32_G, FORCE_64_G = 0.15, 0.05
 DENSITY = 0.001
 
