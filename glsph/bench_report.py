@@ -166,12 +166,12 @@ def _in(row, group):
 
 
 def _split(row) -> bool:
-    return row.get("split_pressure", True)    # rows of runs before the switch: treat as the default
+    return row["split_pressure"]
 
 
 def _knobs(row):
-    text = (f"{row['precision']}, {row['sampling']}, corr {'on' if row['self_correction'] else 'off'}, "
-            f"{'p_i split' if _split(row) else 'p(x_c)'}")
+    text = (f"{row['precision']}, {row['sampling']}, {row['pressure_kernel']}, "
+            f"corr {'on' if row['self_correction'] else 'off'}, {'p_i split' if _split(row) else 'p(x_c)'}")
     return text + (f", {row['knobs']}" if row.get("knobs") else "")
 
 
@@ -290,7 +290,7 @@ def _pareto_section(rows):
     return ["\n## Error against time: the settled cup and tank, every knob\n",
             "`*` marks the Pareto front of (ms per step of the cup, force error in g RMS over the settled cup "
             "and tank together).\n",
-            _table(["grid", "precision, sampling, correction, pressure", "cup ms/step", "cup g RMS / p99",
+            _table(["grid", "precision, sampling, kernel, correction, pressure", "cup ms/step", "cup g RMS / p99",
                     "tank g RMS", "settled g RMS", "cup net g", "cup density err", "accel rel. L2", "non-finite"],
                    lines), "\n" + summary(rows) + "\n"]
 
@@ -340,7 +340,7 @@ def _states_section(rows):
               _both(r, "pressure_g"), _pct(r.get("density_rms")), _fmt(r.get("acceleration_rel_l2")),
               r.get("nonfinite", 0)] for r in states]
     return ["\n## The states under other knobs\n",
-            _table(["state", "particles", "grid", "precision, sampling, correction, pressure", "ms/step",
+            _table(["state", "particles", "grid", "precision, sampling, kernel, correction, pressure", "ms/step",
                     "total g RMS / p99", "pressure g RMS / p99", "density err", "accel rel. L2", "non-finite"],
                    lines)]
 
