@@ -91,8 +91,12 @@ def test_dambreak_front_follows_martin_moyce(ctx):
     (The pressure force quartered, u_wendland_grad / 4, is not caught: the
     column then compresses less than the density budget allows.)"""
     r = V.run_dambreak(T_end=2.1)
+    assert r["start"] == "shipped"      # the column settled behind the gate, walls on
     e = V.front_error(r)
     assert e["points"] == 3
+    # and within the experiment's own scatter: its two column sizes differ by about
+    # 0.2 a, so 0.25 a (measured +0.12, +0.18, +0.21 a at the three points)
+    assert np.all(np.abs(e["err"]) < 0.25), e["err"]
     h, a, s = r["h"], r["a"], r["spacing"]
     budget = MODEL_FRONT_ERROR + (h + s / 2) / a
     for T, zd, zs in zip(e["T"], e["Z_data"], e["Z_sim"]):

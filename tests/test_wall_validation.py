@@ -1,8 +1,8 @@
-"""The walls at work: a column at rest, the settled dam break, no-slip friction.
+"""The walls at work: a column at rest, the settled dam-break start, no-slip friction.
 
 Bounds come from the runs of scripts/validate_walls.py (docs/validation.md,
-sections 1 and 4) and from Martin & Moyce's (1952) own scatter: their two
-column sizes (n^2 = 2, a = 2.25 in and 4.5 in) differ by about 0.2 a.
+sections 1 and 4). The settled dam break's front against Martin & Moyce is
+tests/test_validation.py's (one run of the scene serves both checks).
 """
 import numpy as np
 import pytest
@@ -49,18 +49,6 @@ def test_column_at_rest_stays_at_rest(ctx):
     assert r["kinetic"][-1] < 0.05, r["kinetic"]
     assert np.all(np.abs(r["rho_wall"] - 1.0) < 0.02), r["rho_wall"]
     assert r["top"][-1] > 1.85
-
-
-def test_settled_dambreak_front_follows_martin_moyce(ctx):
-    """Up to T = 2.1 on the GPU from the shipped settled state: the front within 0.25 a
-    of the data at each of its three points (measured +0.12, +0.18, +0.21 a; the
-    experiment's own two column sizes differ by about 0.2 a)."""
-    r = V.run_dambreak(T_end=2.1)
-    assert r["start"] == "shipped"
-    e = V.front_error(r)
-    assert e["points"] == 3
-    assert np.all(np.abs(e["err"]) < 0.25), e["err"]
-    assert np.nanmax(r["rho_p99"]) < 1.10
 
 
 def test_no_slip_walls_drag_and_slip_walls_do_not():
