@@ -3,7 +3,7 @@
 This is what a user would write without a GPU pipeline, made as fast as plain
 numpy allows, so that `glsph bench` can report glsph's speed as a ratio to it
 on the same particle states. It computes exactly the direct sums of
-`glsph.oracle.evaluate` (DESIGN.md section 1, same keys, same conventions:
+`glsph.oracle.evaluate` (CONVENTIONS.md's kernels, same keys, same conventions:
 self pair included, pairs at r >= h skipped, grad W_spiky(0) = 0 (or Wendland's gradient, as Params.pressure_kernel says),
 `clamp_pressure` honoured) but finds the neighbours with a cell list instead
 of looking at all N^2 pairs:
@@ -19,9 +19,8 @@ of looking at all N^2 pairs:
   faster than rows of an (N, 3) array), filtered by r < h, and kept for the
   force sweep when they fit in memory (otherwise regenerated).
 
-On the 2 cores here it is 2 to 5 times faster than the numpy + cKDTree
-column of issue 4's table (docs/bench.md has both); cells of edge h (27 cells,
-5 runs) or h/3 were within the noise of h/2.
+Cells of edge h (27 cells, 5 runs) or h/3 were within the noise of h/2
+on the 2 cores here.
 
 `step` adds symplectic Euler or Verlet, emission and collisions by calling
 `glsph.oracle.integrate`, so a baseline step is the same step as the GPU's,

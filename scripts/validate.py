@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Run glsph's validation cases (issue 8) and write the plots and the summary.
+"""Run glsph's validation cases and write the plots and the summary.
 
     python3 scripts/validate.py              # the full run (about 15 min on llvmpipe, 2 cores)
     python3 scripts/validate.py --quick      # shorter runs, a look only (writes to /tmp/glsph-validate)
