@@ -2,7 +2,7 @@
 
 `estimate(params, count)` adds up the GPU textures the pipeline creates (the
 slice atlases, the cell mask, the particle state sets), the host memory of
-the static wall field's FFT (the largest host allocation, glsph/walls.py)
+the static wall field (the largest host allocation, glsph/walls.py)
 and the particle arrays, and predicts the time per step from the splatting
 work. `check(est, ctx)` refuses, with the numbers, a run that exceeds the
 context's texture or point-size limits or the memory allowed: on llvmpipe the
@@ -47,20 +47,17 @@ def _atlas(grid, components, texel_bytes, pack=1):
     return layout.size, ATTACHMENTS * layout.size[0] * layout.size[1] * components * pack * texel_bytes
 
 
-def _wall_fft_bytes(params) -> int:
-    """Peak host memory of glsph.walls' FFT convolution (float64 grids, complex spectra)."""
-    refine = 2 if params.h / params.dx < 8 else 1
-    s = params.dx / refine
-    pad = math.ceil((params.h + FIELD_MARGIN * params.dx) / s) + 1
-    kernel = 2 * math.ceil(params.h / s) + 1
-    fine = [refine * n + 2 * pad + 1 for n in params.grid]
-    conv = [f + kernel - 1 for f in fine]
-    n_fine, n_conv = math.prod(fine), math.prod(conv)
-    # three fine grids (solid fraction and temporaries), seven kernel-sized
-    # arrays, two half spectra, their product and the real result; numpy's FFT
-    # work space on top: the cup's measured peaks at 64^3 and 128^3 were 1.15
-    # and 1.17 times this sum
-    return int(1.2 * (8 * 3 * n_fine + 8 * 7 * kernel ** 3 + 16 * 3 * n_conv // 2 + 8 * n_conv))
+def _wall_field_bytes(params) -> int:
+    """Peak host memory of glsph.walls.wall_field: float64 arrays over the field grid
+    (the box's inclusion-exclusion, the obstacles' terms) and the slab temporaries of
+    its cumulative kernel tables (sub^3 points per cell of a (2m+1)^3 cube, one slab of
+    x at a time). The two coefficients are fitted to the cup's measured peaks
+    (tracemalloc: 34 MiB at 32^3, 103 MiB at 64^3), with 15% on top."""
+    m = math.ceil(params.h / params.dx - 0.5)
+    K = 2 * m + 1
+    sub = max(2, math.ceil(50 * params.dx / params.h))
+    slab = sub * (K * sub) ** 2
+    return int(1.15 * (340 * math.prod(params.field_grid) + 240 * slab))
 
 
 @dataclass
@@ -120,7 +117,7 @@ def estimate(params, count: int, has_emitter: bool = False) -> Estimate:
     est.gpu["particle state"] = sets * 2 * width * width * TEXEL + width * width * 4 * (2 if has_emitter else 1)
     if p.walls:
         est.gpu["wall field"] = _atlas(grid, 4, 4)[1] + _atlas(grid, 1, 4, pack)[1]
-        est.host["wall field FFT"] = _wall_fft_bytes(p)
+        est.host["wall field"] = _wall_field_bytes(p)
     est.host["particle arrays"] = count * 8 * 8 * 2     # scene and upload copies, float64
     return est
 

@@ -154,7 +154,7 @@ def test_one_frame_reports_no_steps(capsys, tmp_path):
 @pytest.mark.parametrize("limit", [[], ["--max-memory", "16G"]])
 @pytest.mark.parametrize("n", [512, 1024])
 def test_an_oversized_grid_is_refused_within_a_second(capsys, tmp_path, n, limit):
-    """The cup at 512^3 needs about 40 GiB (its wall field's FFT most), at 1024^3
+    """The cup at 512^3 needs about 50 GiB (its wall field most), at 1024^3
     over 300 GiB: refused before anything is allocated, on a machine of any size
     with --max-memory 16G."""
     if not limit and n == 512 and (resources.host_available() or 0) > 64 * 2 ** 30:
