@@ -1,4 +1,4 @@
-"""Issue 6: each speed-up against the paper's full scheme, side by side.
+"""Each speed-up against the paper's full scheme, side by side.
 
     python3 scripts/speedups.py [--steps 20] [--grids 32,64]
 

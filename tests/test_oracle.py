@@ -97,7 +97,7 @@ def stencil_ref(P, p):
     return out
 
 
-def trilinear_ref(field, P, p):
+def sample_ref(field, P, p):
     """The field sampled at P by the spec's stencil (trilinear or cubic, as p says)."""
     return sum(w * field[i[2], i[1], i[0]] for w, i in stencil_ref(P, p))
 
@@ -240,7 +240,7 @@ def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp, spli
         D[idx] = sum(m * W(np.linalg.norm(c[idx] - xj), h) for xj in x)
     rho = []
     for xj in x:
-        rj = trilinear_ref(D, xj, p)
+        rj = sample_ref(D, xj, p)
         if self_correction:
             rj += m * W(0, h) - sum(w * m * W(np.linalg.norm(cc - xj), h) for w, cc in corners_ref(xj, p))
         rho.append(rj)
@@ -292,17 +292,17 @@ def test_grid_per_particle_terms_by_hand(split, scheme):
     want = {k: [] for k in out}
     for i in range(len(x)):
         cor = corners_ref(x[i], p)
-        rho = trilinear_ref(D, x[i], p) + m * W(0, h) - sum(w * m * W(np.linalg.norm(cc - x[i]), h) for w, cc in cor)
+        rho = sample_ref(D, x[i], p) + m * W(0, h) - sum(w * m * W(np.linalg.norm(cc - x[i]), h) for w, cc in cor)
         pi_ = kgas * (rho - p.rest_density)
         # p(c) is the raw cell value; split: p_i through A, and in the own splat
         p_cells = [pi_ if split else kgas * (D[k[2], k[1], k[0]] - p.rest_density) for _, k in stencil_ref(x[i], p)]
-        fp = trilinear_ref(Fp, x[i], p)[:3] - sum(
+        fp = sample_ref(Fp, x[i], p)[:3] - sum(
             w * -m * (pc + pi_) / (2 * rho) * grad_pk(p)(cc - x[i], h) for (w, cc), pc in zip(cor, p_cells))
         if split:
-            fp -= pi_ * trilinear_ref(oracle.pressure_weights(x, None, D, p), x[i], p)[:3]
-        fvs = trilinear_ref(Fv, x[i], p)
+            fp -= pi_ * sample_ref(oracle.pressure_weights(x, None, D, p), x[i], p)[:3]
+        fvs = sample_ref(Fv, x[i], p)
         fv = fvs[:3] - p.viscosity * v[i] * fvs[3]
-        cs = trilinear_ref(C, x[i], p)
+        cs = sample_ref(C, x[i], p)
         n = cs[:3] - sum(w * m / rho * gradW(cc - x[i], h) for w, cc in cor)
         L = cs[3] + m / rho * laplW(0, h) - sum(w * m / rho * laplW(np.linalg.norm(cc - x[i]), h) for w, cc in cor)
         fs = -p.surface_tension * L * n / np.linalg.norm(n) if np.linalg.norm(n) > 1e-6 else np.zeros(3)
@@ -384,7 +384,7 @@ def test_sampling_reproduces_linear_fields_in_the_whole_domain(sampling):
                                np.stack([want, 2 * want, -want, want + 1], -1), rtol=1e-12)
     # and a general (non-linear) field against the loop implementation of the spec
     rnd = rng.normal(size=field.shape)
-    np.testing.assert_allclose(oracle.sample(rnd, pts[:20], p), [trilinear_ref(rnd, q, p) for q in pts[:20]],
+    np.testing.assert_allclose(oracle.sample(rnd, pts[:20], p), [sample_ref(rnd, q, p) for q in pts[:20]],
                                rtol=1e-12)
 
 

@@ -1,4 +1,4 @@
-"""Issue 5: the health check, the time step bound and extreme inputs.
+"""The health check, the time step bound and extreme inputs.
 
 Every extreme input must give a clean result (finite, inside the domain) or a
 clean error (HealthError / ParameterError naming what is wrong); never a

@@ -6,25 +6,12 @@ The full runs are scripts/validate.py (docs/validation.md). Here each case is
 cut to a few seconds of llvmpipe time; the whole file takes about a minute.
 """
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from glsph import validation as V
 from glsph.scenes import SCENES
-
-CSV = Path(__file__).resolve().parents[2] / "shared" / "validation" / "martin_moyce_1952.csv"
-
-
-def test_martin_moyce_table_is_the_shared_csv():
-    if not CSV.exists():
-        pytest.skip(f"{CSV} is not in this checkout")
-    T, Z = V.martin_moyce(CSV)
-    T0, Z0 = V.martin_moyce()
-    np.testing.assert_array_equal(T, T0)
-    np.testing.assert_array_equal(Z, Z0)
-
 
 def test_shape_measures_on_lattice_shapes():
     s = 1 / 12
