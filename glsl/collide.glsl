@@ -1,5 +1,5 @@
 // Collision with the scene's obstacles (annular cylinders around y, the cup)
-// and the domain box; the exact rule is in glsph/obstacles.py.
+// and the domain box; the exact rule is in glsph/model/obstacles.py.
 // Macros: HAS_OBSTACLES, MAX_OBSTACLES (required: the obstacle arrays' length)
 
 uniform vec3 u_domain;

@@ -1,6 +1,6 @@
 #version 430 core
 // Starts an atlas from a static one instead of from zero: the density pass
-// adds its splats onto the walls' density (glsph/walls.py). Texel to texel.
+// adds its splats onto the walls' density (glsph/model/walls.py). Texel to texel.
 uniform sampler2D u_base0;
 uniform sampler2D u_base1;
 uniform sampler2D u_base2;

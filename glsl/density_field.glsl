@@ -1,6 +1,6 @@
 // Reading the density field: at a particle (rho_j, optionally with its own
 // splat's interpolation error removed) and at a cell (for p(P)). With
-// HAS_WALLS the field starts from the static wall density (glsph/walls.py).
+// HAS_WALLS the field starts from the static wall density (glsph/model/walls.py).
 //
 // Macros: PACKED_DENSITY, SAMPLING_HARDWARE, SELF_CORRECTION, HAS_WALLS
 

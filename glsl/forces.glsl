@@ -80,7 +80,7 @@ Forces particle_forces(vec3 p, vec3 v, float rho) {
 #endif
     f.pressure = F.xyz;
 #if defined(HAS_WALLS)
-    // the walls' pressure: -(p_i / rho_i) G(P_i), G = grad D_w (glsph/walls.py)
+    // the walls' pressure: -(p_i / rho_i) G(P_i), G = grad D_w (glsph/model/walls.py)
     vec4 wall = sample_wall(p);
     f.pressure -= (pressure_i / f.density) * wall.xyz;
 #endif

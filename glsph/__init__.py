@@ -6,10 +6,10 @@ particles are coupled without neighbour search or sorting, by splatting each
 particle's contribution as point sprites into a 3D grid held as slices in four
 render targets, then sampling that grid back at the particles.
 """
-from .errors import ContextError, GlsphError, GlsphWarning, ParameterError, ShaderError
-from .health import HealthError
-from .params import Params
-from .simulation import Simulation
+from .model.errors import ContextError, GlsphError, GlsphWarning, ParameterError, ShaderError
+from .sim.health import HealthError
+from .model.params import Params
+from .sim.simulation import Simulation
 
 __all__ = ["Simulation", "Params", "GlsphError", "GlsphWarning", "ParameterError", "ContextError",
            "ShaderError", "HealthError"]

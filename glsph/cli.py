@@ -19,8 +19,8 @@ import tomllib
 from pathlib import Path
 from typing import Callable, NamedTuple
 
-from . import bench, compare, dump, stress
-from .errors import GlsphError, ParameterError
+from .tools import bench, compare, dump, stress
+from .model.errors import GlsphError, ParameterError
 
 # Default length of `glsph render`: frames 1/20 s of simulated time apart (33 steps at
 # the cup's dt = 0.0015), so the GIF plays in real time at 20 fps, and 80 of them: 4 s,
@@ -73,7 +73,7 @@ def image_size(text: str) -> tuple:
 
 
 def memory_size(text: str) -> int:
-    from .resources import parse_size
+    from .sim.resources import parse_size
     try:
         return parse_size(text)
     except ParameterError as exc:
@@ -170,7 +170,7 @@ def _camera(args, scene_camera: dict) -> dict:
 
 def _check_dt(scene, force: bool):
     """Refuse a fixed dt far over the CFL bound: its frames would be meaningless."""
-    from .timestep import scene_bound
+    from .sim.timestep import scene_bound
     p = scene.params
     if p.adaptive_dt or force:
         return
@@ -184,10 +184,10 @@ def _check_dt(scene, force: bool):
 
 
 def _new_job(args):
-    from . import resources
+    from .sim import resources
     from .render.job import RenderJob, RenderSettings
-    from .scenes import load_scene
-    from .simulation import Simulation
+    from .sim.scenes import load_scene
+    from .sim.simulation import Simulation
     if args.scene is None:
         raise ParameterError("render needs a SCENE (a built-in name or a TOML file) unless --resume is given")
     overrides = dict(parse_override(text) for text in args.set)
@@ -289,7 +289,7 @@ def add_scenes_parser(subparsers):
 
 
 def run_scenes(args) -> int:
-    from .scenes import describe
+    from .sim.scenes import describe
     scenes = describe()
     width = max(len(name) for name in scenes)
     for name, text in scenes.items():
@@ -308,8 +308,9 @@ def add_info_parser(subparsers):
 
 
 def run_info(args) -> int:
-    from . import __version__, resources
-    from .context import get_context, limits
+    from . import __version__
+    from .sim import resources
+    from .gpu.context import get_context, limits
     ctx = get_context()
     print(f"glsph {__version__}")
     for key, value in limits(ctx).items():
@@ -318,7 +319,7 @@ def run_info(args) -> int:
         if args.set:
             raise ParameterError("--set needs a SCENE")
         return 0
-    from .scenes import load_scene
+    from .sim.scenes import load_scene
     scene = load_scene(args.scene, **dict(parse_override(text) for text in args.set))
     est = resources.estimate(scene.params, len(scene.position), scene.emit_time is not None)
     print(f"scene: {scene.name}")

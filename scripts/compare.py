@@ -5,7 +5,7 @@
     python3 scripts/compare.py --out /tmp/cmp --steps-scale 0.25    # a quicker look
     python3 scripts/compare.py --report-only     # compare.md again from images/compare/*_numbers.csv
 
-The runs, curves, plots and numbers are glsph.compare's; this script only loops over
+The runs, curves, plots and numbers are glsph.tools.compare's; this script only loops over
 the scenes and writes the summary.
 """
 import argparse
@@ -16,7 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from glsph import compare  # noqa: E402
+from glsph.tools import compare  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -41,7 +41,7 @@ def main(argv=None) -> int:
     elapsed = 60 * args.minutes if args.report_only and args.minutes else time.perf_counter() - start
     flags = " ".join(f for f in (f"--steps-scale {args.steps_scale:g}" if args.steps_scale != 1 else "",
                                  f"--grid {args.grid}" if args.grid else "") if f)
-    from glsph.context import get_context
+    from glsph.gpu.context import get_context
     info = (f"{get_context().info.get('GL_RENDERER', '?')}, {time.strftime('%Y-%m-%d')}, "
             f"{elapsed / 60:.1f} min in all")
     command = args.command or f"python3 scripts/compare.py {flags}".strip()

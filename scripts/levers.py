@@ -2,7 +2,7 @@
 
 For each configuration it measures, on the same particle states, the GPU's
 per-particle terms (sim.evaluate()) against the float64 direct sums of the
-same model (glsph.oracle.evaluate), in units that stay meaningful near rest:
+same model (glsph.reference.oracle.evaluate), in units that stay meaningful near rest:
 
 - density error / rho_0 (RMS), for particles within 0.05 of a wall and inside;
 - pressure force per mass and total acceleration error / |g| (RMS and 99th
@@ -48,9 +48,9 @@ if __name__ == "__main__":
     sys.path.insert(0, str(ROOT))      # this checkout's glsph (a revision's own, under --against)
 
 import glsph  # noqa: E402
-import glsph.context  # noqa: E402
-from glsph import oracle  # noqa: E402
-from glsph.scenes import load_scene  # noqa: E402
+import glsph.gpu.context  # noqa: E402
+from glsph.reference import oracle  # noqa: E402
+from glsph.sim.scenes import load_scene  # noqa: E402
 
 CONFIGS = [("exact", "spiky"), ("cubic", "spiky"), ("exact", "wendland"), ("cubic", "wendland")]
 G = 9.81
@@ -165,7 +165,7 @@ def _run_header(argv) -> str:
     """What the table was measured on: command, commit, renderer, load, date."""
     rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
                          text=True).stdout.strip()
-    ctx = glsph.context.get_context()
+    ctx = glsph.gpu.context.get_context()
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     args = " ".join(sys.argv[1:] if argv is None else argv)
     return (f"# Accuracy levers, measured\n\n`python3 scripts/levers.py {args}` at {rev}, "

@@ -21,7 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))   # this checkou
 import numpy as np  # noqa: E402
 
 import glsph  # noqa: E402
-from glsph import cli, frames  # noqa: E402
+from glsph import cli  # noqa: E402
+from glsph.render import frames
 from glsph.mesh import MeshSettings, SurfaceField, extractor, library, surface_field, write_mesh_ply  # noqa: E402
 from glsph.render.job import RenderJob, RenderSettings  # noqa: E402
 

@@ -5,7 +5,7 @@
 
 The lattice of the `dambreak` scene in a box exactly a long (the gate a wall
 like the others, walls on), its velocities damped as exp(-t / tau) for
-t_settle (glsph.validation.settle_dambreak). The scene then starts from these
+t_settle (glsph.tools.validation.settle_dambreak). The scene then starts from these
 positions at rest, at the release.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from glsph.validation.dambreak import dambreak_spec, settle_dambreak  # noqa: E402
+from glsph.tools.validation.dambreak import dambreak_spec, settle_dambreak  # noqa: E402
 
 
 def main():

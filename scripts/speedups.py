@@ -46,7 +46,7 @@ def main():
     ap.add_argument("--grids", default="32,64")
     args = ap.parse_args()
     grids = [int(g) for g in args.grids.split(",")]
-    ctx = glsph.context.get_context()
+    ctx = glsph.gpu.context.get_context()
     print(f"renderer: {ctx.info['GL_RENDERER']}; median ms per step over {args.steps} steps\n")
     configs = ([("paper scheme (all off)", PLAIN)] + [(f"+ {k}", dict(PLAIN, **{k: True})) for k in SWITCHES]
                + [("+ split_pressure", dict(PLAIN, split_pressure=True)),

@@ -6,7 +6,7 @@
 
 Writes docs/images/validation_dambreak.png, validation_tank.png,
 validation_drop.png and docs/validation.md (the numbers, the command, the
-machine). The cases are glsph.validation's functions; this script only runs,
+machine). The cases are glsph.tools.validation's functions; this script only runs,
 draws and tabulates them.
 """
 from __future__ import annotations
@@ -23,8 +23,8 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from glsph import validation as V  # noqa: E402
-from glsph.plot import INK, Axes, limits  # noqa: E402
+from glsph.tools import validation as V  # noqa: E402
+from glsph.tools.plot import INK, Axes, limits  # noqa: E402
 
 COLORS = {"data": (20, 20, 20), "coarse": (214, 96, 20), "fine": (30, 110, 200), "direct": (40, 150, 60),
           "direct_fine": (130, 60, 170), "walls": (240, 170, 120), "walls_direct": (150, 210, 150),
@@ -269,9 +269,9 @@ def table(headers, rows):
 
 
 def machine():
-    from glsph.context import get_context
+    from glsph.gpu.context import get_context
     try:
-        from glsph.bench import machine as bench_machine
+        from glsph.tools.bench import machine as bench_machine
         info = bench_machine(get_context())
     except Exception as exc:      # the bench module's helper is a convenience here
         info = {"renderer": f"? ({exc})"}
@@ -287,7 +287,7 @@ def summary(db, tk, dr, info, command, elapsed):
     c = runs["coarse"]
     lines = ["# Validation", "",
              "glsph against experiment and physics: the dam break of Martin & Moyce (1952), a pool at rest, "
-             "and a drop pulled round by surface tension. The cases are `glsph.validation`; this page and "
+             "and a drop pulled round by surface tension. The cases are `glsph.tools.validation`; this page and "
              "its plots are written by",
              "", f"    {command}", "",
              f"on {info.get('renderer', '?')} ({info.get('cpus', '?')} CPUs, load average at the end "
@@ -295,8 +295,8 @@ def summary(db, tk, dr, info, command, elapsed):
              f"the whole run took {elapsed / 60:.1f} min. Short versions with stated tolerances are "
              "`tests/test_validation.py`.",
              "", "\"Direct sums\" are Müller's model without any grid: the float64 sums over neighbour pairs of "
-             "`glsph.baseline` (a cell list that visits exactly the pairs of `glsph.oracle.evaluate`). "
-             f"Checked against `glsph.oracle.step(direct=True)` itself over the first {db['check']['steps']} "
+             "`glsph.reference.baseline` (a cell list that visits exactly the pairs of `glsph.reference.oracle.evaluate`). "
+             f"Checked against `glsph.reference.oracle.step(direct=True)` itself over the first {db['check']['steps']} "
              f"steps of the dam break ({db['check']['count']} particles, {db['check']['seconds']:.0f} s of "
              f"oracle time): positions agree to {db['check']['position']:.1e} a, densities to "
              f"{db['check']['density']:.1e} relative. Their difference from glsph is the method's (the grid's) "
@@ -429,7 +429,7 @@ def dambreak_discussion(db):
                f"{100 * (db['start_density']['max'] - 1):.0f}% over rest density (p = "
                f"{db['start_density']['p_max']:.0f} kPa against rho_0 g 2a = {2 * 9.81 * c['a']:.0f} kPa), which "
                "kicks the column off the back wall. The "
-               f"same column behind a gate (`glsph.validation.column_at_rest`, a box exactly a wide, direct "
+               f"same column behind a gate (`glsph.tools.validation.column_at_rest`, a box exactly a wide, direct "
                f"sums): with walls on its mean speed grows to {cw['v_rms'][-1]:.2f} m/s in "
                f"{1e3 * cw['t'][-1]:.0f} ms instead of settling; with walls off it does not stand either, it "
                f"sinks from {cn['top'][0]:.2f} a to {cn['top'][-1]:.2f} a (v_rms {cn['v_rms'][-1]:.2f} m/s) onto "

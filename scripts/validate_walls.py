@@ -9,7 +9,7 @@ to the walls of the dam break's column at rest, walls on), validation_walls_
 dambreak.png (the settled dam break on the GPU, slip and no-slip, and by the
 direct sums, against Martin & Moyce 1952) and prints the tables of
 docs/validation.md's sections 1 and 4 (markdown) to stdout. The cases are
-glsph.validation's functions.
+glsph.tools.validation's functions.
 """
 from __future__ import annotations
 
@@ -23,10 +23,10 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from glsph import validation as V  # noqa: E402
-from glsph.plot import Axes, limits  # noqa: E402
-from glsph.scenes import DATA  # noqa: E402
-from glsph.validation.rest import energy_growth, run_rest  # noqa: E402
+from glsph.tools import validation as V  # noqa: E402
+from glsph.tools.plot import Axes, limits  # noqa: E402
+from glsph.sim.scenes import DATA  # noqa: E402
+from glsph.tools.validation.rest import energy_growth, run_rest  # noqa: E402
 
 COLORS = {"gpu": (30, 110, 200), "gpu_noslip": (214, 96, 20), "direct": (40, 150, 60),
           "gpu_mirror": (150, 150, 150), "direct_small": (130, 60, 170), "gpu_visc": (214, 96, 20),

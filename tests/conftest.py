@@ -1,9 +1,9 @@
-"""One GL context for the whole session (glsph.context.get_context), checked for
+"""One GL context for the whole session (glsph.gpu.context.get_context), checked for
 GL errors around every test that uses it."""
 import numpy as np
 import pytest
 
-from glsph.context import get_context
+from glsph.gpu.context import get_context
 
 
 @pytest.fixture(scope="session")

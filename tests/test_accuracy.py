@@ -1,6 +1,6 @@
-"""glsph.accuracy: the error metrics near rest, and bounds on today's GPU numerics.
+"""glsph.tools.accuracy: the error metrics near rest, and bounds on today's GPU numerics.
 
-The settled states are shipped in tests/data (written by glsph.accuracy.load_state:
+The settled states are shipped in tests/data (written by glsph.tools.accuracy.load_state:
 the cup after 1800 and the tank after 300 steps of Müller's direct sums, exact
 neighbours, with the scenes' wall field), so no test waits for a direct-sum run.
 The bounds are the accuracy goals (stated where they are defined), with what
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from glsph import Params
-from glsph import accuracy as A
+from glsph.tools import accuracy as A
 
 DATA = Path(__file__).resolve().parent / "data"
 SHIPPED = {"cup": "cup_direct_1800.npz", "tank": "tank_direct_300.npz"}
@@ -120,7 +120,7 @@ def test_metrics_in_units_of_g_and_rest_density():
 
 
 def test_wall_distance_box_and_cup():
-    from glsph.scenes import load_scene
+    from glsph.sim.scenes import load_scene
     cup = load_scene("cup")
     x = np.array([[0.5, 0.5, 0.5], [0.02, 0.6, 0.5], [0.5, 0.08, 0.5], [0.5, 0.3, 0.5 + 0.24],
                   [0.5, 0.6, 0.5]])
@@ -131,7 +131,7 @@ def test_wall_distance_box_and_cup():
 
 
 def test_grid_at_scales_non_cubic_scenes():
-    from glsph.scenes import load_scene
+    from glsph.sim.scenes import load_scene
     dam = load_scene("dambreak").params
     assert dam.grid == (240, 40, 12)      # the scene's own grid is its "32"
     assert A.grid_at(dam, 32) == tuple(dam.grid) and A.grid_at(dam, 64) == (480, 80, 24)

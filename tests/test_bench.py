@@ -1,10 +1,11 @@
-"""glsph.baseline against the oracle, and `glsph bench` on a tiny sweep."""
+"""glsph.reference.baseline against the oracle, and `glsph bench` on a tiny sweep."""
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from glsph import Params, baseline, oracle
+from glsph import Params
+from glsph.reference import baseline, oracle
 
 
 def _cloud_params(**kw):
@@ -33,7 +34,7 @@ def test_baseline_equals_direct_sums(rng, kw):
 
 
 def test_baseline_with_walls_equals_the_oracle(rng):
-    from glsph.walls import wall_field
+    from glsph.model.walls import wall_field
     params = _cloud_params(walls=True, surface_tension=0.0)
     x = rng.uniform(0.0, 1.0, (500, 3))
     v = rng.normal(0.0, 0.3, (500, 3))
@@ -81,7 +82,8 @@ DATA = Path(__file__).resolve().parent / "data"
 
 
 def test_bench_tiny_sweep(ctx, tmp_path):
-    from glsph import accuracy, bench, passes
+    from glsph.tools import accuracy, bench
+    from glsph import passes
     original = dict(vars(passes))
     case = bench.case
     groups = {
@@ -149,7 +151,7 @@ def test_bench_tiny_sweep(ctx, tmp_path):
 
 
 def test_pareto_front_and_errors():
-    from glsph import bench
+    from glsph.tools import bench
     rows = [{"ms_step": t, "settled_g_rms": e} for t, e in ((1, 0.5), (2, 0.6), (2, 0.3), (3, 0.3), (4, 0.1))]
     assert [(r["ms_step"], r["settled_g_rms"]) for r in bench.pareto_front(rows)] == [(1, 0.5), (2, 0.3), (4, 0.1)]
     alive = np.array([True, True, False])

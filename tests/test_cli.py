@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from glsph.scenes import SCENES
+from glsph.sim.scenes import SCENES
 
 ROOT = Path(__file__).resolve().parent.parent
 SMALL = ["--set", "n=16", "--size", "96x72", "--no-gif"]  # h = 0.2 keeps dt under the CFL bound

@@ -1,4 +1,4 @@
-"""glsph.compare: short runs of the GPU against the direct sums, with stated tolerances.
+"""glsph.tools.compare: short runs of the GPU against the direct sums, with stated tolerances.
 
 The full comparison is scripts/compare.py (docs/compare.md). Here each scene runs a
 few hundred steps at most; the bounds are budgets above what these runs measure
@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from glsph import compare
-from glsph.scenes import load_scene
+from glsph.tools import compare
+from glsph.sim.scenes import load_scene
 
 CUP_STEPS = 240                  # the first 435 particles have reached the cup's floor
 CUP_FILL_DIFFERENCE_M = 0.003    # measured 0.7 mm (the particle spacing is 32 mm)

@@ -1,9 +1,9 @@
-"""Shader debugging dumps (glsph.dump): files, layout, oracle, CLI, broken shaders.
+"""Shader debugging dumps (glsph.tools.dump): files, layout, oracle, CLI, broken shaders.
 
 The scene is the cup at 16^3 (h = 0.15) with surface tension switched on, so
 that all four passes run, stepped 30 times so that about a hundred particles
 have left the nozzle. The reassembly below is written from the manifest's
-numbers alone, independently of glsph.atlas.
+numbers alone, independently of glsph.gpu.atlas.
 """
 from __future__ import annotations
 
@@ -19,8 +19,8 @@ import pytest
 from PIL import Image
 
 import glsph
-from glsph import dump as dumps
-from glsph.errors import GlsphError, ParameterError, ShaderError
+from glsph.tools import dump as dumps
+from glsph.model.errors import GlsphError, ParameterError, ShaderError
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = dict(n=16, h=0.15, surface_tension=0.02)
@@ -308,7 +308,7 @@ def _plant(directory: Path, name: str) -> int:
 
 @pytest.mark.parametrize("file", ["density.frag", "common.glsl"])
 def test_broken_shader_names_the_file_and_line(ctx, tmp_path, monkeypatch, file):
-    import glsph.shaders as shaders
+    import glsph.gpu.shaders as shaders
     glsl = tmp_path / "glsl"
     shutil.copytree(shaders.glsl_dir(), glsl)
     line = _plant(glsl, file)

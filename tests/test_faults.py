@@ -24,7 +24,7 @@ from PIL import Image
 
 import glsph
 from glsph import cli
-from glsph.errors import CheckpointError
+from glsph.model.errors import CheckpointError
 
 ROOT = Path(__file__).resolve().parent.parent
 # 8 frames of 5 steps of the tank at 16^3: about 2 s on llvmpipe

@@ -1,7 +1,7 @@
 """Property-based fuzzing of every way in: `--set` parsing, Params.create, the
 scene loader (dicts and TOML text), Simulation(...) and checkpoint files.
 Whatever comes in, glsph either accepts it or raises one of its own errors
-(glsph/errors.py), and what it accepts is finite: no NaN parameter, particle
+(glsph/model/errors.py), and what it accepts is finite: no NaN parameter, particle
 or state.
 
 Example counts are modest so the suite stays fast: pure-Python properties
@@ -17,10 +17,10 @@ from hypothesis import HealthCheck, example, given, settings, strategies as st
 import glsph
 from glsph import GlsphError, Params
 from glsph.cli import parse_override
-from glsph.errors import CheckpointError
-from glsph.params import names
-from glsph.scenes import build_scene, load_scene, scene_from_toml
-from glsph.tomlwrite import _toml_value as toml_value, dump_toml
+from glsph.model.errors import CheckpointError
+from glsph.model.params import names
+from glsph.sim.scenes import build_scene, load_scene, scene_from_toml
+from glsph.sim.tomlwrite import _toml_value as toml_value, dump_toml
 
 FAST = settings(deadline=None, max_examples=300, database=None, suppress_health_check=[HealthCheck.too_slow])
 SCENES = settings(deadline=None, max_examples=150, database=None, suppress_health_check=[HealthCheck.too_slow])

@@ -7,9 +7,9 @@ of the shaders, so a wrong kernel, layout or clip plane fails here.
 import numpy as np
 import pytest
 
-from glsph import oracle
-from glsph.params import FIELD_MARGIN
-from glsph.atlas import TileLayout
+from glsph.reference import oracle
+from glsph.model.params import FIELD_MARGIN
+from glsph.gpu.atlas import TileLayout
 from tests.helpers import cloud, cloud_params, make_sim, rel_err
 
 FIELD_TOL = 2e-5

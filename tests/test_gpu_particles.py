@@ -7,8 +7,8 @@ discretisation error: tolerances from the measured errors, with margin).
 import numpy as np
 import pytest
 
-from glsph import oracle
-from glsph.obstacles import Annulus, cup
+from glsph.reference import oracle
+from glsph.model.obstacles import Annulus, cup
 from tests.helpers import cloud, cloud_params, make_sim, rel_l2
 
 KEYS = ("density", "pressure_force", "viscosity_force", "surface_force", "acceleration")

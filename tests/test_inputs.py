@@ -1,4 +1,4 @@
-"""The input layer (glsph/inputs.py) and every bad input the CLI used to crash on,
+"""The input layer (glsph/model/inputs.py) and every bad input the CLI used to crash on,
 or run with silently: each gives one `glsph: error:` line naming the key, the
 value and what was expected (and for TOML the file and line), or a warning
 that frames.json keeps."""
@@ -9,9 +9,11 @@ import time
 import numpy as np
 import pytest
 
-from glsph import GlsphWarning, ParameterError, Params, cli, inputs, resources
-from glsph.errors import ResourceError
-from glsph.scenes import load_scene
+from glsph import GlsphWarning, ParameterError, Params, cli
+from glsph.model import inputs
+from glsph.sim import resources
+from glsph.model.errors import ResourceError
+from glsph.sim.scenes import load_scene
 
 TANK = "[params]\nn = 16\ndt = 0.0015\n[[block]]\nlo = [0, 0, 0]\nhi = [1, 0.3, 1]\nspacing = 0.05\n"
 TINY = ["--size", "48x36", "--no-gif", "--set", "n=16"]

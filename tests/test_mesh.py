@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 import glsph
-from glsph.errors import ParameterError
+from glsph.model.errors import ParameterError
 from glsph.mesh import (MeshSettings, SurfaceField, closed_and_oriented, enclosed_volume, extract, extractor,
                         library, mean_curvature_radius, surface_field, write_mesh_ply)
 from glsph.mesh.measure import area
-from glsph.scenes import load_scene
+from glsph.sim.scenes import load_scene
 
 S = 0.02            # lattice spacing of the particle sphere
 METHODS = ["tetra", "skimage"]

@@ -1,4 +1,4 @@
-"""Tests of the float64 oracle (glsph/oracle.py) against hand-worked values and
+"""Tests of the float64 oracle (glsph/reference/oracle.py) against hand-worked values and
 independent brute-force implementations written here from the kernels and
 rules of CONVENTIONS.md, never through the oracle's own helpers."""
 import math
@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from glsph import oracle
-from glsph.obstacles import Annulus
-from glsph.params import FIELD_MARGIN, Params
+from glsph.reference import oracle
+from glsph.model.obstacles import Annulus
+from glsph.model.params import FIELD_MARGIN, Params
 
 
 # ---------------------------------------------------------------- independent kernels (CONVENTIONS.md)

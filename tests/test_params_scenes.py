@@ -4,7 +4,7 @@ import pytest
 
 import glsph
 from glsph import ParameterError, Params
-from glsph.scenes import describe, load_scene
+from glsph.sim.scenes import describe, load_scene
 
 
 @pytest.mark.parametrize("kw, words", [
@@ -48,7 +48,7 @@ def test_point_size_over_the_limit(ctx):
 
 
 def test_state_texture_capacity(ctx, monkeypatch):
-    from glsph.state import ParticleState
+    from glsph.gpu.state import ParticleState
     info = dict(ctx.info)
     info["GL_MAX_TEXTURE_SIZE"] = 8
     fake = type("Ctx", (), {"info": info})()

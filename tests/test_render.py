@@ -14,9 +14,9 @@ import math
 import numpy as np
 import pytest
 
-from glsph import export, frames
-from glsph.obstacles import Annulus, cup
-from glsph.params import Params
+from glsph.render import export, frames
+from glsph.model.obstacles import Annulus, cup
+from glsph.model.params import Params
 from glsph.render import Camera, Renderer
 from glsph.render.colormap import VIRIDIS, lookup
 from glsph.render.scenery import annulus_triangles

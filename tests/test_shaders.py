@@ -2,7 +2,7 @@
 import pytest
 
 from glsph import ShaderError
-from glsph.shaders import LINE_BASE, Source, build_program
+from glsph.gpu.shaders import LINE_BASE, Source, build_program
 
 
 def test_expansion_exact(tmp_path):
@@ -22,7 +22,7 @@ def test_include_cycle_is_refused(tmp_path):
 
 
 def test_broken_shader_names_file_and_line(ctx, tmp_path, monkeypatch):
-    import glsph.shaders as shaders
+    import glsph.gpu.shaders as shaders
     (tmp_path / "ok.vert").write_text("#version 430 core\nvoid main() { gl_Position = vec4(0.0); }\n")
     (tmp_path / "x.frag").write_text('#version 430 core\n#include "inc.glsl"\nout vec4 c;\nvoid main() { c = vec4(f()); }\n')
     (tmp_path / "inc.glsl").write_text("float f() {\n    return 1.0;\n}\nfloat g() { return undefined_name; }\n")
@@ -51,7 +51,7 @@ def test_all_pipeline_variants_compile(ctx, kw):
     clamp_pressure variant (the cloud has negative pressures to clamp)."""
     import numpy as np
     import glsph
-    from glsph import oracle
+    from glsph.reference import oracle
     from tests.helpers import cloud, cloud_params, rel_l2
     x, v = cloud(np.random.default_rng(1), 200)
     params = cloud_params(n=16, **kw)
@@ -91,7 +91,7 @@ def _macros_used(text):
 
 
 def test_every_stage_declares_the_macros_it_reads():
-    from glsph.shaders import glsl_dir
+    from glsph.gpu.shaders import glsl_dir
     stages = sorted(p.name for p in glsl_dir().iterdir() if p.suffix in (".vert", ".frag"))
     assert len(stages) > 10
     for name in stages:
@@ -101,7 +101,7 @@ def test_every_stage_declares_the_macros_it_reads():
 
 
 def test_undeclared_define_is_refused_and_optional_ones_dropped(ctx, tmp_path, monkeypatch):
-    import glsph.shaders as shaders
+    import glsph.gpu.shaders as shaders
     (tmp_path / "v.vert").write_text("#version 430 core\nvoid main() { gl_Position = vec4(0.0); }\n")
     (tmp_path / "f.frag").write_text("#version 430 core\n// Macros: BRIGHT\nout vec4 c;\n"
                                      "void main() {\n#if defined(BRIGHT)\n    c = vec4(1.0);\n#else\n"

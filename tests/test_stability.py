@@ -11,7 +11,7 @@ import pytest
 
 import glsph
 from glsph import GlsphWarning, HealthError, ParameterError, Params
-from glsph.stress import trial
+from glsph.tools.stress import trial
 from tests.helpers import cloud, cloud_params, make_sim
 
 

@@ -1,4 +1,4 @@
-"""Short versions of the validation cases of glsph.validation. Every bound is
+"""Short versions of the validation cases of glsph.tools.validation. Every bound is
 derived in its test's docstring from the data's resolution, theory or a stated
 error budget, never from the code's own output.
 
@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from glsph import validation as V
-from glsph.scenes import SCENES
+from glsph.tools import validation as V
+from glsph.sim.scenes import SCENES
 
 def test_shape_measures_on_lattice_shapes():
     s = 1 / 12
@@ -51,8 +51,8 @@ def test_rayleigh_and_the_oscillation_fit():
 
 
 def test_direct_reference_is_the_oracle():
-    """The "direct" runs (glsph.baseline's cell list) step exactly as
-    glsph.oracle.step(direct=True) on the dambreak scene."""
+    """The "direct" runs (glsph.reference.baseline's cell list) step exactly as
+    glsph.reference.oracle.step(direct=True) on the dambreak scene."""
     c = V.oracle_check(steps=1)
     assert c["position"] < 1e-12 and c["density"] < 1e-12
 

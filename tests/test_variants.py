@@ -8,7 +8,7 @@ fields cell by cell and per-particle terms, to float32 rounding.
 import numpy as np
 import pytest
 
-from glsph.params import FIELD_MARGIN
+from glsph.model.params import FIELD_MARGIN
 from tests.helpers import cloud, cloud_params, make_sim, rel_err
 
 PLAIN = dict(packed_density=False, sized_sprites=False, cull_empty_slabs=False, fuse_color_force=False,

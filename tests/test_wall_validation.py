@@ -7,11 +7,12 @@ tests/test_validation.py's (one run of the scene serves both checks).
 import numpy as np
 import pytest
 
-from glsph import Params, oracle
-from glsph import validation as V
-from glsph.scenes import build_scene, load_scene
-from glsph.validation.rest import rest_column_spec, run_rest
-from glsph.walls import wall_field
+from glsph import Params
+from glsph.reference import oracle
+from glsph.tools import validation as V
+from glsph.sim.scenes import build_scene, load_scene
+from glsph.tools.validation.rest import rest_column_spec, run_rest
+from glsph.model.walls import wall_field
 
 
 def shipped():

@@ -4,17 +4,17 @@ D_w, G and L_w at field cells next to a floor, an edge, a corner (three planes),
 in the field's margin, and by the cup's floor and its annular wall, against the
 kernels summed by the midpoint rule over the solid within h of the cell: a cube
 of Q^3 points around it, the solid tested point by point. Nothing of
-glsph.walls is used but the field itself. Field cell (i, j, k) has its centre at
+glsph.model.walls is used but the field itself. Field cell (i, j, k) has its centre at
 ((i, j, k) - FIELD_MARGIN + 0.5) dx.
 """
 import numpy as np
 import pytest
 
 from glsph import Params
-from glsph.kernels import kernel_constants
-from glsph.obstacles import cup
-from glsph.params import FIELD_MARGIN as M
-from glsph.walls import wall_field
+from glsph.model.kernels import kernel_constants
+from glsph.model.obstacles import cup
+from glsph.model.params import FIELD_MARGIN as M
+from glsph.model.walls import wall_field
 
 Q = 128          # quadrature points per axis across 2h
 

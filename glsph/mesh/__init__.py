@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..model.errors import ParameterError
 from . import library
 from .field import SurfaceField, SurfaceGrid, spacing
 from .measure import closed_and_oriented, enclosed_volume, mean_curvature_radius

@@ -17,10 +17,10 @@ import math
 import moderngl
 import numpy as np
 
-from ..atlas import SliceAtlas, TileLayout
-from ..context import park_framebuffer
-from ..errors import ParameterError
-from ..shaders import build_program
+from ..gpu.atlas import SliceAtlas, TileLayout
+from ..gpu.context import park_framebuffer
+from ..model.errors import ParameterError
+from ..gpu.shaders import build_program
 from .settings import MeshSettings
 
 GL_CLIP_DISTANCE0 = 0x3000

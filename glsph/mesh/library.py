@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..model.errors import ParameterError
 
 
 def available() -> bool:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..frames import write_atomic
+from ..render.frames import write_atomic
 
 VERTEX = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("nx", "<f4"), ("ny", "<f4"), ("nz", "<f4")])
 FACE = np.dtype([("count", "u1"), ("index", "<i4", (3,))])      # packed: 13 bytes a face

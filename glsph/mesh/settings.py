@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import ParameterError
+from ..model.errors import ParameterError
 
 WEIGHTS = ("rest", "density")
 METHODS = ("auto", "tetra", "skimage")     # auto: scikit-image's marching cubes where installed

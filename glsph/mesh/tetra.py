@@ -21,7 +21,7 @@ import itertools
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..model.errors import ParameterError
 
 EDGES = tuple(itertools.combinations(range(4), 2))           # six edges of a tetrahedron
 DIRECTIONS = np.array([d for d in itertools.product((0, 1), repeat=3) if any(d)])   # (7, 3) x, y, z

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..model.errors import ParameterError
 
 REFERENCE_ASPECT = 4.0 / 3.0
 

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..model.errors import ParameterError
 
 VIRIDIS = np.array([
     (0.267004, 0.004874, 0.329415), (0.278826, 0.175490, 0.483397), (0.229739, 0.322361, 0.545706),

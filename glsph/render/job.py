@@ -16,9 +16,9 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from .. import export, frames
-from ..errors import OutputError, ParameterError
-from ..health import HealthError
+from . import export, frames
+from ..model.errors import OutputError, ParameterError
+from ..sim.health import HealthError
 from ..mesh import write_mesh_ply
 from .camera import Camera
 from .progress import Progress
@@ -94,7 +94,7 @@ class RenderJob:
 
     @classmethod
     def resume(cls, out, frames_total: int | None = None):
-        from ..simulation import Simulation
+        from ..sim.simulation import Simulation
         out = Path(out)
         if not (out / frames.LOG_NAME).is_file() or not (out / CHECKPOINT_NAME).is_file():
             raise ParameterError(f"{out} holds no {frames.LOG_NAME} and {CHECKPOINT_NAME} to resume from; "

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..shaders import build_program
+from ..gpu.shaders import build_program
 from .colormap import VIRIDIS
 
 DEFINES = {"COLORMAP_SIZE": len(VIRIDIS)}

@@ -18,8 +18,8 @@ import moderngl
 import numpy as np
 from PIL import Image
 
-from ..context import park_framebuffer
-from ..errors import ParameterError
+from ..gpu.context import park_framebuffer
+from ..model.errors import ParameterError
 from . import overlay
 from .camera import Camera, gl_matrix
 from .colormap import QUANTITIES, VIRIDIS, default_range

@@ -1,6 +1,6 @@
 """The floor and the obstacles as triangle meshes, drawn around the liquid.
 
-Each Annulus (glsph/obstacles.py) becomes a closed mesh: outer wall, inner wall
+Each Annulus (glsph/model/obstacles.py) becomes a closed mesh: outer wall, inner wall
 (when r_in > 0), top and bottom rings, every face wound counter-clockwise seen
 from outside the solid. Closed and consistently wound, the cup can be drawn as
 glass in two culled passes (inner faces, then outer faces) with no sorting. The

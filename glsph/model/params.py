@@ -1,0 +1,167 @@
+"""The simulation parameters: one validated, immutable dataclass.
+
+Units are the caller's; the built-in scenes use metres and seconds with a rest
+density of 1 (density measured in units of 1000 kg/m^3), which keeps every
+field O(1) so that the paper's 16-bit float attachments do not overflow.
+
+The domain is the box [0, Lx] x [0, Ly] x [0, Lz] with y up; it is cut into
+nx x ny x nz cubic cells of edge dx = Lx / nx (= Ly / ny = Lz / nz).
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from . import inputs
+from .errors import ParameterError
+
+INTEGRATORS = ("symplectic_euler", "verlet")
+SAMPLINGS = ("cubic", "exact", "hardware")
+PRESSURE_KERNELS = ("spiky", "wendland")
+# Cells of field grid beyond each face of the domain: a particle on a wall then
+# has its whole sampling stencil (four cells per axis for cubic) on cells that
+# really hold the splatted sums, instead of clamped copies half a cell inside.
+FIELD_MARGIN = 2
+PRECISIONS = ("float32", "float16")
+WALL_FORCES = ("gradient", "mirror")
+NO_SLIP = ("none", "floor", "all")
+
+
+def _vec3(name, value):
+    return inputs.vector(name, value)
+
+
+@dataclass(frozen=True)
+class Params:
+    grid: tuple = (32, 32, 32)          # cells (nx, ny, nz); nz a multiple of 4
+    domain: tuple = (1.0, 1.0, 1.0)     # box size (Lx, Ly, Lz)
+    h: float = 0.2                      # kernel radius
+    mass: float = 4.3e-5                # mass of one particle
+    rest_density: float = 1.0
+    gas_constant: float = 400.0         # k in p = k (rho - rho_0)
+    viscosity: float = 0.02             # mu
+    surface_tension: float = 0.0        # sigma; 0 drops the colour pass
+    surface_threshold: float = 1.5      # eps: no surface force where |n| <= eps
+    gravity: tuple = (0.0, -9.81, 0.0)
+    dt: float = 0.002                   # the step; with adaptive_dt its upper limit
+    adaptive_dt: bool = False           # dt from the CFL bound of GPU-measured maxima, every 10 steps
+    restitution: float = 0.3            # normal velocity kept after a wall hit
+    integrator: str = "symplectic_euler"
+    sampling: str = "cubic"             # cubic: Catmull-Rom over 4^3 cells; exact: trilinear
+                                        # texelFetch of 8 cells; hardware: bilinear texture()
+    pressure_kernel: str = "wendland"   # grad W of the pressure force: Müller's spiky, or
+                                        # Wendland C2 (smooth at r = 0, so the grid resolves it)
+    self_correction: bool = True        # remove the particle's own interpolated splat (CONVENTIONS.md);
+                                        # on the Pareto front at no measurable cost (docs/bench.md)
+    split_pressure: bool = True         # p_i at the particle instead of p(x_c) at the cell: the force
+                                        # pass needs no density read and f_p is Müller's own
+    clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
+    walls: bool = False                 # solids count as liquid at rest (glsph/model/walls.py)
+    wall_force: str = "gradient"        # -(p_i/rho_i) grad D_w (conservative); mirror: -(p_i/rho_i) G_p
+    no_slip: str = "none"               # walls with friction (-mu v_i L_w): none, floor (y = 0) or all
+    precision: str = "float32"          # attachment format of the fields
+    # speed-ups that leave the result unchanged (up to float32 rounding); off = the paper's scheme
+    packed_density: bool = True         # four density slices per texel: 16 slices per draw
+    sized_sprites: bool = True          # sprite = the kernel's cut with the group's nearest slice
+    cull_empty_slabs: bool = True       # later passes skip slice groups the density pass left empty
+    fuse_color_force: bool = True       # with surface tension: one draw writes colour and force (8 MRT)
+    mask_cells: bool = True             # colour and force only at cells the particles will sample
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
+        grid = inputs.vector("grid", self.grid, integer=True)
+        for axis, c in zip("xyz", grid):
+            if not 4 <= c <= 1024 or c % 4:
+                raise ParameterError(
+                    f"grid n{axis} = {c}: each axis must be a multiple of 4 in [4, 1024]")
+        set_("grid", grid)
+        set_("domain", _vec3("domain", self.domain))
+        if min(self.domain) <= 0:
+            raise ParameterError(f"domain {self.domain}: every side must be > 0")
+        dxs = [L / c for L, c in zip(self.domain, grid)]
+        if max(dxs) - min(dxs) > 1e-9 * max(dxs):
+            raise ParameterError(
+                f"domain {self.domain} and grid {grid} give non-cubic cells {dxs}: "
+                "domain[a] / grid[a] must be equal on all three axes")
+        set_("gravity", _vec3("gravity", self.gravity))
+        for name in ("h", "mass", "rest_density", "gas_constant", "viscosity",
+                     "surface_tension", "surface_threshold", "dt", "restitution"):
+            set_(name, inputs.number(name, getattr(self, name)))
+        positive = ("h", "mass", "rest_density", "dt")
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise ParameterError(f"{name} = {getattr(self, name)} must be > 0")
+        for name in ("gas_constant", "viscosity", "surface_tension", "surface_threshold"):
+            if getattr(self, name) < 0:
+                raise ParameterError(f"{name} = {getattr(self, name)} must be >= 0")
+        if not 0.0 <= self.restitution <= 1.0:
+            raise ParameterError(f"restitution = {self.restitution} must lie in [0, 1]")
+        if self.adaptive_dt is True and self.integrator == "verlet":
+            raise ParameterError("adaptive_dt needs integrator = 'symplectic_euler' (Verlet assumes a constant dt)")
+        if self.h < 2 * self.dx:
+            raise ParameterError(
+                f"h = {self.h:g} is under two cells: allowed h >= 2 dx = {2 * self.dx:g} "
+                f"(dx = {self.dx:g} for grid {grid}); use a coarser grid or a larger h")
+        if self.h > 0.5 * min(self.domain):
+            raise ParameterError(
+                f"h = {self.h:g} must be at most half the smallest domain side ({0.5 * min(self.domain):g})")
+        for name, allowed in (("integrator", INTEGRATORS), ("sampling", SAMPLINGS),
+                              ("precision", PRECISIONS), ("pressure_kernel", PRESSURE_KERNELS),
+                              ("wall_force", WALL_FORCES), ("no_slip", NO_SLIP)):
+            inputs.choice(name, getattr(self, name), allowed)
+        for name in ("self_correction", "split_pressure", "clamp_pressure", "walls", "packed_density", "sized_sprites",
+                     "cull_empty_slabs", "fuse_color_force", "adaptive_dt",
+                     "mask_cells"):
+            inputs.boolean(name, getattr(self, name))
+
+    @classmethod
+    def create(cls, n=None, **fields):
+        """Build Params; `n` is shorthand for a cubic grid (n, n, n) on a cubic domain."""
+        unknown = set(fields) - {f.name for f in dataclasses.fields(cls)}
+        if unknown:
+            raise ParameterError(f"unknown parameter(s) {sorted(unknown)}; allowed: {sorted(names())}")
+        if n is not None:
+            if "grid" in fields:
+                raise ParameterError("give either n or grid, not both")
+            domain = _vec3("domain", fields.get("domain", cls.domain))
+            if len(set(domain)) != 1:
+                raise ParameterError(f"n = {n} needs a cubic domain, got {domain}; set grid = (nx, ny, nz)")
+            n = inputs.number("n", n, integer=True)
+            fields["grid"] = (n, n, n)
+        return cls(**fields)
+
+    def replace(self, **changes):
+        """A copy with some fields changed (n allowed, as in create)."""
+        current = dataclasses.asdict(self)
+        if "n" in changes:
+            current.pop("grid")
+        current.update(changes)
+        return Params.create(**current)
+
+    @property
+    def dx(self) -> float:
+        return self.domain[0] / self.grid[0]
+
+    @property
+    def field_grid(self) -> tuple:
+        """Cells of the splatted fields: the grid plus FIELD_MARGIN on every side.
+        Field cell (i, j, k) has its centre at ((i, j, k) - FIELD_MARGIN + 0.5) dx."""
+        return tuple(c + 2 * FIELD_MARGIN for c in self.grid)
+
+    @property
+    def groups(self) -> int:
+        """Slice groups: four z slices each, one draw per group."""
+        return self.grid[2] // 4
+
+    @property
+    def point_size(self) -> float:
+        """Sprite edge in pixels: the kernel's diameter 2h/dx plus one pixel of guard
+        against rounding, so that every cell centre within h of the particle is covered."""
+        return 2.0 * self.h / self.dx + 1.0
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def names():
+    return {f.name for f in dataclasses.fields(Params)} | {"n"}

@@ -1,0 +1,218 @@
+"""The CPU baseline: Müller's SPH step in plain numpy, float64, with a cell list.
+
+This is what a user would write without a GPU pipeline, made as fast as plain
+numpy allows, so that `glsph bench` can report glsph's speed as a ratio to it
+on the same particle states. It computes exactly the direct sums of
+`glsph.reference.oracle.evaluate` (CONVENTIONS.md's kernels, same keys, same conventions:
+self pair included, pairs at r >= h skipped, grad W_spiky(0) = 0 (or Wendland's gradient, as Params.pressure_kernel says),
+`clamp_pressure` honoured) but finds the neighbours with a cell list instead
+of looking at all N^2 pairs:
+
+- cells of edge h/2; particles sorted by cell key (x major, z minor), so the
+  five cells (cx + a, cy + b, cz - 2 .. cz + 2) are one contiguous run of the
+  sorted array: the 125 cells that can hold a neighbour are 25 runs;
+- each pair is visited once (i < j in sorted order): the particle's own run
+  from i + 1, and the 12 runs with (a, b) after (0, 0) in (a, b) order; both
+  ends of a pair are accumulated with np.bincount;
+- the candidate pairs are expanded with np.repeat in chunks of particles
+  (bounded memory), coordinates gathered per axis (1-D takes are several times
+  faster than rows of an (N, 3) array), filtered by r < h, and kept for the
+  force sweep when they fit in memory (otherwise regenerated).
+
+Cells of edge h (27 cells, 5 runs) or h/3 were within the noise of h/2
+on the 2 cores here.
+
+`step` adds symplectic Euler or Verlet, emission and collisions by calling
+`glsph.reference.oracle.integrate`, so a baseline step is the same step as the GPU's,
+with exact neighbour sums and the neighbour search redone every step.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import oracle
+from ..model.kernels import kernel_constants
+
+CANDIDATE_BUDGET = 4_000_000     # candidate pairs expanded at once (~200 MB of temporaries)
+KEEP_BUDGET = 30_000_000         # pairs kept between the density and the force sweep (~1.4 GB)
+SPLIT = 2                        # cells of edge h / SPLIT
+
+
+class CellList:
+    """Particles sorted by cell; `chunks()` yields the pairs i < j with r < h.
+
+    With cells of edge h/k, a neighbour of a particle in cell (cx, cy, cz) lies in
+    cells cx - k .. cx + k (and so on), and (cx + a, cy + b, cz - k .. cz + k) is one
+    run [lo, hi) of the sorted particles."""
+
+    def __init__(self, x, h, split=None):
+        x = np.asarray(x, dtype=np.float64)
+        k = split or SPLIT
+        cell = np.floor(x * (k / h)).astype(np.int64)
+        cell -= cell.min(axis=0) - k          # k empty layers of cells around: no bounds checks
+        dims = cell.max(axis=0) + k + 1
+        key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
+        self.order = np.argsort(key, kind="stable")
+        self.xs = [np.ascontiguousarray(x[self.order, a]) for a in range(3)]
+        self.h = h
+        key = key[self.order]
+        start = np.zeros(int(np.prod(dims)) + 1, dtype=np.int64)
+        np.cumsum(np.bincount(key, minlength=int(np.prod(dims))), out=start[1:])
+        n = len(x)
+        lo = [np.arange(1, n + 1)]                # own run: after i, to the end of cell cz + k
+        hi = [start[key + k + 1]]
+        for a in range(0, k + 1):
+            for b in range(-k, k + 1):
+                if a == 0 and b <= 0:
+                    continue
+                base = key + (a * dims[1] + b) * dims[2]
+                lo.append(start[base - k])
+                hi.append(start[base + k + 1])
+        self.lo = np.stack(lo, axis=1)            # (n, runs)
+        self.hi = np.maximum(np.stack(hi, axis=1), self.lo)
+        self.count = self.hi - self.lo
+        self.total = int(self.count.sum())        # candidate pairs
+
+    def chunks(self):
+        """(i, j, d, r2) per chunk of particles, in sorted indices, for the pairs i < j with
+        r < h: d = (dx, dy, dz) of x_i - x_j as three arrays, r2 = |x_i - x_j|^2."""
+        per = self.count.sum(axis=1)
+        cum = np.cumsum(per)
+        edges = [0]
+        while edges[-1] < len(per):   # chunks of about CANDIDATE_BUDGET candidates, at least one particle
+            done = cum[edges[-1] - 1] if edges[-1] else 0
+            edges.append(max(int(np.searchsorted(cum, done + CANDIDATE_BUDGET, side="right")), edges[-1] + 1))
+        h2 = self.h * self.h
+        for s, e in zip(edges[:-1], edges[1:]):
+            cnt = self.count[s:e].reshape(-1)
+            total = int(cnt.sum())
+            if not total:
+                continue
+            first = np.cumsum(cnt) - cnt
+            j = np.repeat(self.lo[s:e].reshape(-1) - first, cnt) + np.arange(total)
+            r2 = np.zeros(total)
+            d = []
+            for a in range(3):            # 1-D gathers: several times faster than x[j] of (n, 3)
+                da = np.repeat(self.xs[a][s:e], per[s:e]) - self.xs[a].take(j)
+                r2 += da * da
+                d.append(da)
+            keep = np.flatnonzero(r2 < h2)
+            i = np.repeat(np.arange(s, e), per[s:e]).take(keep)
+            yield i, j.take(keep), [da.take(keep) for da in d], r2.take(keep)
+
+
+def _alive(alive, positions):
+    """The alive mask; None means position.w > 0.5 for (N, 4) input, else all alive."""
+    positions = np.asarray(positions)
+    if alive is None:
+        return positions[:, 3] > 0.5 if positions.shape[1] == 4 else np.ones(len(positions), bool)
+    alive = np.asarray(alive)
+    return alive if alive.dtype == bool else alive > 0.5
+
+
+def _pressure(rho, params):
+    p = params.gas_constant * (rho - params.rest_density)
+    return np.maximum(p, 0.0) if params.clamp_pressure else p
+
+
+def _both(i, j, wi, wj, n):
+    """Per-particle sums: wi added to particle i, wj to particle j, for every pair."""
+    return np.bincount(i, weights=wi, minlength=n) + np.bincount(j, weights=wj, minlength=n)
+
+
+def evaluate(positions, velocities, params, alive=None, walls=None):
+    """Müller 2003 with a cell list; the same terms and keys as `glsph.reference.oracle.evaluate`,
+    `walls` included (the static wall field of glsph.model.walls, sampled at the particles)."""
+    alive = _alive(alive, positions)
+    x_all = np.asarray(positions, dtype=np.float64)[:, :3]
+    v_all = np.asarray(velocities, dtype=np.float64)[:, :3]
+    x, v = x_all[alive], v_all[alive]
+    n, m, h = len(x), params.mass, params.h
+    kc = kernel_constants(h)
+    h2 = h * h
+    cells = CellList(x, h)
+    vs = [np.ascontiguousarray(v[cells.order, a]) for a in range(3)]
+    kept = [] if cells.total <= KEEP_BUDGET else None
+
+    rho = np.full(n, m * kc.poly6 * h2 ** 3)                 # self term W_poly6(0)
+    for i, j, d, r2 in cells.chunks():
+        w = m * kc.poly6 * (h2 - r2) ** 3
+        rho += _both(i, j, w, w, n)
+        if kept is not None:
+            kept.append((i, j, d, r2))
+    xs = np.stack(cells.xs, axis=1)                          # positions in cell order
+    if walls is not None:
+        rho += oracle.sample(walls[..., 3], xs, params)
+    p = _pressure(rho, params)
+    inv = 1.0 / rho
+
+    fp, fv, cn = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    surface = params.surface_tension > 0
+    wendland = params.pressure_kernel == "wendland"
+    cl = m * inv * kc.poly6_lapl * h2 * 3 * h2 if surface else None   # self term lapl W_poly6(0)
+    for i, j, d, r2 in (kept if kept is not None else cells.chunks()):
+        r = np.sqrt(r2)
+        ri, rj = inv.take(i), inv.take(j)
+        # pressure: A = -m (p_i + p_j)/2 grad W_p(r_ij); i gets A/rho_j, j gets -A/rho_i
+        if wendland:
+            s = -m * 0.5 * (p.take(i) + p.take(j)) * kc.wendland_grad * (1 - r / h) ** 3
+        else:
+            s = np.divide(-m * 0.5 * (p.take(i) + p.take(j)) * kc.spiky_grad * (h - r) ** 2, r,
+                          out=np.zeros_like(r), where=r > 0)
+        lv = params.viscosity * m * kc.visc_lapl * (h - r)
+        for a in range(3):
+            A = s * d[a]
+            fp[:, a] += _both(i, j, A * rj, -A * ri, n)
+            dv = lv * (vs[a].take(j) - vs[a].take(i))
+            fv[:, a] += _both(i, j, dv * rj, -dv * ri, n)
+        if surface:
+            q = h2 - r2
+            g = m * kc.poly6_grad * q * q
+            for a in range(3):
+                G = g * d[a]
+                cn[:, a] += _both(i, j, G * rj, -G * ri, n)
+            lc = m * kc.poly6_lapl * q * (3 * h2 - 7 * r2)
+            cl += _both(i, j, lc * rj, lc * ri, n)
+
+    if walls is not None:
+        wf, wv = oracle.wall_forces(walls, xs, np.stack(vs, axis=1), rho, params)
+        fp, fv = fp + wf, fv + wv
+    fs = np.zeros((n, 3))
+    if surface:
+        norm = np.linalg.norm(cn, axis=1)
+        on = norm > params.surface_threshold
+        fs[on] = -params.surface_tension * cl[on, None] * cn[on] / norm[on, None]
+    acc = (fp + fv + fs) * inv[:, None] + np.asarray(params.gravity)
+    back = np.empty(n, dtype=np.int64)
+    back[cells.order] = np.arange(n)
+    out = {}
+    for key, val in (("density", rho), ("pressure_force", fp), ("viscosity_force", fv),
+                     ("surface_force", fs), ("acceleration", acc)):
+        full = np.zeros((len(alive),) + val.shape[1:])
+        full[alive] = val[back]
+        out[key] = full
+    return out
+
+
+def neighbour_counts(positions, h, alive=None):
+    """Neighbours within r < h of each alive particle (itself not counted)."""
+    alive = _alive(alive, positions)
+    x = np.asarray(positions, dtype=np.float64)[alive, :3]
+    cells = CellList(x, h)
+    count = np.zeros(len(x), dtype=np.int64)
+    for i, j, _, _ in cells.chunks():
+        count += np.bincount(i, minlength=len(x)) + np.bincount(j, minlength=len(x))
+    out = np.empty_like(count)
+    out[cells.order] = count                      # back from cell order to particle order
+    return out
+
+
+def step(positions, velocities, alive, params, obstacles=(), prev_positions=None, time=0.0,
+         emit_times=None, walls=None):
+    """One step: cell-list forces, then `glsph.reference.oracle.integrate` (same integrator, emission,
+    collisions). Returns dict(position, velocity, alive, density) like `oracle.step`."""
+    alive = _alive(alive, positions)
+    ev = evaluate(positions, velocities, params, alive=alive, walls=walls)
+    x, v, new_alive = oracle.integrate(positions, velocities, alive, ev["acceleration"], params,
+                                       obstacles, prev_positions, time, emit_times)
+    return dict(position=x, velocity=v, alive=new_alive, density=ev["density"])

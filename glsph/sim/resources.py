@@ -1,0 +1,191 @@
+"""What a run will need, estimated before anything is allocated.
+
+`estimate(params, count)` adds up the GPU textures the pipeline creates (the
+slice atlases, the cell mask, the particle state sets), the host memory of
+the static wall field (the largest host allocation, glsph/model/walls.py)
+and the particle arrays, and predicts the time per step from the splatting
+work. `check(est, ctx)` refuses, with the numbers, a run that exceeds the
+context's texture or point-size limits or the memory allowed: on llvmpipe the
+textures live in host memory, so GPU and host bytes count against the
+memory available (MemAvailable) unless `max_memory` says otherwise.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..gpu.atlas import ATTACHMENTS, TileLayout
+from ..model.errors import ParameterError, ResourceError
+from ..model.params import FIELD_MARGIN
+
+FIELD_BYTES = {"float32": 4, "float16": 2}
+TEXEL = 16                           # RGBA32F state and wall textures
+
+# Time per step on llvmpipe, 2 cores, from the README's speed-up table (the
+# default column: cup and tank at 2400 particles, spray at 459, 32^3 and
+# 64^3): t = exp(A) W^P ms with W the splatting work in fragments; the fit is
+# within 0.83-1.27x of those six runs. Beyond the largest of them (W_FIT)
+# the estimate grows linearly: there the sized sprites save no more.
+FIT_A, FIT_P, W_FIT = -4.135, 0.524, 1.3e7
+
+
+def splat_work(params, count) -> float:
+    """Fragments one step shades: sprite area times the slice groups a particle reaches."""
+    q = params.h / params.dx
+    return count * (2 * q + 1) ** 2 * (q / 2 + 1)
+
+
+def ms_per_step(params, count) -> float:
+    w = max(splat_work(params, count), 1.0)
+    if w <= W_FIT:
+        return math.exp(FIT_A) * w ** FIT_P
+    return math.exp(FIT_A) * W_FIT ** FIT_P * (w / W_FIT)
+
+
+def _atlas(grid, components, texel_bytes, pack=1):
+    layout = TileLayout(grid, pack)
+    return layout.size, ATTACHMENTS * layout.size[0] * layout.size[1] * components * pack * texel_bytes
+
+
+def _wall_field_bytes(params) -> int:
+    """Peak host memory of glsph.model.walls.wall_field: float64 arrays over the field grid
+    (the box's inclusion-exclusion, the obstacles' terms) and the slab temporaries of
+    its cumulative kernel tables (sub^3 points per cell of a (2m+1)^3 cube, one slab of
+    x at a time). The two coefficients are fitted to the cup's measured peaks
+    (tracemalloc: 34 MiB at 32^3, 103 MiB at 64^3), with 15% on top."""
+    m = math.ceil(params.h / params.dx - 0.5)
+    K = 2 * m + 1
+    sub = max(2, math.ceil(50 * params.dx / params.h))
+    slab = sub * (K * sub) ** 2
+    return int(1.15 * (340 * math.prod(params.field_grid) + 240 * slab))
+
+
+@dataclass
+class Estimate:
+    particles: int
+    gpu: dict = field(default_factory=dict)       # name -> bytes
+    host: dict = field(default_factory=dict)
+    textures: dict = field(default_factory=dict)  # name -> (width, height)
+    point_size: float = 0.0
+    dx: float = 0.0
+    ms_per_step: float = 0.0
+
+    @property
+    def gpu_bytes(self) -> int:
+        return sum(self.gpu.values())
+
+    @property
+    def host_bytes(self) -> int:
+        return sum(self.host.values())
+
+    @property
+    def largest_texture(self) -> tuple:
+        return max(self.textures.values(), key=max)
+
+    def summary(self) -> str:
+        w, h = self.largest_texture
+        return (f"{self.particles} particles, GPU textures {size_text(self.gpu_bytes)} "
+                f"(largest {w}x{h}), host {size_text(self.host_bytes)}, "
+                f"sprites {self.point_size:.1f} px, about {self.ms_per_step:.3g} ms/step on llvmpipe")
+
+    def lines(self) -> list:
+        out = [f"particles: {self.particles}", f"point sprite: {self.point_size:.1f} px"]
+        out += [f"texture {k}: {w}x{h}" for k, (w, h) in self.textures.items()]
+        out += [f"GPU {k}: {size_text(v)}" for k, v in self.gpu.items()]
+        out += [f"host {k}: {size_text(v)}" for k, v in self.host.items()]
+        out += [f"GPU total: {size_text(self.gpu_bytes)}", f"host total: {size_text(self.host_bytes)}",
+                f"time per step (llvmpipe, 2 cores at a load of 1-2, within ~2x): {self.ms_per_step:.3g} ms"]
+        return out
+
+
+def estimate(params, count: int, has_emitter: bool = False) -> Estimate:
+    p, fb = params, FIELD_BYTES.get(params.precision, 4)
+    est = Estimate(particles=int(count), point_size=p.point_size, dx=p.dx, ms_per_step=ms_per_step(p, count))
+    pack = 4 if p.packed_density else 1
+    grid = p.field_grid                      # the fields carry a margin beyond every face
+    est.textures["density atlas"], est.gpu["density atlas"] = _atlas(grid, 1, fb, pack)
+    fields = ["force"] + (["pressure weights"] if p.split_pressure else []) \
+        + (["color"] if p.surface_tension > 0 else [])
+    for name in fields:
+        est.textures[f"{name} atlas"], est.gpu[f"{name} atlas"] = _atlas(grid, 4, fb)
+    if p.mask_cells:
+        est.gpu["cell mask"] = _atlas(grid, 1, 4)[1] // ATTACHMENTS
+    width = max(1, math.ceil(math.sqrt(count)))
+    est.textures["particle state"] = (width, math.ceil(count / width))
+    sets = 3 if p.integrator == "verlet" else 2
+    # position and velocity per set, rho_j (R32F) and the emission times
+    est.gpu["particle state"] = sets * 2 * width * width * TEXEL + width * width * 4 * (2 if has_emitter else 1)
+    if p.walls:
+        est.gpu["wall field"] = _atlas(grid, 4, 4)[1] + _atlas(grid, 1, 4, pack)[1]
+        est.host["wall field"] = _wall_field_bytes(p)
+    est.host["particle arrays"] = count * 8 * 8 * 2     # scene and upload copies, float64
+    return est
+
+
+def size_text(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if n < 1024 or unit == "TiB":
+            return f"{n:.3g} {unit}" if unit != "B" else f"{int(n)} B"
+        n /= 1024
+
+
+def parse_size(text) -> int:
+    """'8G', '512M', '2.5GiB', '1000000' -> bytes."""
+    units = {"": 1, "k": 2 ** 10, "m": 2 ** 20, "g": 2 ** 30, "t": 2 ** 40}
+    t = str(text).strip().lower().removesuffix("ib").removesuffix("b")
+    number, unit = (t[:-1], t[-1]) if t and t[-1] in units else (t, "")
+    try:
+        value = float(number) * units[unit]
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or value <= 0:
+        raise ParameterError(f"--max-memory = {text!r}: expected a size such as 8G, 512M or 1000000 (bytes)")
+    return int(value)
+
+
+def host_available() -> int | None:
+    """MemAvailable from /proc/meminfo (bytes), None where there is none."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def software_renderer(info: dict) -> bool:
+    renderer = str(info.get("GL_RENDERER", "")).lower()
+    return any(name in renderer for name in ("llvmpipe", "softpipe", "swrast"))
+
+
+def check(est: Estimate, info: dict, max_memory: int | None = None):
+    """Raise ResourceError, with the estimate, if the run cannot fit."""
+    lo, hi = info.get("GL_POINT_SIZE_RANGE") or (1.0, 64.0)
+    if est.point_size > hi:
+        raise ResourceError(f"point sprites of {est.point_size:.1f} px (2h/dx + 1) exceed the context's "
+                            f"largest point size {hi:g} px: h must be at most {(hi - 1) * est.dx / 2:g} at dx = {est.dx:g} "
+                            f"({est.summary()})")
+    limit = info.get("GL_MAX_TEXTURE_SIZE", 16384)
+    for name, (w, h) in est.textures.items():
+        if max(w, h) > limit:
+            raise ResourceError(f"the {name} texture would be {w}x{h} texels, over the context's "
+                                f"GL_MAX_TEXTURE_SIZE {limit} ({est.summary()})")
+    check_memory(est, info, max_memory)
+
+
+def check_memory(est: Estimate, info: dict | None, max_memory: int | None = None):
+    """The memory part of check(). Without a context's info (before creating one)
+    only the host bytes are known to count, so a run refused here is refused
+    before the context costs its start-up."""
+    shared = info is not None and software_renderer(info)
+    need = est.host_bytes + (est.gpu_bytes if shared else 0)
+    if max_memory is not None:
+        need, allowed, what = est.host_bytes + est.gpu_bytes, max_memory, "--max-memory"
+    else:
+        allowed, what = host_available(), "the memory available (MemAvailable" + \
+            (", which llvmpipe's textures share)" if shared else ")")
+    if allowed is not None and need > allowed:
+        raise ResourceError(f"this run needs about {size_text(need)}, more than {what} "
+                            f"{size_text(allowed)}: {est.summary()}")

@@ -1,0 +1,338 @@
+"""Simulation: owns the GPU state and the passes; step() is the pass list.
+
+    mask -> density -> particle density -> [color] -> force -> integrate (A -> B) -> swap
+
+Python only orchestrates: between passes and between steps the data stays on
+the GPU. Readbacks (read_particles, evaluate, read_fields) are for output,
+tests and dumps.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+import zipfile
+import zlib
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .. import passes
+from ..model import inputs
+from . import resources
+from ..gpu.context import get_context, park_framebuffer
+from ..model.errors import CheckpointError, ParameterError
+from ..model.obstacles import MAX_OBSTACLES, Annulus
+from ..model.params import Params, names
+from ..gpu.state import ParticleState
+from . import timestep
+from ..model.errors import GlsphWarning
+from .health import HealthCheck, HealthError, HealthReport, describe_failure
+
+ADAPT_EVERY = 10   # steps between dt updates with adaptive_dt
+
+CHECKPOINT_VERSION = 1
+
+
+def _rows(name, value, count=None):
+    """A checkpoint's raw (N, 4) float32 state rows, finite."""
+    if value.dtype != np.float32 or value.ndim != 2 or value.shape[1] != 4 or \
+            (count is not None and len(value) != count) or not np.isfinite(value).all():
+        raise CheckpointError(f"its {name} is not a finite (N, 4) float32 array "
+                              f"(got {value.dtype} {value.shape})")
+    return value
+
+
+class Simulation:
+    def __init__(self, params: Params, positions, velocities=None, alive=None, obstacles=(),
+                 emit_times=None, scene=None, ctx=None, debug=None, health_every=100,
+                 max_density_ratio=100.0, warn_dt=True, max_memory=None):
+        if not isinstance(params, Params):
+            raise ParameterError(f"params must be a glsph.Params, got {type(params).__name__}")
+        self.params = params
+        self.scene = scene
+        self.obstacles = tuple(obstacles)
+        positions = inputs.particle_array("position", positions)
+        count = positions.shape[0]
+        if count == 0:
+            raise ParameterError("a simulation needs at least one particle")
+        if count > inputs.MAX_PARTICLES:
+            raise ParameterError(f"{count} particles: at most {inputs.MAX_PARTICLES:.0e}")
+        velocities = (np.zeros_like(positions) if velocities is None
+                      else inputs.particle_array("velocity", velocities, count))
+        alive = np.ones(count, bool) if alive is None else inputs.flags("alive", alive, count)
+        domain = np.asarray(params.domain)
+        outside = ((positions < 0) | (positions > domain)).any(axis=1)
+        if outside.any():
+            i = int(np.flatnonzero(outside)[0])
+            raise ParameterError(f"particle {i} at {positions[i].tolist()} is outside the domain "
+                                 f"[0, {params.domain[0]:g}] x [0, {params.domain[1]:g}] x [0, {params.domain[2]:g}]; "
+                                 f"{int(outside.sum())} particle(s) outside")
+        if len(self.obstacles) > MAX_OBSTACLES or not all(isinstance(o, Annulus) for o in self.obstacles):
+            raise ParameterError(f"obstacles must be at most {MAX_OBSTACLES} glsph.model.obstacles.Annulus")
+        if emit_times is not None:
+            emit_times = inputs.times("emit_times", emit_times, count)
+        if not isinstance(health_every, int) or health_every < 0:
+            raise ParameterError(f"health_every = {health_every!r}: expected an integer >= 0")
+        self.warnings = []                # what a render also records in frames.json
+        self._warn_inside_obstacles(positions)
+
+        self.ctx = ctx or get_context()
+        self.estimate = resources.estimate(params, count, emit_times is not None)
+        resources.check(self.estimate, self.ctx.info, max_memory)
+        # creating a framebuffer rebinds the bound one: make sure that one is alive
+        park_framebuffer(self.ctx)
+        sets = 3 if params.integrator == "verlet" else 2
+        self.state = ParticleState(self.ctx, count, sets)
+        self.state.upload(positions, velocities, alive)
+        if params.integrator == "verlet":
+            # "not alive" in the previous set makes the first step start from v
+            self.state.upload(positions, velocities, np.zeros(count, bool), which=self.state.previous)
+        if emit_times is not None:
+            self.state.upload_emit_times(emit_times)
+        if debug is None:
+            debug = os.environ.get("GLSPH_DEBUG", "") not in ("", "0")
+        self.pipeline = passes.Pipeline(self.ctx, params, self.state, self.obstacles,
+                                        has_emitter=emit_times is not None, debug=debug)
+        self.time = 0.0
+        self.steps_done = 0
+        self.dt = params.dt               # the current step; adaptive_dt lowers it as needed
+        self._emit_times = emit_times
+        self.health_every = health_every  # steps between health checks; 0: never
+        self.max_density_ratio = max_density_ratio
+        self.last_health = None
+        self._health = None
+        self.dt_bound, self.dt_limits = timestep.scene_bound(params, velocities[alive] if alive.any() else velocities)
+        if params.adaptive_dt:
+            self.dt = min(params.dt, self.dt_bound)   # until the first measurement
+            self.pipeline.set_dt(self.dt)
+        elif params.dt > self.dt_bound and warn_dt:
+            self._warn(f"dt = {params.dt:g} exceeds the stability bound {self.dt_bound:.3g} s "
+                       f"({', '.join(f'{k} {v:.3g}' for k, v in self.dt_limits.items())}); "
+                       "expect trouble, or set adaptive_dt")
+
+    def _warn(self, message):
+        self.warnings.append(message)
+        warnings.warn(message, GlsphWarning, stacklevel=3)
+
+    def _warn_inside_obstacles(self, positions):
+        for o, obstacle in enumerate(self.obstacles):
+            inside = obstacle.contains(positions)
+            if inside.any():
+                i = int(np.flatnonzero(inside)[0])
+                self._warn(f"{int(inside.sum())} particle(s) start inside obstacle {o + 1} (first: particle {i} "
+                           f"at {positions[i].round(6).tolist()}); the first step moves them onto its surface")
+
+    # ---- construction from scenes and checkpoints ----
+
+    @classmethod
+    def from_scene(cls, name_or_path, debug=None, max_memory=None, **overrides):
+        """A built-in name, a TOML file or a loaded glsph.sim.scenes.Scene."""
+        from .scenes import Scene, load_scene
+        if isinstance(name_or_path, Scene):
+            if overrides:
+                raise ParameterError("overrides apply to a scene name or file, not to a loaded Scene")
+            scene = name_or_path
+        else:
+            scene = load_scene(name_or_path, **overrides)
+        return cls(scene.params, scene.position, scene.velocity, scene.alive, scene.obstacles,
+                   scene.emit_time, scene=scene, debug=debug, max_memory=max_memory)
+
+    @property
+    def count(self) -> int:
+        return self.state.count
+
+    # ---- stepping ----
+
+    def step(self, steps: int = 1):
+        if steps < 0:
+            raise ParameterError(f"steps = {steps} must be >= 0")
+        pipe = self.pipeline
+        for _ in range(steps):
+            passes.fields(pipe)
+            passes.integrate(pipe, self.time + self.dt)
+            self.steps_done += 1
+            self.time += self.dt
+            if self.params.adaptive_dt and self.steps_done % ADAPT_EVERY == 0:
+                self._adapt_dt(self.check_health())
+            elif self.health_every and self.steps_done % self.health_every == 0:
+                self.check_health()
+
+    # ---- health and time step ----
+
+    def measure_health(self) -> HealthReport:
+        """The GPU reduction of the current state: a few floats read back."""
+        if self._health is None:
+            self._health = HealthCheck(self.ctx, self.state, self.params)
+        report = self._health.measure(self.steps_done, self.time, self.dt, has_previous=self.steps_done > 0)
+        self.last_health = report
+        return report
+
+    def check_health(self) -> HealthReport:
+        """Measure, and raise HealthError naming the step, particle and quantity if bad."""
+        report = self.measure_health()
+        if not report.ok:
+            pos, vel = self.state.download()
+            message = describe_failure(report, pos, vel, self.params.domain)
+        elif report.max_density_ratio > self.max_density_ratio:
+            message = (f"step {report.step} (t = {report.time:.6g} s): density ratio rho/rho_0 reached "
+                       f"{report.max_density_ratio:.3g}, over the limit {self.max_density_ratio:g}: "
+                       f"the liquid is collapsing (dt or gas_constant too large?)")
+        else:
+            return report
+        if self.pipeline.debug:
+            self._dump_failure(message)
+        raise HealthError(message, report)
+
+    def _dump_failure(self, message):
+        try:
+            from ..tools.dump import dump_on_failure
+        except ImportError:
+            return
+        dump_on_failure(self, os.environ.get("GLSPH_DUMP_DIR", "glsph-failure"), message)
+
+    def _adapt_dt(self, report: HealthReport):
+        dt, _ = timestep.bound(self.params, report.max_speed, report.max_accel)
+        self.dt = min(self.params.dt, dt)
+        self.pipeline.set_dt(self.dt)
+
+    # ---- readback ----
+
+    def read_particles(self) -> dict:
+        pos, vel = self.state.download()
+        return {"position": pos[:, :3], "velocity": vel[:, :3], "density": vel[:, 3],
+                "alive": pos[:, 3] > 0.5}
+
+    def evaluate(self) -> dict:
+        """Per-particle density and forces for the current state, without integrating."""
+        return passes.evaluate(self.pipeline)
+
+    def read_fields(self) -> dict:
+        """The density, colour (None without surface tension), force and pressure-weight
+        (None without split_pressure) fields of the current state, as (nz, ny, nx[, 4])
+        arrays indexed [z, y, x]."""
+        pipe = self.pipeline
+        masking, pipe.masking = pipe.masking, False   # whole fields, not only the cells sampled
+        try:
+            passes.fields(pipe)
+        finally:
+            pipe.masking = masking
+        return {"density": pipe.density_atlas.read(),
+                "color": pipe.color_atlas.read() if pipe.color_atlas is not None else None,
+                "force": pipe.force_atlas.read(),
+                "pressure_weights": pipe.weight_atlas.read() if pipe.weight_atlas is not None else None}
+
+    def surface_mesh(self, settings=None, **options):
+        """The liquid's free surface as a closed triangle mesh (glsph.mesh): float32
+        vertices (V, 3), int32 faces (F, 3) wound counter-clockwise seen from outside,
+        float32 unit normals (V, 3). Options: glsph.mesh.MeshSettings' fields."""
+        from ..mesh import SurfaceField, surface_mesh
+        if getattr(self, "_surface_field", None) is None:
+            self._surface_field = SurfaceField(self.ctx)
+        return surface_mesh(self, self._surface_field, settings, **options)
+
+    def dump(self, directory, **options):
+        """Write every intermediate texture of a step for debugging (glsph.tools.dump)."""
+        from ..tools.dump import dump
+        return dump(self, directory, **options)
+
+    # ---- checkpoints ----
+
+    def checkpoint(self) -> dict:
+        """Everything needed to continue bit-identically."""
+        pos, vel = self.state.download()
+        data = {"version": CHECKPOINT_VERSION, "position": pos, "velocity": vel,
+                "time": self.time, "steps_done": self.steps_done, "dt": self.dt,
+                "params": repr(self.params.to_dict()),
+                "scene": self.scene.to_toml() if self.scene is not None else "",
+                "obstacles": np.array([o.as_vec4s() for o in self.obstacles]).reshape(-1, 8)}
+        if self.params.integrator == "verlet":
+            data["prev_position"] = self.state.download(self.state.previous)[0]
+        if self._emit_times is not None:
+            data["emit_time"] = self._emit_times
+        return data
+
+    def save_checkpoint(self, path):
+        """Write a .npz whole or not at all (temp file + rename); a state that fails
+        the health check is never written, so the last checkpoint stays good."""
+        self.check_health()
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, **self.checkpoint())
+            os.chmod(tmp, 0o644)  # mkstemp makes it private; a checkpoint is an ordinary output file
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    @classmethod
+    def load_checkpoint(cls, path):
+        """Continue a checkpoint bit for bit; a truncated, corrupted or foreign file
+        raises CheckpointError naming the file and what is wrong with it."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                fields = {k: data[k] for k in data.files}
+        except OSError as exc:
+            if not path.exists():
+                raise
+            raise CheckpointError(f"{path}: not a readable checkpoint ({exc})") from None
+        except (ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+            raise CheckpointError(f"{path}: not a glsph checkpoint, or truncated or corrupted "
+                                  f"({type(exc).__name__}: {exc})") from None
+        try:
+            return cls._from_checkpoint(fields)
+        except CheckpointError as exc:
+            raise CheckpointError(f"{path}: {exc}") from None
+        except ParameterError as exc:
+            raise CheckpointError(f"{path}: the checkpoint holds invalid values: {exc}") from None
+
+    @classmethod
+    def _from_checkpoint(cls, data):
+        import ast
+        from .scenes import scene_from_toml
+        missing = {"version", "position", "velocity", "time", "steps_done", "dt", "params", "scene",
+                   "obstacles"} - set(data)
+        if missing:
+            raise CheckpointError(f"not a glsph checkpoint: no {', '.join(sorted(missing))}")
+        if data["version"].shape != () or int(data["version"]) != CHECKPOINT_VERSION:
+            raise CheckpointError(f"checkpoint version {data['version']!r} is not {CHECKPOINT_VERSION}")
+        try:
+            raw = ast.literal_eval(str(data["params"]))
+        except (ValueError, SyntaxError, MemoryError, RecursionError):
+            raise CheckpointError("its params entry is not a parameter table") from None
+        if not isinstance(raw, dict) or set(raw) - names():
+            raise CheckpointError("its params entry is not a parameter table")
+        params = Params(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
+        scene_text = str(data["scene"])
+        scene = scene_from_toml(scene_text) if scene_text else None
+        obstacles = inputs.particle_array("obstacles", data["obstacles"], columns=8)
+        obstacles = tuple(Annulus((r[0], r[1]), r[2], r[3], r[4], r[5]) for r in obstacles)
+        pos = _rows("position", data["position"])
+        vel = _rows("velocity", data["velocity"], len(pos))
+        emit = inputs.times("emit_time", data["emit_time"], len(pos)) if "emit_time" in data else None
+        time = inputs.number("time", data["time"].item() if data["time"].shape == () else data["time"])
+        dt = inputs.number("dt", data["dt"].item() if data["dt"].shape == () else data["dt"], lo=0, lo_open=True)
+        steps = inputs.number("steps_done", data["steps_done"].item() if data["steps_done"].shape == ()
+                              else data["steps_done"], lo=0, integer=True)
+        # the run was checked against the bound when it started
+        sim = cls(params, pos[:, :3], vel[:, :3], pos[:, 3] > 0.5, obstacles, emit, scene=scene, warn_dt=False)
+        # exact bits back, density in velocity.w included
+        sim.state.upload_rows(pos, vel)
+        if "prev_position" in data:
+            sim.state.upload_rows(_rows("prev_position", data["prev_position"], len(pos)), which=sim.state.previous)
+        sim.time, sim.dt, sim.steps_done = time, dt, steps
+        sim.pipeline.set_dt(sim.dt)
+        return sim
+
+    def release(self):
+        """Free the GPU objects now instead of at garbage collection."""
+        if self._health is not None:
+            self._health.release()
+        if getattr(self, "_surface_field", None) is not None:
+            self._surface_field.release()
+        self.pipeline.release()
+        self.state.release()

@@ -1,0 +1,102 @@
+"""4. A column at rest in a closed box: does the wall field hold it still?
+
+The dam break's column (a / 12 spacing, h = 2.4 spacings) in a box exactly its
+own width and depth, walls on, nothing to drive it but gravity. An inviscid
+model that conserves energy keeps a settled column still; one whose walls do
+work on it does not. The measures are the kinetic energy per unit mass, in
+units of g a (a the column's width), and rho_i / rho_0 of the particles next
+to a wall (within one spacing of a side wall or the floor).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ...sim.scenes import build_scene
+from .core import Run, _info, settle
+from .dambreak import dambreak_spec
+
+
+def rest_column_spec(width=0.1, **params):
+    """The dam break's column, `width` wide (a multiple of a / 6 = 0.0167) and twice as
+    high, in a closed box `width` x 2.5 `width` x 0.75 a (0.75 a deep as the tank is)."""
+    spec = dambreak_spec()
+    block = spec["block"][0]
+    s = float(block["spacing"])
+    dx = spec["params"]["domain"][0] / spec["params"]["grid"][0]
+    depth = float(block["hi"][2])
+    if width > 0.1 + 1e-12:
+        depth = round(0.75 * width / s) * s
+    domain = [width, 2.5 * width, depth]
+    grid = [round(L / dx) for L in domain]
+    if any(abs(g * dx - L) > 1e-9 or g % 4 for g, L in zip(grid, domain)):
+        raise ValueError(f"width {width}: the box {domain} must be a multiple of 4 cells of {dx:g}")
+    spec["params"].update(grid=grid, domain=domain, **params)
+    block["hi"] = [width, 2 * width, depth]
+    spec["name"] = f"column-{width:g}"
+    spec["description"] = f"the dam break's column {width:g} m wide at rest in a closed box"
+    return spec
+
+
+def near_wall(position, params, spacing):
+    """Particles within one spacing of a side wall or the floor (not the open top)."""
+    x = np.asarray(position)[:, :3]
+    L = np.asarray(params.domain)
+    side = (x[:, [0, 2]] < spacing).any(axis=1) | (x[:, [0, 2]] > L[[0, 2]] - spacing).any(axis=1)
+    return side | (x[:, 1] < spacing)
+
+
+def kinetic_energy(velocity, alive):
+    """Kinetic energy per unit mass, 0.5 <|v|^2> over the alive particles."""
+    v = np.asarray(velocity)[np.asarray(alive, bool), :3]
+    return float(0.5 * np.mean(np.sum(v * v, axis=1)))
+
+
+def run_rest(t_end=2.0, method="gpu", every=0.02, width=0.1, state=None, t_settle=0.0, tau=0.01,
+             **overrides):
+    """Run the column at rest to t_end, sampling every `every` s. `state` (position,
+    velocity) replaces the scene's lattice; t_settle > 0 first settles the lattice
+    (`settle`) and starts from there at t = 0 with zero velocity. Returns t, kinetic
+    (0.5 <v^2> / (g a)), rho_wall and rho_wall_max (mean and maximum rho_i / rho_0 next
+    to a wall), rho_mean, top (the 99.5th percentile of y over a), and the run's info."""
+    sc = build_scene(rest_column_spec(width), **overrides)
+    if state is not None:
+        # float32 states may lie a rounding beyond a face
+        sc.position[:, :3] = np.clip(state[0], 0.0, np.asarray(sc.params.domain))
+        sc.velocity[:, :3] = state[1]
+    p, a = sc.params, width
+    s = float(sc.spec["block"][0]["spacing"])
+    g = float(np.linalg.norm(p.gravity))
+    if t_settle > 0:
+        pre = Run(sc, method)
+        try:
+            sc.position[:, :3], sc.velocity[:, :3] = settle(pre, t_settle, tau)
+        finally:
+            pre.release()
+    run = Run(sc, method)
+    chunk = max(1, int(round(every / p.dt)))
+    rows = []
+    try:
+        while run.time < t_end - 1e-12:
+            run.advance(chunk)
+            st = run.state()
+            alive = st["alive"]
+            rho = st["density"][alive] / p.rest_density
+            wall = near_wall(st["position"][alive], p, s)
+            rows.append((run.time, kinetic_energy(st["velocity"], alive) / (g * a), rho[wall].mean(),
+                         rho[wall].max(), rho.mean(), np.percentile(st["position"][alive, 1], 99.5) / a))
+        final = run.state()
+    finally:
+        run.release()
+    cols = np.array(rows).T
+    out = dict(zip(("t", "kinetic", "rho_wall", "rho_wall_max", "rho_mean", "top"), cols))
+    return {**out, "a": a, "spacing": s, "final": final, **_info(run, sc)}
+
+
+def energy_growth(result, window=0.5):
+    """Kinetic energy over the last `window` seconds: its mean in the last tenth of the
+    window over its mean in the first tenth (1 = flat, > 1 = growing)."""
+    t, e = result["t"], result["kinetic"]
+    last = t >= t[-1] - window
+    tt, ee = t[last], e[last]
+    tenth = max(1, len(tt) // 10)
+    return float(np.mean(ee[-tenth:]) / max(np.mean(ee[:tenth]), 1e-300))
