@@ -1,5 +1,5 @@
 // The colour field's summand of particle j at the fragment's cells:
-// m/rho_j (grad W_poly6, lapl W_poly6). Shared by color.frag and color_force.frag.
+// m/rho_j (grad W_poly6, lapl W_poly6). Used by color.frag.
 
 flat in float v_mass_over_rho;
 

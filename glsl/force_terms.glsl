@@ -6,7 +6,7 @@
 // weights A = m/(2 rho_j) grad W_p (pressure_weight below).
 // FORCE_PRESSURE_ONLY / FORCE_VISCOSITY_ONLY split xyz for sim.evaluate().
 // W_p is the pressure kernel (common.glsl's grad_pressure).
-// Shared by force.frag and color_force.frag; needs v_mass_over_rho declared.
+// Used by force.frag; needs v_mass_over_rho declared.
 // Macros: SPLIT_PRESSURE, HAS_VISCOSITY, FORCE_PRESSURE_ONLY, FORCE_VISCOSITY_ONLY
 
 flat in float v_pressure;

@@ -98,7 +98,7 @@ class SliceAtlas:
         for tex in self.textures:
             tex.filter = (filt, filt)
             tex.repeat_x = tex.repeat_y = False
-        # an optional depth attachment is a read-only cell mask (Pipeline.mask_cells)
+        # an optional depth attachment is a read-only cell mask (the mask pass)
         self.fbo = ctx.framebuffer(color_attachments=self.textures, depth_attachment=depth)
         self.fbo.depth_mask = False
 

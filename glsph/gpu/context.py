@@ -11,7 +11,7 @@ import os
 from ..model.errors import ContextError
 
 REQUIRED_VERSION = 430          # compute-free GL 4.3 core is enough; llvmpipe gives 4.5
-REQUIRED_DRAW_BUFFERS = 8       # the paper's four MRT slice atlases, twice: split_pressure writes F and A
+REQUIRED_DRAW_BUFFERS = 8       # the paper's four MRT slice atlases, twice: the force pass writes F and A
                                 # in one draw (8 is GL 4.3's own minimum, so every 4.3 driver has them)
 REQUIRED_TEXTURE_UNITS = 32     # integrate's evaluate variant samples 26 textures in one fragment stage
 REQUIRED_CLIP_DISTANCES = 2     # two user clip planes per slice group

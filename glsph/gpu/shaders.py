@@ -174,3 +174,19 @@ def build_program(ctx, vertex: str, fragment: str, defines: dict | None = None, 
     if cache is not None:
         cache[key] = prog
     return prog
+
+
+def set_uniforms(program, values: dict | None = None, **more):
+    """Set the uniforms the program kept (the compiler drops unused ones, so callers
+    may hand every program the same values): bytes as they are, numpy arrays as raw
+    float32 (matrices already column-major), anything else by value."""
+    import numpy as np
+    for name, value in {**(values or {}), **more}.items():
+        if name not in program:
+            continue
+        if isinstance(value, bytes):
+            program[name].write(value)
+        elif isinstance(value, np.ndarray):
+            program[name].write(np.ascontiguousarray(value, dtype=np.float32).tobytes())
+        else:
+            program[name].value = value

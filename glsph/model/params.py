@@ -53,19 +53,11 @@ class Params:
                                         # Wendland C2 (smooth at r = 0, so the grid resolves it)
     self_correction: bool = True        # remove the particle's own interpolated splat (CONVENTIONS.md);
                                         # on the Pareto front at no measurable cost (docs/bench.md)
-    split_pressure: bool = True         # p_i at the particle instead of p(x_c) at the cell: the force
-                                        # pass needs no density read and f_p is Müller's own
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
     walls: bool = False                 # solids count as liquid at rest (glsph/model/walls.py)
     wall_force: str = "gradient"        # -(p_i/rho_i) grad D_w (conservative); mirror: -(p_i/rho_i) G_p
     no_slip: str = "none"               # walls with friction (-mu v_i L_w): none, floor (y = 0) or all
     precision: str = "float32"          # attachment format of the fields
-    # speed-ups that leave the result unchanged (up to float32 rounding); off = the paper's scheme
-    packed_density: bool = True         # four density slices per texel: 16 slices per draw
-    sized_sprites: bool = True          # sprite = the kernel's cut with the group's nearest slice
-    cull_empty_slabs: bool = True       # later passes skip slice groups the density pass left empty
-    fuse_color_force: bool = True       # with surface tension: one draw writes colour and force (8 MRT)
-    mask_cells: bool = True             # colour and force only at cells the particles will sample
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
@@ -109,9 +101,7 @@ class Params:
                               ("precision", PRECISIONS), ("pressure_kernel", PRESSURE_KERNELS),
                               ("wall_force", WALL_FORCES), ("no_slip", NO_SLIP)):
             inputs.choice(name, getattr(self, name), allowed)
-        for name in ("self_correction", "split_pressure", "clamp_pressure", "walls", "packed_density", "sized_sprites",
-                     "cull_empty_slabs", "fuse_color_force", "adaptive_dt",
-                     "mask_cells"):
+        for name in ("self_correction", "clamp_pressure", "walls", "adaptive_dt"):
             inputs.boolean(name, getattr(self, name))
 
     @classmethod

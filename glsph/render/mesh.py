@@ -11,7 +11,8 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from .programs import load, set_uniforms
+from ..gpu.shaders import set_uniforms
+from .programs import load
 
 WATER = dict(water_color=(0.16, 0.42, 0.72), sky_horizon=(0.85, 0.9, 0.95), sky_zenith=(0.35, 0.55, 0.85))
 

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import moderngl
 
-from .programs import load, set_uniforms
+from ..gpu.shaders import set_uniforms
+from .programs import load
 
 POSITIONS_UNIT, VELOCITIES_UNIT = 0, 1
 

@@ -14,7 +14,8 @@ import math
 import moderngl
 import numpy as np
 
-from .programs import load, set_uniforms
+from ..gpu.shaders import set_uniforms
+from .programs import load
 
 SEGMENTS = 64           # around the axis: smooth silhouettes at 640x480, ~1k triangles a cup
 FLOOR_EXTENT = 4.0      # floor half-size in domain sizes: reaches the fog before its edge shows

@@ -29,7 +29,8 @@ import math
 import moderngl
 
 from .particles import Sprites
-from .programs import load, set_uniforms
+from ..gpu.shaders import set_uniforms
+from .programs import load
 
 DISTANCES_UNIT, THICKNESS_UNIT = 2, 3
 # In particle spacings: spheres that overlap at rest spacing, so the depth layer is closed;

@@ -16,10 +16,9 @@ import numpy as np
 
 from ..gpu.context import park_framebuffer
 from ..model.errors import GlsphError
-from ..passes import SAMPLER_UNITS, set_uniforms
-from ..gpu.shaders import build_program
+from ..gpu import units
+from ..gpu.shaders import build_program, set_uniforms
 
-UNIT_PREV_VELOCITY, UNIT_EXTREMES, UNIT_COUNTS = 20, 21, 22
 NONE = 1.0e30
 
 
@@ -57,11 +56,11 @@ class HealthCheck:
         self.ctx, self.state, self.params = ctx, state, params
         self.first = build_program(ctx, "fullscreen.vert", "health_first.frag")
         self.reduce = build_program(ctx, "fullscreen.vert", "health_reduce.frag")
-        set_uniforms(self.first, {**SAMPLER_UNITS, "u_prev_velocity": UNIT_PREV_VELOCITY,
+        set_uniforms(self.first, {**units.SAMPLERS,
                                   "u_count": state.count, "u_state_size": (state.width, state.height),
                                   "u_state_width": state.width, "u_domain": params.domain,
                                   "u_rest_density": params.rest_density})
-        set_uniforms(self.reduce, {"u_extremes": UNIT_EXTREMES, "u_counts": UNIT_COUNTS})
+        set_uniforms(self.reduce, units.SAMPLERS)
         self.levels = []
         size = (state.width, state.height)
         while True:
@@ -78,9 +77,9 @@ class HealthCheck:
         ctx, state = self.ctx, self.state
         ctx.disable(moderngl.BLEND)
         ctx.scissor = None
-        state.current.position.use(location=SAMPLER_UNITS["u_position"])
-        state.current.velocity.use(location=SAMPLER_UNITS["u_velocity"])
-        state.previous.velocity.use(location=UNIT_PREV_VELOCITY)
+        state.current.position.use(location=units.POSITION)
+        state.current.velocity.use(location=units.VELOCITY)
+        state.previous.velocity.use(location=units.PREV_VELOCITY)
         self.first["u_dt"].value = dt
         self.first["u_has_previous"].value = has_previous
         source = None
@@ -90,8 +89,8 @@ class HealthCheck:
             if source is None:
                 self.vao_first.render(moderngl.TRIANGLES, vertices=3)
             else:
-                source[1][0].use(location=UNIT_EXTREMES)
-                source[1][1].use(location=UNIT_COUNTS)
+                source[1][0].use(location=units.EXTREMES)
+                source[1][1].use(location=units.COUNTS)
                 self.reduce["u_source_size"].value = source[0]
                 self.vao_reduce.render(moderngl.TRIANGLES, vertices=3)
             source = (size, textures)

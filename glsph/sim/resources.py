@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from ..gpu.atlas import ATTACHMENTS, TileLayout
 from ..model.errors import ParameterError, ResourceError
 from ..model.params import FIELD_MARGIN
+from ..passes.pipeline import scheme_of
 
 FIELD_BYTES = {"float32": 4, "float16": 2}
 TEXEL = 16                           # RGBA32F state and wall textures
@@ -98,17 +99,17 @@ class Estimate:
         return out
 
 
-def estimate(params, count: int, has_emitter: bool = False) -> Estimate:
-    p, fb = params, FIELD_BYTES.get(params.precision, 4)
+def estimate(params, count: int, has_emitter: bool = False, scheme="glsph") -> Estimate:
+    p, fb, scheme = params, FIELD_BYTES.get(params.precision, 4), scheme_of(scheme)
     est = Estimate(particles=int(count), point_size=p.point_size, dx=p.dx, ms_per_step=ms_per_step(p, count))
-    pack = 4 if p.packed_density else 1
+    pack = 4 if scheme.packed_density else 1
     grid = p.field_grid                      # the fields carry a margin beyond every face
     est.textures["density atlas"], est.gpu["density atlas"] = _atlas(grid, 1, fb, pack)
-    fields = ["force"] + (["pressure weights"] if p.split_pressure else []) \
+    fields = ["force"] + (["pressure weights"] if scheme.split_pressure else []) \
         + (["color"] if p.surface_tension > 0 else [])
     for name in fields:
         est.textures[f"{name} atlas"], est.gpu[f"{name} atlas"] = _atlas(grid, 4, fb)
-    if p.mask_cells:
+    if scheme.mask_cells:
         est.gpu["cell mask"] = _atlas(grid, 1, 4)[1] // ATTACHMENTS
     width = max(1, math.ceil(math.sqrt(count)))
     est.textures["particle state"] = (width, math.ceil(count / width))

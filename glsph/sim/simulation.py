@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import passes
+from ..passes import FIELDS, Pipeline, step as passes_step
+from ..passes.evaluate import run as evaluate_pass
 from ..model import inputs
 from . import resources
 from ..gpu.context import get_context, park_framebuffer
@@ -46,7 +47,7 @@ def _rows(name, value, count=None):
 class Simulation:
     def __init__(self, params: Params, positions, velocities=None, alive=None, obstacles=(),
                  emit_times=None, scene=None, ctx=None, debug=None, health_every=100,
-                 max_density_ratio=100.0, warn_dt=True, max_memory=None):
+                 max_density_ratio=100.0, warn_dt=True, max_memory=None, scheme="glsph"):
         if not isinstance(params, Params):
             raise ParameterError(f"params must be a glsph.Params, got {type(params).__name__}")
         self.params = params
@@ -78,7 +79,7 @@ class Simulation:
         self._warn_inside_obstacles(positions)
 
         self.ctx = ctx or get_context()
-        self.estimate = resources.estimate(params, count, emit_times is not None)
+        self.estimate = resources.estimate(params, count, emit_times is not None, scheme)
         resources.check(self.estimate, self.ctx.info, max_memory)
         # creating a framebuffer rebinds the bound one: make sure that one is alive
         park_framebuffer(self.ctx)
@@ -92,8 +93,9 @@ class Simulation:
             self.state.upload_emit_times(emit_times)
         if debug is None:
             debug = os.environ.get("GLSPH_DEBUG", "") not in ("", "0")
-        self.pipeline = passes.Pipeline(self.ctx, params, self.state, self.obstacles,
-                                        has_emitter=emit_times is not None, debug=debug)
+        # scheme: "glsph", or "paper" to measure against Kolb & Cuntz's scheme as published
+        self.pipeline = Pipeline(self.ctx, params, self.state, self.obstacles,
+                                 has_emitter=emit_times is not None, debug=debug, scheme=scheme)
         self.time = 0.0
         self.steps_done = 0
         self.dt = params.dt               # the current step; adaptive_dt lowers it as needed
@@ -149,8 +151,7 @@ class Simulation:
             raise ParameterError(f"steps = {steps} must be >= 0")
         pipe = self.pipeline
         for _ in range(steps):
-            passes.fields(pipe)
-            passes.integrate(pipe, self.time + self.dt)
+            passes_step.run(pipe, self.time + self.dt)
             self.steps_done += 1
             self.time += self.dt
             if self.params.adaptive_dt and self.steps_done % ADAPT_EVERY == 0:
@@ -205,22 +206,24 @@ class Simulation:
 
     def evaluate(self) -> dict:
         """Per-particle density and forces for the current state, without integrating."""
-        return passes.evaluate(self.pipeline)
+        return evaluate_pass(self.pipeline)
 
     def read_fields(self) -> dict:
-        """The density, colour (None without surface tension), force and pressure-weight
-        (None without split_pressure) fields of the current state, as (nz, ny, nx[, 4])
-        arrays indexed [z, y, x]."""
+        """Every grid field the step's passes write (glsph.passes.FIELDS: density, colour,
+        force, pressure weights), of the current state, as (nz, ny, nx[, 4]) arrays indexed
+        [z, y, x]; None for a field this scene or scheme does not compute."""
         pipe = self.pipeline
         masking, pipe.masking = pipe.masking, False   # whole fields, not only the cells sampled
         try:
-            passes.fields(pipe)
+            passes_step.run_fields(pipe)
         finally:
             pipe.masking = masking
-        return {"density": pipe.density_atlas.read(),
-                "color": pipe.color_atlas.read() if pipe.color_atlas is not None else None,
-                "force": pipe.force_atlas.read(),
-                "pressure_weights": pipe.weight_atlas.read() if pipe.weight_atlas is not None else None}
+        out = {}
+        for name, field in FIELDS.items():
+            if field.layout == "slices":
+                atlas = getattr(pipe, field.atlas)
+                out[name] = atlas.read() if atlas is not None else None
+        return out
 
     def surface_mesh(self, settings=None, **options):
         """The liquid's free surface as a closed triangle mesh (glsph.mesh): float32
