@@ -87,15 +87,16 @@ vec3 cell_center(ivec3 cell) {
     return (vec3(cell - u_margin) + 0.5) * u_dx;
 }
 
-// Picks the attachment with a branch: indexing a sampler array with a
-// non-uniform index is undefined in GLSL.
+// One of an atlas's four attachments by a runtime index: GLSL indexes sampler
+// arrays by constant expressions only, so a branch picks it. `read` is texel_of
+// (a texelFetch) or filtered_at (a textureLod at uv); every four-way choice of
+// the shaders goes through this one macro.
+#define FROM_ATTACHMENT(a, read, a0, a1, a2, a3, at) ((a) == 0 ? read(a0, at) : (a) == 1 ? read(a1, at) : (a) == 2 ? read(a2, at) : read(a3, at))
+vec4 texel_of(sampler2D s, ivec2 texel) { return texelFetch(s, texel, 0); }
+vec4 filtered_at(sampler2D s, vec2 uv) { return textureLod(s, uv, 0.0); }
+
 vec4 atlas_fetch(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, ivec3 cell) {
-    ivec2 texel = tile_origin(cell.z >> 2) + cell.xy;
-    int a = cell.z & 3;
-    if (a == 0) return texelFetch(a0, texel, 0);
-    if (a == 1) return texelFetch(a1, texel, 0);
-    if (a == 2) return texelFetch(a2, texel, 0);
-    return texelFetch(a3, texel, 0);
+    return FROM_ATTACHMENT(cell.z & 3, texel_of, a0, a1, a2, a3, tile_origin(cell.z >> 2) + cell.xy);
 }
 
 // ---- sampling on cell centres: a stencil of STENCIL^3 cells ----
@@ -188,12 +189,7 @@ vec4 sample_exact(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, vec3 p
 // texel inside the tile so that neighbouring tiles never bleed in.
 vec4 sample_slice_hw(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, int k, vec2 xy) {
     vec2 texel = vec2(tile_origin(k >> 2)) + clamp(xy / u_dx + float(u_margin), vec2(0.5), vec2(u_grid.xy) - 0.5);
-    vec2 uv = texel / u_atlas_size;
-    int a = k & 3;
-    if (a == 0) return textureLod(a0, uv, 0.0);
-    if (a == 1) return textureLod(a1, uv, 0.0);
-    if (a == 2) return textureLod(a2, uv, 0.0);
-    return textureLod(a3, uv, 0.0);
+    return FROM_ATTACHMENT(k & 3, filtered_at, a0, a1, a2, a3, texel / u_atlas_size);
 }
 
 vec4 sample_hardware(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, vec3 p) {

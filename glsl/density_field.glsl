@@ -27,35 +27,20 @@ ivec2 density_tile_origin(int tile) {
 
 float density_at_cell(ivec3 cell) {
     ivec2 texel = density_tile_origin(cell.z >> 4) + cell.xy;
-    int a = (cell.z >> 2) & 3;
-    vec4 four;
-    if (a == 0) four = texelFetch(u_density0, texel, 0);
-    else if (a == 1) four = texelFetch(u_density1, texel, 0);
-    else if (a == 2) four = texelFetch(u_density2, texel, 0);
-    else four = texelFetch(u_density3, texel, 0);
-    return four[cell.z & 3];
+    return FROM_ATTACHMENT((cell.z >> 2) & 3, texel_of, u_density0, u_density1, u_density2, u_density3, texel)[cell.z & 3];
 }
 
 // The densities of slices 4g .. 4g+3 at one (x, y): one fetch when packed,
 // since those four slices are the four channels of one texel.
 vec4 density_group(ivec2 cell_xy, int group) {
     ivec2 texel = density_tile_origin(group >> 2) + cell_xy;
-    int a = group & 3;
-    if (a == 0) return texelFetch(u_density0, texel, 0);
-    if (a == 1) return texelFetch(u_density1, texel, 0);
-    if (a == 2) return texelFetch(u_density2, texel, 0);
-    return texelFetch(u_density3, texel, 0);
+    return FROM_ATTACHMENT(group & 3, texel_of, u_density0, u_density1, u_density2, u_density3, texel);
 }
 
 float density_slice_hw(int k, vec2 xy) {
     vec2 texel = vec2(density_tile_origin(k >> 4)) + clamp(xy / u_dx + float(u_margin), vec2(0.5), vec2(u_grid.xy) - 0.5);
-    vec2 uv = texel / u_density_atlas_size;
-    int a = (k >> 2) & 3;
-    vec4 four;
-    if (a == 0) four = textureLod(u_density0, uv, 0.0);
-    else if (a == 1) four = textureLod(u_density1, uv, 0.0);
-    else if (a == 2) four = textureLod(u_density2, uv, 0.0);
-    else four = textureLod(u_density3, uv, 0.0);
+    vec4 four = FROM_ATTACHMENT((k >> 2) & 3, filtered_at, u_density0, u_density1, u_density2, u_density3,
+                                texel / u_density_atlas_size);
     return four[k & 3];
 }
 

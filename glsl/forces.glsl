@@ -41,66 +41,99 @@ struct Forces {
     vec3 acceleration;
 };
 
-// rho: the particle's density from the particle density pass
-Forces particle_forces(vec3 p, vec3 v, float rho) {
-    Forces f;
-    f.density = rho;
-    float pressure_i = pressure_of(f.density);
+// The sampled force field with the pressure form applied: in the split form F
+// holds no p(x_c) and f_p = S_F.xyz - p_i S_A(P_i).
+vec4 sampled_force(vec3 p, float pressure_i) {
     vec4 F = sample_field(u_force0, u_force1, u_force2, u_force3, p);
 #if defined(SPLIT_PRESSURE)
     F.xyz -= pressure_i * sample_field(u_weight0, u_weight1, u_weight2, u_weight3, p).xyz;
 #endif
-#if defined(HAS_SURFACE_TENSION)
-    vec4 C = sample_field(u_color0, u_color1, u_color2, u_color3, p);
+    return F;
+}
+
+// The pressure at a stencil cell as the particle's own splat carried it: p_i in
+// the split form, else p(x_c).
+float own_splat_pressure(ivec3 cell, float pressure_i) {
+#if defined(SPLIT_PRESSURE)
+    return pressure_i;
+#else
+    return pressure_of(density_at_cell(cell));
 #endif
-#if defined(SELF_CORRECTION)
-    // Own splat as the sampler saw it; the exact self terms of f_p and n are
-    // zero, that of lapl c is m/rho_i lapl W_poly6(0). With SPLIT_PRESSURE the
-    // own splat carries p_i in place of p(x_c).
+}
+
+// Take out the particle's own splat as the sampler saw it; the exact self terms
+// of f_p and n are zero, that of lapl c is m/rho_i lapl W_poly6(0).
+void remove_own_splat(vec3 p, float rho, float pressure_i, inout vec4 F, inout vec4 C) {
     Stencil t = stencil_at(p);
-    float m_rho = u_mass / f.density;
+    float m_rho = u_mass / rho;
     for (int c = 0; c < STENCIL_CELLS; ++c) {
         ivec3 cell = stencil_cell(t, c);
         float w = stencil_weight(t, c);
         vec3 r = cell_center(cell) - p;
         float r2 = dot(r, r);
-#if defined(SPLIT_PRESSURE)
-        float p_cell = pressure_i;
-#else
-        float p_cell = pressure_of(density_at_cell(cell));
-#endif
-        F.xyz += w * (0.5 * m_rho * (p_cell + pressure_i)) * grad_pressure(r, sqrt(r2));
-#if defined(HAS_SURFACE_TENSION)
+        F.xyz += w * (0.5 * m_rho * (own_splat_pressure(cell, pressure_i) + pressure_i)) * grad_pressure(r, sqrt(r2));
         C -= w * m_rho * vec4(grad_poly6(r, r2), lapl_poly6(r2));
-#endif
     }
-#if defined(HAS_SURFACE_TENSION)
     C.w += m_rho * lapl_poly6(0.0);
+}
+
+vec4 sampled_color(vec3 p) {
+#if defined(HAS_SURFACE_TENSION)
+    return sample_field(u_color0, u_color1, u_color2, u_color3, p);
+#else
+    return vec4(0.0);
 #endif
-#endif
-    f.pressure = F.xyz;
+}
+
+// The walls' G (xyz) and L_w (w) at the particle; zero without walls.
+vec4 sampled_wall(vec3 p) {
 #if defined(HAS_WALLS)
-    // the walls' pressure: -(p_i / rho_i) G(P_i), G = grad D_w (glsph/model/walls.py)
-    vec4 wall = sample_wall(p);
-    f.pressure -= (pressure_i / f.density) * wall.xyz;
+    return sample_wall(p);
+#else
+    return vec4(0.0);
 #endif
+}
+
+// -mu v_i (F.w [+ L_w with no-slip walls]) plus, in evaluate()'s split, the
+// viscosity part of F sampled from its own field.
+vec3 viscosity_force(vec3 p, vec3 v, float weights, float wall_weights) {
+    vec3 f = vec3(0.0);
 #if defined(HAS_VISCOSITY)
 #if defined(WALL_NO_SLIP)
-    F.w += wall.w;          // no-slip walls: liquid at rest, -mu v_i L_w
+    weights += wall_weights;     // no-slip walls: liquid at rest, -mu v_i L_w
 #endif
-    f.viscosity = -u_viscosity * v * F.w;
-#else
-    f.viscosity = vec3(0.0);
+    f = -u_viscosity * v * weights;
 #endif
 #if defined(FORCE_SPLIT)
-    f.viscosity += sample_field(u_visc0, u_visc1, u_visc2, u_visc3, p).xyz;
+    f += sample_field(u_visc0, u_visc1, u_visc2, u_visc3, p).xyz;
 #endif
-    f.surface = vec3(0.0);
+    return f;
+}
+
+vec3 surface_force(vec4 C) {
 #if defined(HAS_SURFACE_TENSION)
     float n_len = length(C.xyz);
     if (n_len > u_surface_threshold)
-        f.surface = (-u_surface_tension * C.w / n_len) * C.xyz;
+        return (-u_surface_tension * C.w / n_len) * C.xyz;
 #endif
-    f.acceleration = (f.pressure + f.viscosity + f.surface) / f.density + u_gravity;
+    return vec3(0.0);
+}
+
+// rho: the particle's density from the particle density pass
+Forces particle_forces(vec3 p, vec3 v, float rho) {
+    Forces f;
+    f.density = rho;
+    float pressure_i = pressure_of(rho);
+    vec4 F = sampled_force(p, pressure_i);
+    vec4 C = sampled_color(p);
+#if defined(SELF_CORRECTION)
+    remove_own_splat(p, rho, pressure_i, F, C);
+#endif
+    // the walls' pressure: -(p_i / rho_i) G(P_i), G = grad D_w (glsph/model/walls.py)
+    vec4 wall = sampled_wall(p);
+    f.pressure = F.xyz - (pressure_i / rho) * wall.xyz;
+    f.viscosity = viscosity_force(p, v, F.w, wall.w);
+    f.surface = surface_force(C);
+    f.acceleration = (f.pressure + f.viscosity + f.surface) / rho + u_gravity;
     return f;
 }

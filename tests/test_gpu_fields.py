@@ -15,18 +15,18 @@ from tests.helpers import cloud, cloud_params, make_sim, rel_err
 FIELD_TOL = 2e-5
 
 
-def oracle_fields(params, x, v, alive=None):
+def oracle_fields(params, x, v, alive=None, scheme="glsph"):
     alive = np.ones(len(x), bool) if alive is None else alive
     D = oracle.density(x, alive, params)
     C = oracle.color(x, alive, D, params) if params.surface_tension > 0 else None
-    F = oracle.force(x, v, alive, D, params)
-    A = oracle.pressure_weights(x, alive, D, params) if params.split_pressure else None
+    F = oracle.force(x, v, alive, D, params, scheme=scheme)
+    A = oracle.pressure_weights(x, alive, D, params) if scheme == "glsph" else None
     return D, C, F, A
 
 
 def check_fields(sim, x, v, alive=None, tol=FIELD_TOL):
     got = sim.read_fields()
-    D, C, F, A = oracle_fields(sim.params, x, v, alive)
+    D, C, F, A = oracle_fields(sim.params, x, v, alive, sim.pipeline.scheme.name)
     errors = {"density": rel_err(got["density"], D), "force": rel_err(got["force"], F)}
     if C is not None:
         errors["color"] = rel_err(got["color"], C)
@@ -100,13 +100,13 @@ def test_hardware_sampling_and_self_correction_fields(ctx, rng):
         check_fields(make_sim(params, x, v), x, v)
 
 
-@pytest.mark.parametrize("split", [False, True])
-def test_split_pressure_fields(ctx, rng, split):
-    """p(x_c) in the force field, or p_i left out of it and the weights A beside it."""
+@pytest.mark.parametrize("scheme", ["paper", "glsph"])
+def test_both_schemes_fields(ctx, rng, scheme):
+    """The paper's scheme: p(x_c) in the force field, one density slice per channel, full
+    sprites, no culling or mask. glsph's: p_i left out of F and the weights A beside it."""
     x, v = cloud(rng, 400)
-    params = cloud_params(n=32, split_pressure=split)
-    errors = check_fields(make_sim(params, x, v), x, v)
-    assert ("pressure_weights" in errors) == split
+    errors = check_fields(make_sim(cloud_params(n=32), x, v, scheme=scheme), x, v)
+    assert ("pressure_weights" in errors) == (scheme == "glsph")
 
 
 def test_float16_attachments(ctx, rng):

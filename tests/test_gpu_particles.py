@@ -44,13 +44,15 @@ def test_evaluate_matches_grid_and_direct_oracle(ctx, rng, n):
                                 {"sampling": "cubic"}, {"pressure_kernel": "wendland"},
                                 {"sampling": "cubic", "pressure_kernel": "wendland", "self_correction": False},
                                 {"clamp_pressure": True, "surface_tension": 0.0},
-                                {"split_pressure": False}, {"split_pressure": False, "self_correction": False}])
+                                {"scheme": "paper"}, {"scheme": "paper", "self_correction": False}])
 def test_evaluate_variants_match_grid_oracle(ctx, rng, kw):
+    kw = dict(kw)
+    scheme = kw.pop("scheme", "glsph")
     params = cloud_params(n=32, **kw)
     x, v = cloud(rng, 500)
-    got = make_sim(params, x, v).evaluate()
+    got = make_sim(params, x, v, scheme=scheme).evaluate()
     tol = GRID_TOL if kw.get("sampling") != "hardware" else {k: 3 * t for k, t in GRID_TOL.items()}
-    compare(got, oracle.evaluate_grid(x, v, params), tol, f"variant {kw}")
+    compare(got, oracle.evaluate_grid(x, v, params, scheme=scheme), tol, f"variant {kw} {scheme}")
 
 
 def test_one_particle_self_correction(ctx):
@@ -133,22 +135,25 @@ def test_step_collisions_and_emission_match_oracle(ctx, rng):
         assert not core.contains(got["position"][got["alive"]]).any()
 
 
-@pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"packed_density": False, "self_correction": True},
-                                {"split_pressure": False}, {"sampling": "cubic", "pressure_kernel": "wendland"},
+@pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"scheme": "paper", "self_correction": True},
+                                {"scheme": "paper"}, {"sampling": "cubic", "pressure_kernel": "wendland"},
                                 {"no_slip": "all"}, {"wall_force": "mirror"}])
 def test_walls_match_the_grid_oracle(ctx, rng, kw):
     """With walls the GPU adds the static wall density, -(p_i / rho_i) G and, with no-slip
     walls, -mu v_i L_w as the oracle does."""
     # a sparse cloud over the whole box, rest density below its own: p > 0 everywhere
+    kw = dict(kw)
+    scheme = kw.pop("scheme", "glsph")
     params = cloud_params(n=32, walls=True, clamp_pressure=True, rest_density=0.05, **kw)
     x, v = cloud(rng, 500, 0.0, 1.0)        # reaching every wall
     obstacles = cup(center=(0.5, 0.5), r_in=0.25, r_out=0.32, height=0.5, base=0.05)
     x = x[~np.any([o.contains(x) for o in obstacles], axis=0)]
     v = v[:len(x)]
-    sim = make_sim(params, x, v, obstacles=obstacles)
+    sim = make_sim(params, x, v, obstacles=obstacles, scheme=scheme)
     walls = sim.pipeline.walls
     tol = GRID_TOL if kw.get("sampling") != "hardware" else {k: 3 * t for k, t in GRID_TOL.items()}
-    compare(sim.evaluate(), oracle.evaluate_grid(x, v, params, walls=walls), tol, f"walls {kw}")
+    compare(sim.evaluate(), oracle.evaluate_grid(x, v, params, walls=walls, scheme=scheme), tol,
+            f"walls {kw} {scheme}")
     # and they matter: without them the near-wall densities are far lower
     plain = oracle.evaluate_grid(x, v, params.replace(walls=False))
     assert rel_l2(plain["density"], sim.evaluate()["density"]) > 0.05

@@ -35,8 +35,7 @@ def test_broken_shader_names_file_and_line(ctx, tmp_path, monkeypatch):
 
 
 VARIANTS = [{}, {"sampling": "hardware"}, {"integrator": "verlet"}, {"clamp_pressure": True},
-            {"split_pressure": False}, {"split_pressure": False, "fuse_color_force": False},
-            {"packed_density": False, "sized_sprites": False, "mask_cells": False, "cull_empty_slabs": False},
+            {"scheme": "paper"}, {"scheme": "paper", "integrator": "verlet"},
             {"surface_tension": 0.0, "viscosity": 0.0}, {"self_correction": False}, {"precision": "float16"}]
 
 
@@ -47,19 +46,21 @@ def test_all_pipeline_variants_compile(ctx, kw):
     positions near 0.5 round to 6e-8, 1.2e-4 of a step's displacement dt |v| =
     5e-4, and Verlet's velocity is (x' - x) / dt: two such ulps, 3e-4 (measured
     4e-5 to 7e-5). float16 attachments hold the fields to 1-2% (README): 3e-2.
-    Mutation caught: CLAMP_PRESSURE dropped from passes.py's defines fails the
+    Mutation caught: CLAMP_PRESSURE dropped from the pipeline's defines fails the
     clamp_pressure variant (the cloud has negative pressures to clamp)."""
     import numpy as np
     import glsph
     from glsph.reference import oracle
     from tests.helpers import cloud, cloud_params, rel_l2
     x, v = cloud(np.random.default_rng(1), 200)
+    kw = dict(kw)
+    scheme = kw.pop("scheme", "glsph")
     params = cloud_params(n=16, **kw)
-    sim = glsph.Simulation(params, x, v)
+    sim = glsph.Simulation(params, x, v, scheme=scheme)
     sim.step(1)
     got = sim.read_particles()
     sim.release()
-    want = oracle.step(x, v, np.ones(len(x), bool), params)
+    want = oracle.step(x, v, np.ones(len(x), bool), params, scheme=scheme)
     budget = 3e-2 if params.precision == "float16" else 3e-4
     assert rel_l2(got["position"] - x, want["position"] - x) < budget
     assert rel_l2(got["velocity"] - v, want["velocity"] - v) < budget

@@ -120,7 +120,7 @@ def test_all_particles_in_one_cell(ctx, rng):
     k (ln(rho/rho_0) + rho_0/rho - 1) = 31 J/kg at rho = 12 rho_0 gives 7.9 m/s,
     0.4 m in 0.05 s, against a start of 0.03 m.
     Mutation caught: the pressure's sign flipped (u_gas_constant = -k in
-    passes.py) pulls the cluster in and fails the spread."""
+    glsph/passes/pipeline.py) pulls the cluster in and fails the spread."""
     params = cloud_params(n=16)
     x = 0.5 + rng.uniform(0, params.dx, (300, 3))
     sim = make_sim(params, x)

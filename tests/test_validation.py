@@ -74,7 +74,7 @@ def test_dambreak_front_follows_martin_moyce(ctx):
       2 sqrt(g 2a)) + 2.33 x 3.3% (the 99th percentile of the grid's density
       error, rms 3.3% at h = 3.2 dx in the README): 1.097.
     Mutation caught: gravity four times over in the shaders (u_gravity x 4 in
-    passes.py's constants) runs the front 1.0 a past the data at T = 1.22.
+    the pipeline's constants) runs the front 1.0 a past the data at T = 1.22.
     (The pressure force quartered, u_wendland_grad / 4, is not caught: the
     column then compresses less than the density budget allows.)"""
     r = V.run_dambreak(T_end=2.1)
@@ -111,7 +111,7 @@ def test_hydrostatic_tank(ctx):
       worst the clamped top h carries none: rms sqrt((h/H)^3 / 3);
     - the squeeze's potential energy bounds the motion: v_rms < sqrt(2 g 0.123 h).
     Mutation caught: the pressure force quartered (u_wendland_grad / 4 in
-    passes.py's constants) compresses the floor layer past its density budget."""
+    the pipeline's constants) compresses the floor layer past its density budget."""
     r = V.run_tank(0.5, 0.1, samples=3, scene="tank")
     spec = SCENES["tank"]()
     H, s, h = spec["block"][0]["hi"][1], spec["block"][0]["spacing"], spec["params"]["h"]
@@ -140,7 +140,7 @@ def test_drop_becomes_round(ctx):
     with no restoring force keeps its shape). The start is the lattice cube
     (sphericity < 0.9: test_shape_measures_on_lattice_shapes).
     Mutation caught: the surface force quartered (u_surface_tension / 4 in
-    passes.py's constants; period 2x) leaves |a4| above the bound."""
+    the pipeline's constants; period 2x) leaves |a4| above the bound."""
     r = V.run_drop(t_end=0.012, every=40)
     assert r["sphericity"][0] < 0.9
     bound = rayleigh_a4_bound(r, r["t"][-1])

@@ -1,19 +1,25 @@
-"""Every speed-up gives the result of the unskipped pipeline.
+"""The paper's scheme and glsph's compute the same model.
 
-Each switch in Params (packed_density, sized_sprites, cull_empty_slabs,
-fuse_color_force, mask_cells) and each compiled-out term (no viscosity, no surface
-tension) is compared with the paper's full scheme on the same particles:
-fields cell by cell and per-particle terms, to float32 rounding.
+The "paper" scheme (one density slice per channel, sprites of the kernel's full
+size, every slice group drawn, every cell shaded, p(x_c) in the force field) and
+the "glsph" scheme (packed density, sized sprites, culled slabs, masked cells,
+p_i applied at the particle) are run on the same particles. What only the layout
+and the skipping change is equal to float32 rounding: the density and colour
+fields, the viscosity weights F.w, rho_i and the viscous force. The pressure
+force differs by the form of Müller's -(p_i + p_j) term (p(x_c) against p_i, an
+interpolation error of p over one cell): it is held to the accuracy goal of the
+32^3 grid, 0.15 g RMS (docs/accuracy.md). Each scheme also matches its own float64
+twin (tests/test_gpu_fields.py, tests/test_gpu_particles.py).
 """
 import numpy as np
 import pytest
 
 from glsph.model.params import FIELD_MARGIN
+from glsph.passes import step
 from tests.helpers import cloud, cloud_params, make_sim, rel_err
 
-PLAIN = dict(packed_density=False, sized_sprites=False, cull_empty_slabs=False, fuse_color_force=False,
-             mask_cells=False)
 TOL = 2e-6   # reordered float32 sums: a few ulps of the largest cell
+G_RMS = 0.15  # the 32^3 force accuracy goal, in units of |g|
 
 
 def sparse_cloud(rng):
@@ -24,8 +30,8 @@ def sparse_cloud(rng):
     return x, rng.normal(0, 0.3, x.shape)
 
 
-def run(params, x, v):
-    sim = make_sim(params, x, v)
+def run(params, x, v, scheme):
+    sim = make_sim(params, x, v, scheme=scheme)
     fields = sim.read_fields()
     terms = sim.evaluate()
     sim.step(2)
@@ -34,37 +40,39 @@ def run(params, x, v):
     return fields, terms, after
 
 
-@pytest.mark.parametrize("switch", ["packed_density", "sized_sprites", "cull_empty_slabs", "fuse_color_force",
-                                    "mask_cells", "all", "all_unsplit"])
+@pytest.mark.parametrize("surface_tension", [0.0, 0.02])
 @pytest.mark.parametrize("scene", ["cloud", "sparse"])
-def test_speedup_equals_full_pipeline(ctx, rng, switch, scene):
+def test_the_two_schemes_agree(ctx, rng, scene, surface_tension):
     x, v = cloud(rng) if scene == "cloud" else sparse_cloud(rng)
-    # colour and force fuse only with p(x_c) in the force field (split_pressure off)
-    base = {"split_pressure": False} if switch in ("fuse_color_force", "all_unsplit") else {}
-    on = dict(PLAIN, **base, **({k: True for k in PLAIN} if switch.startswith("all") else {switch: True}))
-    if on["fuse_color_force"] and base:
-        probe = make_sim(cloud_params(n=32, **on), x, v)
-        fused = probe.pipeline.fused is not None
-        probe.release()
-        assert fused, "nothing fused"
-    ref_f, ref_t, ref_s = run(cloud_params(n=32, **PLAIN, **base), x, v)
-    got_f, got_t, got_s = run(cloud_params(n=32, **on), x, v)
-    names = ("density", "color", "force") + (() if base else ("pressure_weights",))
-    errors = {k: rel_err(got_f[k], ref_f[k]) for k in names}
-    errors.update({k: rel_err(got_t[k], ref_t[k]) for k in ("density", "pressure_force", "acceleration")})
-    errors["position after 2 steps"] = rel_err(got_s["position"] - x, ref_s["position"] - x)
-    bad = {k: e for k, e in errors.items() if not e < TOL * (50 if "after" in k else 1)}
-    assert not bad, f"{switch} on {scene}: {bad}"
+    params = cloud_params(n=32, surface_tension=surface_tension)
+    paper_f, paper_t, paper_s = run(params, x, v, "paper")
+    got_f, got_t, got_s = run(params, x, v, "glsph")
+    assert paper_f["pressure_weights"] is None and got_f["pressure_weights"] is not None
+    errors = {"density field": rel_err(got_f["density"], paper_f["density"]),
+              "F.w": rel_err(got_f["force"][..., 3], paper_f["force"][..., 3])}
+    if surface_tension:
+        errors["color field"] = rel_err(got_f["color"], paper_f["color"])
+    errors.update({k: rel_err(got_t[k], paper_t[k]) for k in ("density", "viscosity_force", "surface_force")})
+    bad = {k: e for k, e in errors.items() if not e < TOL}
+    assert not bad, f"{scene}: {bad}"
+    g = np.linalg.norm(params.gravity)
+    rms = np.sqrt(np.mean(np.sum((got_t["acceleration"] - paper_t["acceleration"]) ** 2, axis=1))) / g
+    print(f"{scene}, sigma {surface_tension}: acceleration differs by {rms:.3g} g RMS between the schemes")
+    assert rms < G_RMS
+    assert rms > 1e-6, "the schemes' pressure forms should differ: is the paper's p(x_c) really used?"
+    step_rms = np.sqrt(np.mean(np.sum((got_s["position"] - paper_s["position"]) ** 2, axis=1)))
+    assert step_rms < G_RMS * g * (2 * params.dt) ** 2, f"{scene}: 2 steps apart by {step_rms:.3g}"
 
 
 def test_culling_really_skips_empty_groups(ctx, rng):
     """The culled force field is zero in empty groups and equal elsewhere; the
     occlusion queries of the density pass say which groups were empty."""
     x, v = sparse_cloud(rng)
-    sim = make_sim(cloud_params(n=32, packed_density=False), x, v)
+    sim = make_sim(cloud_params(n=32), x, v)
     sim.read_fields()
     hit = [q.samples > 0 for q in sim.pipeline.slab_queries()]
-    z_groups = set((x[:, 2] / sim.params.dx).astype(int) // 4)
+    per_draw = sim.pipeline.density_atlas.layout.slices_per_tile      # 16: packed density
+    z_groups = set((x[:, 2] / sim.params.dx + FIELD_MARGIN).astype(int) // per_draw)
     assert sum(hit) < len(hit), "the sparse cloud should leave some groups empty"
     assert all(hit[g] for g in z_groups), "a group holding particles was marked empty"
 
@@ -84,14 +92,13 @@ def test_compiled_out_terms_equal_zero_coefficient(ctx, rng, term):
 
 @pytest.mark.parametrize("sampling", ["exact", "cubic"])
 def test_mask_shades_only_sampled_cells(ctx, rng, sampling):
-    """With mask_cells the force pass leaves every cell no particle samples at
+    """With the mask the force pass leaves every cell no particle samples at
     zero, and the sampled cells (the stencil: 2 or 4 per axis) hold the full
     field's values."""
-    from glsph import passes
     x, v = sparse_cloud(rng)
     sim = make_sim(cloud_params(n=32, surface_tension=0.0, sampling=sampling), x, v)
     full = sim.read_fields()["force"]                 # read_fields never masks
-    passes.fields(sim.pipeline)                        # the step's own passes: masked
+    step.run_fields(sim.pipeline)                      # the step's own passes: masked
     masked = sim.pipeline.force_atlas.read()
     n = sim.params.field_grid[0]
     width = 4 if sampling == "cubic" else 2
