@@ -1,10 +1,15 @@
-"""The paper's cup scene, end to end on the built-in defaults: 2000 steps."""
+"""The paper's cup scene, end to end on the built-in defaults: 2000 steps.
+
+A long run (80 s on llvmpipe): marked slow, so the suite leaves it out and
+`.ci/run` runs it after the suite (`python3 -m pytest -m slow`)."""
 import numpy as np
+import pytest
 
 import glsph
 from glsph.mesh import closed_and_oriented, enclosed_volume
 
 
+@pytest.mark.slow
 def test_cup_2000_steps_ends_in_the_cup(ctx):
     sim = glsph.Simulation.from_scene("cup")
     wall, base = sim.scene.obstacles
