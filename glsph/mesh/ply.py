@@ -2,13 +2,13 @@
 
 Blender, MeshLab, ParaView, meshio, trimesh and VTK read it. The header is a
 few lines of text and the body two raw arrays, so numpy writes it directly;
-the file appears whole or not at all (frames.write_atomic).
+the file appears whole or not at all (glsph.model.files.write_atomic).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ..render.frames import write_atomic
+from ..model.files import write_atomic
 
 VERTEX = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("nx", "<f4"), ("ny", "<f4"), ("nz", "<f4")])
 FACE = np.dtype([("count", "u1"), ("index", "<i4", (3,))])      # packed: 13 bytes a face

@@ -5,14 +5,14 @@ Both formats are a short text header and raw arrays, so numpy writes them in a
 few lines; a library (plyfile, meshio, pyvista) would add a dependency for no
 gain. Only alive particles are written, with position, velocity and density.
 PLY is binary little-endian; legacy VTK binary is big-endian by definition.
-Each file is written atomically (frames.write_atomic).
+Each file is written atomically (glsph.model.files.write_atomic).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..model.errors import ParameterError
-from .frames import write_atomic
+from ..model.files import write_atomic
 
 FORMATS = ("ply", "vtk")
 PLY_FIELDS = ("x", "y", "z", "vx", "vy", "vz", "density")

@@ -1,42 +1,22 @@
 """Output files of a render: PNG frames, frames.json and the animated GIF.
 
-Every file is written whole or not at all: to a temporary name in the same
-folder, then os.replace'd over the final name (atomic on POSIX and Windows), so
-an interrupted run never leaves a truncated PNG or an unparsable frames.json.
+Every file is written whole or not at all (glsph.model.files.write_atomic), so an
+interrupted run never leaves a truncated PNG or an unparsable frames.json.
 """
 from __future__ import annotations
 
 import io
 import json
-import os
 import re
-import tempfile
 from pathlib import Path
 
 from PIL import Image
 
+from ..model.files import write_atomic
+
 FRAME_PATTERN = "frame_{:05d}.png"
 SURFACE_PATTERN = "surface_{:05d}.ply"     # --export mesh: the frame's surface (glsph.mesh)
 LOG_NAME = "frames.json"
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def write_atomic(path, data: bytes):
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())     # mkstemp makes 0600; give what open() would
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def remove_stale_temporaries(folder):

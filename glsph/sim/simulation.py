@@ -9,7 +9,6 @@ tests and dumps.
 from __future__ import annotations
 
 import os
-import tempfile
 import zipfile
 import zlib
 import warnings
@@ -17,17 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..passes import FIELDS, Pipeline, step as passes_step
-from ..passes.evaluate import run as evaluate_pass
-from ..model import inputs
-from . import resources
 from ..gpu.context import get_context, park_framebuffer
-from ..model.errors import CheckpointError, ParameterError
+from ..gpu.state import ParticleState
+from ..model import inputs
+from ..model.errors import CheckpointError, GlsphWarning, ParameterError
+from ..model.files import write_atomic
 from ..model.obstacles import MAX_OBSTACLES, Annulus
 from ..model.params import Params, names
-from ..gpu.state import ParticleState
-from . import timestep
-from ..model.errors import GlsphWarning
+from ..passes import FIELDS, Pipeline, step as passes_step
+from ..passes.evaluate import run as evaluate_pass
+from . import resources, timestep
 from .health import HealthCheck, HealthError, HealthReport, describe_failure
 
 ADAPT_EVERY = 10   # steps between dt updates with adaptive_dt
@@ -261,15 +259,8 @@ class Simulation:
         self.check_health()
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, **self.checkpoint())
-            os.chmod(tmp, 0o644)  # mkstemp makes it private; a checkpoint is an ordinary output file
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        data = self.checkpoint()
+        write_atomic(path, write=lambda f: np.savez(f, **data), prefix="")
 
     @classmethod
     def load_checkpoint(cls, path):
