@@ -1,8 +1,12 @@
-"""Small shared pieces of the GPU tests."""
+"""Small shared pieces of the tests: GPU fixtures, and the kernels and sampling rules of
+CONVENTIONS.md written out independently of the oracle, for the oracle tests."""
+import math
+
 import numpy as np
 
 import glsph
 from glsph import Params
+from glsph.model.params import FIELD_MARGIN
 
 
 def rel_err(got, want):
@@ -32,3 +36,89 @@ def cloud(rng, count=600, lo=0.25, hi=0.75):
 
 def make_sim(params, x, v=None, **kw):
     return glsph.Simulation(params, x, v, **kw)
+
+
+# ---------------------------------------------------------------- independent kernels and sampling (CONVENTIONS.md), for the oracle tests
+
+def W(r, h):
+    return 315 / (64 * math.pi * h ** 9) * (h * h - r * r) ** 3 if r <= h else 0.0
+
+
+def gradW(rv, h):
+    r = np.linalg.norm(rv)
+    return -945 / (32 * math.pi * h ** 9) * (h * h - r * r) ** 2 * np.asarray(rv) if r <= h else np.zeros(3)
+
+
+def laplW(r, h):
+    return -945 / (32 * math.pi * h ** 9) * (h * h - r * r) * (3 * h * h - 7 * r * r) if r <= h else 0.0
+
+
+def grad_spiky(rv, h):
+    r = np.linalg.norm(rv)
+    if r == 0 or r > h:
+        return np.zeros(3)
+    return -45 / (math.pi * h ** 6) * (h - r) ** 2 * np.asarray(rv) / r
+
+
+def grad_wendland(rv, h):
+    """d/dr of 21/(2 pi h^3) (1 - q)^4 (1 + 4q) is -210/(pi h^5) q (1 - q)^3 h, along r/|r|."""
+    r = np.linalg.norm(rv)
+    return -210 / (math.pi * h ** 5) * (1 - r / h) ** 3 * np.asarray(rv) if r <= h else np.zeros(3)
+
+
+def grad_pk(p):
+    return grad_wendland if p.pressure_kernel == "wendland" else grad_spiky
+
+
+def lapl_visc(r, h):
+    return 45 / (math.pi * h ** 6) * (h - r) if r <= h else 0.0
+
+
+SAMPLING_KERNELS = [("exact", "spiky"), ("cubic", "wendland")]   # (sampling, pressure_kernel) pairs to test
+
+
+def axis_weights_ref(f, cubic):
+    """Per-axis stencil weights: trilinear (1 - f, f) or Catmull-Rom's four."""
+    if not cubic:
+        return [1 - f, f]
+    return [(-f + 2 * f * f - f ** 3) / 2, (2 - 5 * f * f + 3 * f ** 3) / 2,
+            (f + 4 * f * f - 3 * f ** 3) / 2, (f ** 3 - f * f) / 2]
+
+
+def stencil_ref(P, p):
+    """CONVENTIONS.md 'Sampling', one point, plain loops: [(weight, (i, j, k))]
+    over the stencil's cells, indices clamped to the field grid."""
+    cubic = p.sampling == "cubic"
+    lo, wts = [], []
+    for a in range(3):
+        u = P[a] / p.dx - 0.5 + FIELD_MARGIN
+        i0 = math.floor(u)
+        # the cubic stencil is kept on the grid as a whole, trilinear clamps per cell
+        lo.append(min(max(i0 - 1, 0), p.field_grid[a] - 4) if cubic else i0)
+        wts.append(axis_weights_ref(u - i0, cubic))
+    out = []
+    for offs in np.ndindex(*(len(w) for w in wts)):
+        wgt = wts[0][offs[0]] * wts[1][offs[1]] * wts[2][offs[2]]
+        idx = tuple(min(max(lo[a] + offs[a], 0), p.field_grid[a] - 1) for a in range(3))
+        out.append((wgt, idx))
+    return out
+
+
+def sample_ref(field, P, p):
+    """The field sampled at P by the spec's stencil (trilinear or cubic, as p says)."""
+    return sum(w * field[i[2], i[1], i[0]] for w, i in stencil_ref(P, p))
+
+
+def corners_ref(P, p):
+    """[(weight, centre of the clamped cell)] over the stencil of P."""
+    return [(w, (np.array(i) - FIELD_MARGIN + 0.5) * p.dx) for w, i in stencil_ref(P, p)]
+
+
+def centres(p):
+    nx, ny, nz = p.field_grid
+    k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
+    return (np.stack([i, j, k], axis=-1) - FIELD_MARGIN + 0.5) * p.dx   # (nz, ny, nx, 3)
+
+
+def rel(a, b):
+    return np.linalg.norm(np.asarray(a) - np.asarray(b)) / np.linalg.norm(b)

@@ -1,0 +1,125 @@
+"""Müller, Charypar & Gross (2003) in float64: the pieces both reference paths share.
+
+The kernels of CONVENTIONS.md as functions of the distance (r2 = |r_vec|^2 for
+W_poly6's polynomials in r^2, r for the others; a gradient is its radial factor
+times r_vec, see `along`), the pressure law, the alive mask, the surface force
+and the packing of per-particle results. The grid twin, the direct sums and the
+cell-list baseline all call these, so a kernel is written once.
+
+Each kernel is zero for r >= h, so callers may pass pairs beyond h (the clamped
+sampling corners of the grid twin).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .sampling import sample
+
+
+# ---------------------------------------------------------------- arrays
+
+def xyz(a):
+    """(N, 3) float64 of positions or velocities; a 4th column is dropped."""
+    return np.asarray(a, dtype=np.float64)[:, :3]
+
+
+def alive_mask(alive, positions):
+    """The (N,) bool alive mask; None means position.w > 0.5 for (N, 4) input
+    (the GPU's position texture), else all alive."""
+    positions = np.asarray(positions)
+    if alive is None:
+        if positions.ndim == 2 and positions.shape[1] == 4:
+            return positions[:, 3] > 0.5     # the GPU's position.w flag
+        return np.ones(len(positions), dtype=bool)
+    alive = np.asarray(alive)
+    if alive.dtype != bool:
+        alive = alive > 0.5
+    return alive
+
+
+# ---------------------------------------------------------------- the model
+
+def pressure(rho, params):
+    """p = k (rho - rho_0); with params.clamp_pressure cut at 0, as the shaders'
+    pressure_of(), for p_i, p_j and the cell value p(c) alike."""
+    p = params.gas_constant * (np.asarray(rho, dtype=np.float64) - params.rest_density)
+    return np.maximum(p, 0.0) if params.clamp_pressure else p
+
+
+def w_poly6(kc, r2):
+    """W_poly6(r) = 315/(64 pi h^9) (h^2 - r^2)^3."""
+    return kc.poly6 * np.clip(kc.h ** 2 - r2, 0.0, None) ** 3
+
+
+def grad_poly6(kc, r2):
+    """grad W_poly6 = grad_poly6(r2) r_vec."""
+    return kc.poly6_grad * np.clip(kc.h ** 2 - r2, 0.0, None) ** 2
+
+
+def lapl_poly6(kc, r2):
+    h2 = kc.h ** 2
+    return np.where(r2 < h2, kc.poly6_lapl * (h2 - r2) * (3 * h2 - 7 * r2), 0.0)
+
+
+def grad_spiky(kc, r):
+    """grad W_spiky = grad_spiky(r) r_vec, with grad W_spiky(0) = 0: the direction
+    is undefined there (CONVENTIONS.md)."""
+    return np.divide(kc.spiky_grad * np.clip(kc.h - r, 0.0, None) ** 2, r,
+                     out=np.zeros_like(r), where=r > 0)
+
+
+def grad_wendland(kc, r):
+    """grad W_wendland = grad_wendland(r) r_vec."""
+    return kc.wendland_grad * np.clip(1.0 - r / kc.h, 0.0, None) ** 3
+
+
+def grad_pressure(params):
+    """The radial factor of the pressure force's grad W, as Params.pressure_kernel chooses."""
+    return grad_wendland if params.pressure_kernel == "wendland" else grad_spiky
+
+
+def lapl_visc(kc, r):
+    return kc.visc_lapl * np.clip(kc.h - r, 0.0, None)
+
+
+def along(radial, rvec):
+    """A gradient from its radial factor (M,) and r_vec (M, 3)."""
+    return radial[:, None] * rvec
+
+
+# ---------------------------------------------------------------- per-particle terms
+
+def surface(n_vec, lapl, params):
+    """f_s = -sigma lapl_c n/|n| where |n| > eps, else 0."""
+    if params.surface_tension == 0:
+        return np.zeros_like(n_vec)
+    norm = np.linalg.norm(n_vec, axis=1)
+    on = norm > params.surface_threshold
+    fs = np.zeros_like(n_vec)
+    fs[on] = -params.surface_tension * lapl[on, None] * n_vec[on] / norm[on, None]
+    return fs
+
+
+def wall_forces(walls, x, v, rho, params):
+    """The walls' pressure and viscosity forces at particles x (N, 3) of density rho:
+    -(p_i / rho_i) G(x_i), and with no-slip walls -mu v_i L_w(x_i) (else 0); G and L_w
+    are sampled from the static wall field (glsph.model.walls) like every field."""
+    s = sample(walls, x, params)
+    fp = -(pressure(rho, params) / rho)[:, None] * s[:, 0:3]
+    fv = np.zeros_like(fp)
+    if params.no_slip != "none":
+        fv = -params.viscosity * xyz(v) * s[:, 4:5]
+    return fp, fv
+
+
+def pack(alive, rho, fp, fv, fs, params):
+    """Full-length per-particle outputs with a = (f_p + f_v + f_s)/rho + g: the alive
+    rows filled (in the order of the alive particles), the others zero."""
+    out = {}
+    acc = (fp + fv + fs) / rho[:, None] + np.asarray(params.gravity)
+    for key, val in (("density", rho), ("pressure_force", fp), ("viscosity_force", fv),
+                     ("surface_force", fs), ("acceleration", acc)):
+        full = np.zeros((len(alive),) + val.shape[1:])
+        full[alive] = val
+        out[key] = full
+    return out
