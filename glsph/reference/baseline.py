@@ -6,7 +6,8 @@ on the same particle states. It computes exactly the direct sums of
 `glsph.reference.oracle.evaluate` (CONVENTIONS.md's kernels, same keys, same conventions:
 self pair included, pairs at r >= h skipped, grad W_spiky(0) = 0 (or Wendland's gradient, as Params.pressure_kernel says),
 `clamp_pressure` honoured) but finds the neighbours with a cell list instead
-of looking at all N^2 pairs:
+of looking at all N^2 pairs (the kernels, the pressure law, the surface force
+and the packing of the results are the oracle's own, glsph/reference/sph.py):
 
 - cells of edge h/2; particles sorted by cell key (x major, z minor), so the
   five cells (cx + a, cy + b, cz - 2 .. cz + 2) are one contiguous run of the
@@ -23,15 +24,18 @@ Cells of edge h (27 cells, 5 runs) or h/3 were within the noise of h/2
 on the 2 cores here.
 
 `step` adds symplectic Euler or Verlet, emission and collisions by calling
-`glsph.reference.oracle.integrate`, so a baseline step is the same step as the GPU's,
+`glsph.reference.motion.integrate` (the oracle's), so a baseline step is the same step as the GPU's,
 with exact neighbour sums and the neighbour search redone every step.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from . import oracle
 from ..model.kernels import kernel_constants
+from .motion import integrate
+from .sampling import sample
+from .sph import (alive_mask, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure, surface,
+                  w_poly6, wall_forces, xyz)
 
 CANDIDATE_BUDGET = 4_000_000     # candidate pairs expanded at once (~200 MB of temporaries)
 KEEP_BUDGET = 30_000_000         # pairs kept between the density and the force sweep (~1.4 GB)
@@ -101,20 +105,6 @@ class CellList:
             yield i, j.take(keep), [da.take(keep) for da in d], r2.take(keep)
 
 
-def _alive(alive, positions):
-    """The alive mask; None means position.w > 0.5 for (N, 4) input, else all alive."""
-    positions = np.asarray(positions)
-    if alive is None:
-        return positions[:, 3] > 0.5 if positions.shape[1] == 4 else np.ones(len(positions), bool)
-    alive = np.asarray(alive)
-    return alive if alive.dtype == bool else alive > 0.5
-
-
-def _pressure(rho, params):
-    p = params.gas_constant * (rho - params.rest_density)
-    return np.maximum(p, 0.0) if params.clamp_pressure else p
-
-
 def _both(i, j, wi, wj, n):
     """Per-particle sums: wi added to particle i, wj to particle j, for every pair."""
     return np.bincount(i, weights=wi, minlength=n) + np.bincount(j, weights=wj, minlength=n)
@@ -123,80 +113,61 @@ def _both(i, j, wi, wj, n):
 def evaluate(positions, velocities, params, alive=None, walls=None):
     """Müller 2003 with a cell list; the same terms and keys as `glsph.reference.oracle.evaluate`,
     `walls` included (the static wall field of glsph.model.walls, sampled at the particles)."""
-    alive = _alive(alive, positions)
-    x_all = np.asarray(positions, dtype=np.float64)[:, :3]
-    v_all = np.asarray(velocities, dtype=np.float64)[:, :3]
-    x, v = x_all[alive], v_all[alive]
+    alive = alive_mask(alive, positions)
+    x, v = xyz(positions)[alive], xyz(velocities)[alive]
     n, m, h = len(x), params.mass, params.h
     kc = kernel_constants(h)
-    h2 = h * h
     cells = CellList(x, h)
     vs = [np.ascontiguousarray(v[cells.order, a]) for a in range(3)]
     kept = [] if cells.total <= KEEP_BUDGET else None
 
-    rho = np.full(n, m * kc.poly6 * h2 ** 3)                 # self term W_poly6(0)
+    rho = np.full(n, m * w_poly6(kc, 0.0))                  # the self term
     for i, j, d, r2 in cells.chunks():
-        w = m * kc.poly6 * (h2 - r2) ** 3
+        w = m * w_poly6(kc, r2)
         rho += _both(i, j, w, w, n)
         if kept is not None:
             kept.append((i, j, d, r2))
     xs = np.stack(cells.xs, axis=1)                          # positions in cell order
     if walls is not None:
-        rho += oracle.sample(walls[..., 3], xs, params)
-    p = _pressure(rho, params)
+        rho += sample(walls[..., 3], xs, params)
+    p = pressure(rho, params)
     inv = 1.0 / rho
 
     fp, fv, cn = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
-    surface = params.surface_tension > 0
-    wendland = params.pressure_kernel == "wendland"
-    cl = m * inv * kc.poly6_lapl * h2 * 3 * h2 if surface else None   # self term lapl W_poly6(0)
+    surf = params.surface_tension > 0
+    grad_p = grad_pressure(params)
+    cl = m * inv * lapl_poly6(kc, 0.0) if surf else None      # the self term
     for i, j, d, r2 in (kept if kept is not None else cells.chunks()):
         r = np.sqrt(r2)
         ri, rj = inv.take(i), inv.take(j)
         # pressure: A = -m (p_i + p_j)/2 grad W_p(r_ij); i gets A/rho_j, j gets -A/rho_i
-        if wendland:
-            s = -m * 0.5 * (p.take(i) + p.take(j)) * kc.wendland_grad * (1 - r / h) ** 3
-        else:
-            s = np.divide(-m * 0.5 * (p.take(i) + p.take(j)) * kc.spiky_grad * (h - r) ** 2, r,
-                          out=np.zeros_like(r), where=r > 0)
-        lv = params.viscosity * m * kc.visc_lapl * (h - r)
+        s = -m * 0.5 * (p.take(i) + p.take(j)) * grad_p(kc, r)
+        lv = params.viscosity * m * lapl_visc(kc, r)
         for a in range(3):
             A = s * d[a]
             fp[:, a] += _both(i, j, A * rj, -A * ri, n)
             dv = lv * (vs[a].take(j) - vs[a].take(i))
             fv[:, a] += _both(i, j, dv * rj, -dv * ri, n)
-        if surface:
-            q = h2 - r2
-            g = m * kc.poly6_grad * q * q
+        if surf:
+            g = m * grad_poly6(kc, r2)
             for a in range(3):
                 G = g * d[a]
                 cn[:, a] += _both(i, j, G * rj, -G * ri, n)
-            lc = m * kc.poly6_lapl * q * (3 * h2 - 7 * r2)
+            lc = m * lapl_poly6(kc, r2)
             cl += _both(i, j, lc * rj, lc * ri, n)
 
     if walls is not None:
-        wf, wv = oracle.wall_forces(walls, xs, np.stack(vs, axis=1), rho, params)
+        wf, wv = wall_forces(walls, xs, np.stack(vs, axis=1), rho, params)
         fp, fv = fp + wf, fv + wv
-    fs = np.zeros((n, 3))
-    if surface:
-        norm = np.linalg.norm(cn, axis=1)
-        on = norm > params.surface_threshold
-        fs[on] = -params.surface_tension * cl[on, None] * cn[on] / norm[on, None]
-    acc = (fp + fv + fs) * inv[:, None] + np.asarray(params.gravity)
-    back = np.empty(n, dtype=np.int64)
+    fs = surface(cn, cl, params)
+    back = np.empty(n, dtype=np.int64)                        # from cell order back to particle order
     back[cells.order] = np.arange(n)
-    out = {}
-    for key, val in (("density", rho), ("pressure_force", fp), ("viscosity_force", fv),
-                     ("surface_force", fs), ("acceleration", acc)):
-        full = np.zeros((len(alive),) + val.shape[1:])
-        full[alive] = val[back]
-        out[key] = full
-    return out
+    return pack(alive, rho[back], fp[back], fv[back], fs[back], params)
 
 
 def neighbour_counts(positions, h, alive=None):
     """Neighbours within r < h of each alive particle (itself not counted)."""
-    alive = _alive(alive, positions)
+    alive = alive_mask(alive, positions)
     x = np.asarray(positions, dtype=np.float64)[alive, :3]
     cells = CellList(x, h)
     count = np.zeros(len(x), dtype=np.int64)
@@ -209,10 +180,10 @@ def neighbour_counts(positions, h, alive=None):
 
 def step(positions, velocities, alive, params, obstacles=(), prev_positions=None, time=0.0,
          emit_times=None, walls=None):
-    """One step: cell-list forces, then `glsph.reference.oracle.integrate` (same integrator, emission,
+    """One step: cell-list forces, then `glsph.reference.motion.integrate` (same integrator, emission,
     collisions). Returns dict(position, velocity, alive, density) like `oracle.step`."""
-    alive = _alive(alive, positions)
+    alive = alive_mask(alive, positions)
     ev = evaluate(positions, velocities, params, alive=alive, walls=walls)
-    x, v, new_alive = oracle.integrate(positions, velocities, alive, ev["acceleration"], params,
-                                       obstacles, prev_positions, time, emit_times)
+    x, v, new_alive = integrate(positions, velocities, alive, ev["acceleration"], params,
+                                obstacles, prev_positions, time, emit_times)
     return dict(position=x, velocity=v, alive=new_alive, density=ev["density"])
