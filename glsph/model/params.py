@@ -25,6 +25,17 @@ FIELD_MARGIN = 2
 PRECISIONS = ("float32", "float16")
 WALL_FORCES = ("gradient", "mirror")
 NO_SLIP = ("none", "floor", "all")
+# How the step computes the model (not a Params field: the same model either way up to the
+# pressure form; CONVENTIONS.md): glsph's passes, or Kolb & Cuntz's scheme as published
+SCHEMES = ("glsph", "paper")
+
+
+def scheme_name(scheme) -> str:
+    """A scheme's name, checked: "glsph" or "paper" (or an object with such a .name)."""
+    name = getattr(scheme, "name", scheme)
+    if name not in SCHEMES:
+        raise ParameterError(f"scheme = {scheme!r}: expected one of {', '.join(SCHEMES)}")
+    return name
 
 
 def _vec3(name, value):

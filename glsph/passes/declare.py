@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..model import params
+
 
 @dataclass(frozen=True)
 class Field:
@@ -60,3 +62,4 @@ class Scheme:
 
 SCHEMES = {s.name: s for s in (Scheme("glsph", True, True, True, True, True),
                                Scheme("paper", False, False, False, False, False))}
+assert tuple(SCHEMES) == params.SCHEMES

@@ -15,21 +15,17 @@ from ..gpu import units
 from ..gpu.atlas import FusedAtlases, SliceAtlas, TileLayout
 from ..gpu.context import park_framebuffer
 from ..gpu.shaders import build_program, set_uniforms
-from ..model.errors import GlsphError, ParameterError
+from ..model.errors import GlsphError
 from ..model.kernels import kernel_constants
 from ..model.obstacles import MAX_OBSTACLES
-from ..model.params import FIELD_MARGIN
+from ..model.params import FIELD_MARGIN, scheme_name
 from .declare import SCHEMES, Scheme
 
 GL_CLIP_DISTANCE0 = 0x3000
 
 
 def scheme_of(scheme) -> Scheme:
-    if isinstance(scheme, Scheme):
-        return scheme
-    if scheme not in SCHEMES:
-        raise ParameterError(f"scheme = {scheme!r}: expected one of {', '.join(SCHEMES)}")
-    return SCHEMES[scheme]
+    return scheme if isinstance(scheme, Scheme) else SCHEMES[scheme_name(scheme)]
 
 
 class Pipeline:

@@ -16,19 +16,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.kernels import kernel_constants
+from ..model.params import scheme_name
 from .pairs import accumulate, grid_pairs
 from .sampling import gather, own_splat, sample
 from .sph import (alive_mask, along, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure,
                   surface, w_poly6, wall_forces, xyz)
 
-SCHEMES = ("glsph", "paper")
-
-
 def _split(scheme):
     """True for the split form (p_i at the particle, through A)."""
-    if scheme not in SCHEMES:
-        raise ValueError(f"scheme must be one of {SCHEMES}, got {scheme!r}")
-    return scheme == "glsph"
+    return scheme_name(scheme) == "glsph"
 
 
 def _shape(params):
