@@ -69,6 +69,7 @@ class Pipeline:
         self.vao_cache = {}
         self._slab_queries = None
         self.constants = self._constants()
+        self.flags = self._flags()
         # tools observe the passes through these (begin(name) / end(name) around every
         # pass of a step): the benchmark's per-pass timers
         self.observers = []
@@ -106,7 +107,7 @@ class Pipeline:
 
     # ---- variants and constants ----
 
-    def _common_defines(self) -> dict:
+    def _flags(self) -> dict:
         p = self.params
         flags = {"SAMPLING_HARDWARE": p.sampling == "hardware", "SAMPLING_CUBIC": p.sampling == "cubic",
                  "PRESSURE_WENDLAND": p.pressure_kernel == "wendland", "SELF_CORRECTION": p.self_correction,
@@ -139,13 +140,13 @@ class Pipeline:
         return values
 
     def program(self, vertex: str, fragment: str, **defines):
-        key = (vertex, fragment, tuple(sorted(defines.items())))
-        if key not in self.cache:
-            # the scene's and the scheme's flags go to the programs whose files read them
-            prog = build_program(self.ctx, vertex, fragment, defines, optional=self._common_defines())
+        """The compiled variant (glsph.gpu.shaders' cache): the scene's and the scheme's
+        flags go to the programs whose files read them, the constants are set once."""
+        built = len(self.cache)
+        prog = build_program(self.ctx, vertex, fragment, defines, self.cache, optional=self.flags)
+        if len(self.cache) > built:
             set_uniforms(prog, self.constants)   # constants once, not per draw
-            self.cache[key] = prog
-        return self.cache[key]
+        return prog
 
     def set_dt(self, dt: float):
         """A new time step for the integrate pass (adaptive_dt)."""
