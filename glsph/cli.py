@@ -15,11 +15,12 @@ import argparse
 import math
 import signal
 import sys
-import tomllib
 from pathlib import Path
 from typing import Callable, NamedTuple
 
 from .tools import bench, compare, dump, stress
+from .tools.commands import Parser
+from .model.inputs import parse_override
 from .model.errors import GlsphError, ParameterError
 
 # Default length of `glsph render`: frames 1/20 s of simulated time apart (33 steps at
@@ -36,13 +37,6 @@ DT_REFUSE_FACTOR = 10.0     # a render with dt over this many times the CFL boun
 class Command(NamedTuple):
     add_parser: Callable   # add_parser(subparsers) -> argparse.ArgumentParser
     run: Callable          # run(args) -> int
-
-
-class Parser(argparse.ArgumentParser):
-    """argparse with the one-line error format of the rest of the tool."""
-
-    def error(self, message):
-        self.exit(2, f"glsph: error: {message} (see `{self.prog} --help`)\n")
 
 
 # ---- argument types ----
@@ -93,25 +87,6 @@ def positive_int(text: str) -> int:
     if not text.isdigit() or int(text) < 1:
         raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
     return int(text)
-
-
-def parse_override(text: str) -> tuple:
-    """`key=value`, the value read as TOML (h=0.15, n=64, gravity=[0,-9.81,0], flag=true);
-    a bare word that is not TOML is taken as a string (integrator=verlet)."""
-    key, sep, raw = text.partition("=")
-    key, raw = key.strip(), raw.strip()
-    if not sep or not key or not raw:
-        raise ParameterError(f"--set expects key=value, got {text!r}")
-    if "\n" in raw or "\r" in raw:     # a second line would be a second, silently ignored, TOML key
-        raise ParameterError(f"--set {key}: the value must be one line, got {raw!r}")
-    try:
-        value = tomllib.loads(f"value = {raw}")["value"]
-    except tomllib.TOMLDecodeError:
-        if not raw.replace("_", "").isalnum():
-            raise ParameterError(f"--set {key}: {raw!r} is not a TOML value (number, true/false, "
-                                 f"[list] or \"string\")") from None
-        value = raw
-    return key, value
 
 
 # ---- glsph render ----

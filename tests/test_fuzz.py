@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, example, given, settings, strategies as st
 
 import glsph
 from glsph import GlsphError, Params
-from glsph.cli import parse_override
+from glsph.model.inputs import parse_override
 from glsph.model.errors import CheckpointError
 from glsph.model.params import names
 from glsph.sim.scenes import build_scene, load_scene, scene_from_toml

@@ -12,6 +12,7 @@ rule per kind of value:
 - table(key, v) / tables(key, v): a TOML `[key]` table against a `[[key]]`
   array of tables, each error saying which one to write.
 - particle_array(key, v, count): an (N, 3) array of finite numbers.
+- parse_override(text): one `--set key=value`, the value read as TOML.
 
 Every failure is a ParameterError whose message names the key, the value
 given and what was expected. A key made by `Key(section, field, index)`
@@ -23,6 +24,7 @@ from __future__ import annotations
 import math
 import numbers
 import re
+import tomllib
 
 import numpy as np
 
@@ -257,3 +259,22 @@ class Source:
             line = self.line(None, str(key)) or self.line("params", str(key))
         where = f"{self.path}:{line}" if line else self.path
         return ParameterError(f"{where}: {exc}", key=key)
+
+
+def parse_override(text: str) -> tuple:
+    """`key=value`, the value read as TOML (h=0.15, n=64, gravity=[0,-9.81,0], flag=true);
+    a bare word that is not TOML is taken as a string (integrator=verlet)."""
+    key, sep, raw = text.partition("=")
+    key, raw = key.strip(), raw.strip()
+    if not sep or not key or not raw:
+        raise ParameterError(f"--set expects key=value, got {text!r}")
+    if "\n" in raw or "\r" in raw:     # a second line would be a second, silently ignored, TOML key
+        raise ParameterError(f"--set {key}: the value must be one line, got {raw!r}")
+    try:
+        value = tomllib.loads(f"value = {raw}")["value"]
+    except tomllib.TOMLDecodeError:
+        if not raw.replace("_", "").isalnum():
+            raise ParameterError(f"--set {key}: {raw!r} is not a TOML value (number, true/false, "
+                                 f"[list] or \"string\")") from None
+        value = raw
+    return key, value

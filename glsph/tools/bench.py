@@ -397,7 +397,7 @@ def run_command(args) -> int:
 
 def main(argv=None) -> int:
     """scripts/bench.py: the same command without the console entry point."""
-    from ..cli import Parser
+    from .commands import Parser
     args = _options(Parser(prog="scripts/bench.py", description=DESCRIPTION)).parse_args(argv)
     args.command_prefix = "python3 scripts/bench.py"
     return run_command(args)

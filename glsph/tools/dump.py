@@ -878,7 +878,7 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    from ..cli import parse_override
+    from ..model.inputs import parse_override
     from ..sim.simulation import Simulation
     overrides = dict(parse_override(text) for text in args.set)
     sim = Simulation.from_scene(args.scene, **overrides)
