@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import signal
 import sys
 from pathlib import Path
@@ -206,6 +207,8 @@ def _resumed_job(args):
 def run_render(args) -> int:
     from .render.progress import Progress
     job = _resumed_job(args) if args.resume else _new_job(args)
+    if os.environ.get("GLSPH_DEBUG", "") not in ("", "0"):    # debug mode: a failing state is dumped
+        job.sim.failure_hooks.append(dump.failure_hook(os.environ.get("GLSPH_DUMP_DIR", "glsph-failure")))
     s = job.settings
     if job.first_frame >= s.frames:
         print(f"glsph: {args.out} already holds all {s.frames} frames", file=sys.stderr)

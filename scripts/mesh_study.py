@@ -20,7 +20,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))   # this checkou
 import numpy as np  # noqa: E402
 
 import glsph  # noqa: E402
-from glsph.mesh import closed_and_oriented, enclosed_volume, library, mean_curvature_radius  # noqa: E402
+from glsph.mesh import (closed_and_oriented, enclosed_volume, library, mean_curvature_radius,  # noqa: E402
+                        surface_mesh_of)
 
 VARIANTS = [dict(radius=r, level=level) for r in (2.0, 2.5, 3.0, 3.5, 4.0) for level in (0.3, 0.4, 0.5)] + [
     dict(radius=3.0, level=0.4, weights="density"), dict(radius=3.0, level=0.4, cell=1 / 3),
@@ -51,11 +52,11 @@ def volume_of(sim):
 
 def row(cup, ball, variant):
     variant = {"method": "tetra", **variant}         # the numpy extraction unless the row says otherwise
-    cup.surface_mesh(**variant)                     # compile the variant first
+    surface_mesh_of(cup, **variant)                 # compile the variant first
     t0 = time.perf_counter()
-    v, f, _ = cup.surface_mesh(**variant)
+    v, f, _ = surface_mesh_of(cup, **variant)
     ms = 1e3 * (time.perf_counter() - t0)
-    bv, bf, _ = ball.surface_mesh(**variant)
+    bv, bf, _ = surface_mesh_of(ball, **variant)
     assert closed_and_oriented(f) and closed_and_oriented(bf)
     r_eq = (3 * volume_of(ball) / (4 * np.pi)) ** (1 / 3)
     name = ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in variant.items()

@@ -5,7 +5,7 @@
 Three 480x360 panels side by side: at t = 1.1 s (733 steps, the jet still
 falling into a filling cup) the screen-space surface style and the mesh
 style, then the mesh style at t = 3.0 s (2000 steps, settled). The mesh is
-sim.surface_mesh() on its defaults (--method picks the extraction), the one
+glsph.mesh.surface_mesh_of(sim) on its defaults (--method picks the extraction), the one
 `--export mesh` writes.
 """
 from __future__ import annotations
@@ -22,12 +22,13 @@ import numpy as np  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from glsph import Simulation  # noqa: E402
+from glsph.mesh import surface_mesh_of  # noqa: E402
 from glsph.render import Camera, Renderer  # noqa: E402
 
 
 def panel(sim, style, size, camera, method):
     renderer = Renderer(sim.ctx, size, sim.params, sim.scene.obstacles, camera, style)
-    mesh = sim.surface_mesh(method=method) if style == "mesh" else None
+    mesh = surface_mesh_of(sim, method=method) if style == "mesh" else None
     label = "mesh" if style == "mesh" else "screen-space surface"
     image = renderer.render(sim.state.current.position, sim.state.current.velocity, sim.count,
                             caption=f"cup  t = {sim.time:.2f} s  {label}", mesh=mesh)

@@ -2,7 +2,7 @@
 import numpy as np
 
 import glsph
-from glsph.mesh import closed_and_oriented, enclosed_volume
+from glsph.mesh import closed_and_oriented, enclosed_volume, surface_mesh_of
 
 
 def test_cup_2000_steps_ends_in_the_cup(ctx):
@@ -20,7 +20,7 @@ def test_cup_2000_steps_ends_in_the_cup(ctx):
           f"max speed {np.linalg.norm(r['velocity'], axis=1).max():.3f} m/s")
     assert in_cup.mean() > 0.97, f"only {in_cup.sum()} of {len(x)} particles inside the cup"
     # its surface mesh (glsph.mesh): closed, and holding the particles' volume N m / rho_0
-    v, f, _ = sim.surface_mesh()
+    v, f, _ = surface_mesh_of(sim)
     volume = len(x) * sim.params.mass / sim.params.rest_density
     print(f"settled cup mesh: {len(f)} triangles, volume {enclosed_volume(v, f) / volume - 1:+.1%} of N m / rho_0")
     assert closed_and_oriented(f)

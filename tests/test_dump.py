@@ -190,7 +190,7 @@ def test_montage_shows_the_atlas(full):
 def test_dump_without_integrate_leaves_the_state(ctx, tmp_path):
     sim = cup()
     state = sim.state.download()
-    d = sim.dump(tmp_path / "a", passes=["force"])
+    d = dumps.dump(sim, tmp_path / "a", passes=["force"])
     m = manifest_of(d)
     # colour and force run together, as in the step; every pass that ran is dumped
     assert m["passes"]["ran"] == ["density", "color", "force"]
@@ -199,7 +199,7 @@ def test_dump_without_integrate_leaves_the_state(ctx, tmp_path):
     fields = sim.read_fields()
     for name in ("density", "color", "force", "pressure_weights"):
         assert np.array_equal(np.load(d / f"{name}_field.npy"), fields[name])
-    d = sim.dump(tmp_path / "b", passes="density")
+    d = dumps.dump(sim, tmp_path / "b", passes="density")
     assert manifest_of(d)["passes"]["ran"] == ["density"]
     assert not any(name.startswith(("color", "force", "pressure")) for name in os.listdir(d))
 
@@ -231,9 +231,9 @@ def test_redump_replaces_an_old_dump_and_refuses_other_folders(ctx, tmp_path, mo
 def test_bad_passes_are_refused(ctx, tmp_path):
     sim = glsph.Simulation.from_scene("cup", n=16, h=0.15)
     with pytest.raises(ParameterError, match="'bogus' is not a pass"):
-        sim.dump(tmp_path, passes="density,bogus")
+        dumps.dump(sim, tmp_path, passes="density,bogus")
     with pytest.raises(ParameterError, match="surface tension"):
-        sim.dump(tmp_path, passes="color")
+        dumps.dump(sim, tmp_path, passes="color")
     assert os.listdir(tmp_path) == []
 
 
@@ -259,6 +259,33 @@ def test_failure_dump_never_raises_and_keeps_both_sets(ctx, tmp_path):
     blocked.write_text("a file where the folder should be")
     with pytest.warns(UserWarning, match="failed"):
         assert dumps.dump_on_failure(sim, blocked, "x") is None
+
+
+def test_failure_hook_dumps_before_the_health_error(ctx, tmp_path):
+    sim = cup()
+    sim.failure_hooks.append(dumps.failure_hook(tmp_path / "hooked"))
+    pos, vel = sim.state.download()
+    p = int(np.flatnonzero(pos[:, 3] > 0.5)[0])
+    pos[p, :3] = np.nan
+    sim.state.upload_rows(pos, vel)
+    with pytest.raises(glsph.HealthError) as err:
+        sim.check_health()
+    m = dumps.load_manifest(tmp_path / "hooked")
+    assert m["reason"] == str(err.value) and f"particle {p}" in m["reason"]
+    assert "integrate" not in m["passes"]["ran"]
+
+
+def test_render_in_debug_mode_dumps_the_failing_state(tmp_path, monkeypatch, capsys):
+    """glsph render with GLSPH_DEBUG set registers the dump's failure hook; gas_constant
+    1e37 overflows float32 pressures within two steps (as in tests/test_faults.py)."""
+    from glsph import cli
+    monkeypatch.setenv("GLSPH_DEBUG", "1")
+    monkeypatch.setenv("GLSPH_DUMP_DIR", str(tmp_path / "failure"))
+    rc = cli.main(["render", "tank", "--out", str(tmp_path / "run"), "--frames", "3", "--steps-per-frame", "2",
+                   "--set", "n=16", "--set", "gas_constant=1e37", "--force", "--size", "48x36", "--no-gif"])
+    assert rc == 1 and "not finite" in capsys.readouterr().err
+    m = dumps.load_manifest(tmp_path / "failure")
+    assert m["reason"].startswith("step 2 ") and m["step"]["steps_before"] == 2
 
 
 # ---------------------------------------------------------------- glsph dump
@@ -315,7 +342,7 @@ def test_broken_shader_names_the_file_and_line(ctx, tmp_path, monkeypatch, file)
     monkeypatch.setattr(shaders, "glsl_dir", lambda: glsl)
     sim = glsph.Simulation.from_scene("cup", n=16, h=0.15)
     with pytest.raises(ShaderError) as err:
-        sim.dump(tmp_path / "d")
+        dumps.dump(sim, tmp_path / "d")
     message = str(err.value)
     assert f"{file}:{line}:" in message and "planted_undefined_name" in message
     assert f">{line:5d} | float planted_error()" in message

@@ -10,7 +10,8 @@ import pytest
 import glsph
 from glsph.model.errors import ParameterError
 from glsph.mesh import (MeshSettings, SurfaceField, closed_and_oriented, enclosed_volume, extract, extractor,
-                        library, mean_curvature_radius, surface_field, write_mesh_ply)
+                        library, mean_curvature_radius, surface_field, surface_mesh_of,
+                        write_mesh_ply)
 from glsph.mesh.measure import area
 from glsph.sim.scenes import load_scene
 
@@ -120,7 +121,7 @@ def test_field_pass_equals_the_direct_sums(sphere):
 def test_sphere_mesh_is_closed_and_has_the_particles_radius(sphere, method):
     need(method)
     sim, x = sphere
-    v, f, n = sim.surface_mesh(method=method)
+    v, f, n = surface_mesh_of(sim, method=method)
     assert (v.dtype, f.dtype, n.dtype) == (np.float32, np.int32, np.float32)
     assert v.shape == n.shape and v.shape[1] == 3 and f.shape[1] == 3 and f.max() < len(v)
     assert closed_and_oriented(f)
@@ -143,7 +144,7 @@ def test_the_mesh_pass_leaves_the_simulation_as_it_was(ctx, rng):
     plain, meshed = glsph.Simulation(params, x, warn_dt=False), glsph.Simulation(params, x, warn_dt=False)
     for sim in (plain, meshed):
         sim.step(2)
-    meshed.surface_mesh()
+    surface_mesh_of(meshed)
     for sim in (plain, meshed):
         sim.step(2)
     assert np.array_equal(plain.read_particles()["position"], meshed.read_particles()["position"])
@@ -170,7 +171,7 @@ def test_the_field_integrates_to_the_particles_volume(ctx, rng):
 def test_no_liquid_gives_an_empty_mesh(ctx):
     params = glsph.Params.create(n=16, h=0.2, mass=1e-4, rest_density=1.0, dt=1e-3)
     sim = glsph.Simulation(params, np.full((4, 3), 0.5), alive=np.zeros(4, bool), warn_dt=False)
-    v, f, n = sim.surface_mesh()
+    v, f, n = surface_mesh_of(sim)
     assert v.shape == n.shape == (0, 3) and f.shape == (0, 3) and f.dtype == np.int32
     sim.release()
 
@@ -192,7 +193,7 @@ def test_bad_settings_name_the_field_and_range(sphere):
     with pytest.raises(ParameterError, match=r"radius / cell"):
         MeshSettings(cell=0.05, radius=4.0)
     with pytest.raises(ParameterError, match=r"exceeds max_cells = 1000.*raise the mesh cell"):
-        sphere[0].surface_mesh(max_cells=1000)
+        surface_mesh_of(sphere[0], max_cells=1000)
 
 
 @pytest.fixture(scope="module")
@@ -208,7 +209,7 @@ def cup_at_rest(ctx):
     x = x[np.hypot(x[:, 0], x[:, 2]) <= wall.r_in - 0.5 * s]
     x = x[np.argsort(x[:, 1], kind="stable")][:2400] + (wall.center[0], base.y1 + 0.5 * s, wall.center[1])
     sim = glsph.Simulation(scene.params, x, obstacles=scene.obstacles, warn_dt=False)
-    yield sim, sim.surface_mesh(method="tetra")
+    yield sim, surface_mesh_of(sim, method="tetra")
     sim.release()
 
 
@@ -216,7 +217,7 @@ def cup_at_rest(ctx):
 def test_cup_at_rest_is_closed_and_holds_the_particles_volume(cup_at_rest, method):
     need(method)
     sim = cup_at_rest[0]
-    v, f, n = sim.surface_mesh(method=method)
+    v, f, n = surface_mesh_of(sim, method=method)
     volume = sim.count * sim.params.mass / sim.params.rest_density
     print(f"{method}, cup at rest: {len(f)} triangles, volume {enclosed_volume(v, f) / volume - 1:+.2%} of N m / rho_0")
     assert closed_and_oriented(f)
@@ -312,7 +313,7 @@ def test_mesh_style_draws_the_mesh(sphere):
     renderer = Renderer(sim.ctx, (64, 48), sim.params, style="mesh")
     state = (sim.state.current.position, sim.state.current.velocity, sim.count)
     empty = np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32), np.zeros((0, 3), np.float32)
-    with_liquid = np.asarray(renderer.render(*state, mesh=sim.surface_mesh()), float)
+    with_liquid = np.asarray(renderer.render(*state, mesh=surface_mesh_of(sim)), float)
     without = np.asarray(renderer.render(*state, mesh=empty), float)
     with pytest.raises(ParameterError, match="mesh style needs"):
         renderer.render(*state)

@@ -17,6 +17,8 @@ Only a frame that asks for its mesh pays for any of it.
 """
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from ..model.errors import ParameterError
@@ -27,8 +29,9 @@ from .ply import write_mesh_ply
 from .settings import MeshSettings
 from .tetra import extract
 
-__all__ = ["MeshSettings", "SurfaceField", "SurfaceGrid", "surface_mesh", "surface_field", "write_mesh_ply",
-           "closed_and_oriented", "enclosed_volume", "mean_curvature_radius", "extract", "extractor", "spacing"]
+__all__ = ["MeshSettings", "SurfaceField", "SurfaceGrid", "surface_mesh", "surface_mesh_of", "surface_field",
+           "write_mesh_ply", "closed_and_oriented", "enclosed_volume", "mean_curvature_radius", "extract",
+           "extractor", "spacing"]
 
 
 def _settings(settings, options) -> MeshSettings:
@@ -55,6 +58,23 @@ def surface_mesh(sim, field_pass: SurfaceField, settings: MeshSettings | None = 
     if field is None:
         return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32), np.zeros((0, 3), np.float32)
     return extractor(settings.method)(field, settings.level, grid.origin, grid.cell)
+
+
+# each simulation's field pass, so that its splat program is compiled once per simulation
+_FIELD_PASSES = weakref.WeakKeyDictionary()
+
+
+def surface_mesh_of(sim, settings: MeshSettings | None = None, **options):
+    """The free surface of sim's current state as a closed triangle mesh: float32 vertices
+    (V, 3), int32 faces (F, 3) wound counter-clockwise seen from outside, float32 unit
+    normals (V, 3). Options: MeshSettings' fields. The field pass is kept for the
+    simulation; its GL objects go when the simulation is collected."""
+    field_pass = _FIELD_PASSES.get(sim)
+    if field_pass is None:
+        field_pass = _FIELD_PASSES[sim] = SurfaceField(sim.ctx)
+        # not at interpreter exit: the context may be gone by then
+        weakref.finalize(sim, field_pass.release).atexit = False
+    return surface_mesh(sim, field_pass, settings, **options)
 
 
 def extractor(method: str):

@@ -19,7 +19,7 @@ from pathlib import Path
 from . import export, frames
 from ..model.errors import OutputError, ParameterError
 from ..sim.health import HealthError
-from ..mesh import write_mesh_ply
+from ..mesh import surface_mesh_of, write_mesh_ply
 from .camera import Camera
 from .progress import Progress
 from .renderer import Renderer
@@ -169,7 +169,7 @@ class RenderJob:
         s, sim = self.settings, self.sim
         name = self.log.header["scene"]
         t1 = time.perf_counter()
-        mesh = sim.surface_mesh() if s.style == "mesh" else None
+        mesh = surface_mesh_of(sim) if s.style == "mesh" else None
         image = self.renderer.render(sim.state.current.position, sim.state.current.velocity, sim.count,
                                      caption=f"{name}  t = {sim.time:.3f} s", mesh=mesh)
         t2 = time.perf_counter()
@@ -181,7 +181,7 @@ class RenderJob:
             self._write(written[0], frames.write_png, written[0], image)
             if s.export == "mesh":
                 self._write(written[1], write_mesh_ply, written[1],
-                            *(mesh if mesh is not None else sim.surface_mesh()),
+                            *(mesh if mesh is not None else surface_mesh_of(sim)),
                             comment=f"glsph {name} frame {index} t = {sim.time:.6f}")
             elif s.export:
                 self._write(written[1], export.write, s.export, written[1], sim.read_particles(),

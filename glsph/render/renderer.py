@@ -79,11 +79,12 @@ class Renderer:
     def render(self, positions, velocities, count: int, caption: str | None = None, mesh=None) -> Image.Image:
         """The frame for particle state textures (RGBA32F, CONVENTIONS.md layout) holding
         `count` slots; `caption` is written at the top left. The mesh style draws
-        `mesh`, (vertices, faces, normals) as sim.surface_mesh() returns them."""
+        `mesh`, (vertices, faces, normals) as glsph.mesh.surface_mesh_of(sim) returns them."""
         panels = []
         if self.mesh is not None:
             if mesh is None:
-                raise ParameterError("the mesh style needs the frame's mesh: render(..., mesh=sim.surface_mesh())")
+                raise ParameterError("the mesh style needs the frame's mesh: "
+                                     "render(..., mesh=glsph.mesh.surface_mesh_of(sim))")
             panels.append(self._panel(lambda: self.mesh.draw(*mesh)))
         if self.particles is not None:
             panels.append(self._panel(lambda: self.particles.draw(positions, velocities, count)))

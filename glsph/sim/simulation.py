@@ -102,6 +102,9 @@ class Simulation:
         self.max_density_ratio = max_density_ratio
         self.last_health = None
         self._health = None
+        # hook(sim, message), run before a failing health check raises: the tools' way in
+        # (glsph render with GLSPH_DEBUG adds the dump's glsph.tools.dump.failure_hook)
+        self.failure_hooks = []
         self.dt_bound, self.dt_limits = timestep.scene_bound(params, velocities[alive] if alive.any() else velocities)
         if params.adaptive_dt:
             self.dt = min(params.dt, self.dt_bound)   # until the first measurement
@@ -180,16 +183,12 @@ class Simulation:
                        f"the liquid is collapsing (dt or gas_constant too large?)")
         else:
             return report
-        if self.pipeline.debug:
-            self._dump_failure(message)
+        for hook in list(self.failure_hooks):
+            try:
+                hook(self, message)
+            except Exception as exc:   # noqa: BLE001 (a broken hook must not hide the failure)
+                self._warn(f"failure hook {hook!r} raised {type(exc).__name__}: {exc}")
         raise HealthError(message, report)
-
-    def _dump_failure(self, message):
-        try:
-            from ..tools.dump import dump_on_failure
-        except ImportError:
-            return
-        dump_on_failure(self, os.environ.get("GLSPH_DUMP_DIR", "glsph-failure"), message)
 
     def _adapt_dt(self, report: HealthReport):
         dt, _ = timestep.bound(self.params, report.max_speed, report.max_accel)
@@ -221,20 +220,6 @@ class Simulation:
                 "color": pipe.color_atlas.read() if pipe.color_atlas is not None else None,
                 "force": pipe.force_atlas.read(),
                 "pressure_weights": pipe.weight_atlas.read() if pipe.weight_atlas is not None else None}
-
-    def surface_mesh(self, settings=None, **options):
-        """The liquid's free surface as a closed triangle mesh (glsph.mesh): float32
-        vertices (V, 3), int32 faces (F, 3) wound counter-clockwise seen from outside,
-        float32 unit normals (V, 3). Options: glsph.mesh.MeshSettings' fields."""
-        from ..mesh import SurfaceField, surface_mesh
-        if getattr(self, "_surface_field", None) is None:
-            self._surface_field = SurfaceField(self.ctx)
-        return surface_mesh(self, self._surface_field, settings, **options)
-
-    def dump(self, directory, **options):
-        """Write every intermediate texture of a step for debugging (glsph.tools.dump)."""
-        from ..tools.dump import dump
-        return dump(self, directory, **options)
 
     # ---- checkpoints ----
 
@@ -332,7 +317,5 @@ class Simulation:
         """Free the GPU objects now instead of at garbage collection."""
         if self._health is not None:
             self._health.release()
-        if getattr(self, "_surface_field", None) is not None:
-            self._surface_field.release()
         self.pipeline.release()
         self.state.release()

@@ -1,6 +1,6 @@
 """Shader debugging dumps: every intermediate texture of one step, on disk.
 
-`dump(sim, DIR)` (also `sim.dump(DIR)` and `glsph dump SCENE --step K --out DIR`)
+`dump(sim, DIR)` (also `glsph dump SCENE --step K --out DIR`)
 runs the passes of the next step one at a time and writes, for every pass
 that ran:
 
@@ -30,9 +30,9 @@ folder with `manifest.json` and no journal is a complete dump, and a new dump
 into a folder that holds an old (or interrupted) one first removes exactly
 that dump's files. A non-empty folder holding no dump is refused.
 
-`dump_on_failure(sim, DIR, reason)` is the hook for the health check: it
-dumps the failing state's fields and state sets with the reason in the
-manifest, and never raises.
+`dump_on_failure(sim, DIR, reason)` is for the health check: it dumps the
+failing state's fields and state sets with the reason in the manifest, and
+never raises; `failure_hook(DIR)` makes it a `Simulation.failure_hooks` entry.
 """
 from __future__ import annotations
 
@@ -836,6 +836,14 @@ def dump_on_failure(sim, directory, reason: str):
     except Exception as exc:   # noqa: BLE001 (reporting a failure must not raise another)
         warnings.warn(f"glsph: the dump of the failure ({reason}) to {directory} failed: {exc}")
         return None
+
+
+def failure_hook(directory):
+    """A Simulation.failure_hooks entry: dump_on_failure into `directory` when a health
+    check fails (`sim.failure_hooks.append(failure_hook("glsph-failure"))`)."""
+    def hook(sim, message):
+        dump_on_failure(sim, directory, message)
+    return hook
 
 
 # ---------------------------------------------------------------- glsph dump
