@@ -1,0 +1,86 @@
+"""The fields of a dump and where the GPU holds them: each pass's components, and
+the texel of every cell, probed through the atlas's own layout."""
+from __future__ import annotations
+
+import numpy as np
+
+from ...model.errors import GlsphError
+
+PASSES = ("density", "color", "force", "integrate")
+FIELD_PASSES = ("density", "color", "force")
+WRITTEN_BY = {"pressure_weights": "force"}   # fields named otherwise than the pass that writes them
+
+# The field components of each pass's atlas: short names (for files and tables) and meanings.
+COMPONENTS = {
+    "density": (("density", "D[c] = sum_j m W_poly6(|x_c - P_j|)"),),
+    "color": (("grad_x", "x of grad c: sum_j m/rho_j grad W_poly6(x_c - P_j)"),
+              ("grad_y", "y of grad c"),
+              ("grad_z", "z of grad c"),
+              ("lapl", "lapl c: sum_j m/rho_j lapl W_poly6(|x_c - P_j|)")),
+    "force": (("x", "x of F: sum_j -m (p(c) + p_j)/(2 rho_j) grad W_spiky(x_c - P_j) "
+                    "+ mu m v_j/rho_j lapl W_visc(|x_c - P_j|); p(c) = 0 with split_pressure"),
+              ("y", "y of F (as x)"),
+              ("z", "z of F (as x)"),
+              ("w", "sum_j m/rho_j lapl W_visc(|x_c - P_j|) (the integrate pass subtracts mu v_i times it)")),
+    # written by the force pass too, with split_pressure (the integrate pass subtracts p_i times it)
+    "pressure_weights": (("x", "x of A: sum_j m/(2 rho_j) grad W_spiky(x_c - P_j)"),
+                         ("y", "y of A"),
+                         ("z", "z of A"),
+                         ("w", "unused (0)")),
+}
+
+
+def atlas_of(pipe, name):
+    """The pipeline's atlas that holds the field `name`."""
+    return {"density": pipe.density_atlas, "color": pipe.color_atlas, "force": pipe.force_atlas,
+            "pressure_weights": pipe.weight_atlas}[name]
+
+
+def texel_map(layout, shapes, field_shape):
+    """For every cell of the field (field_shape, as atlas.read() gives it) the flat index
+    of its texel in the attachments (shapes, as read_textures() gives them) laid end to end.
+
+    Found by running layout.assemble on textures whose texels hold their own index, so
+    it follows whatever layout the atlas uses."""
+    sizes = [int(np.prod(s)) for s in shapes]
+    offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    probe = [np.arange(offsets[a], offsets[a + 1], dtype=np.float64).reshape(shapes[a])
+             for a in range(len(shapes))]
+    index = np.asarray(layout.assemble(probe))
+    if index.size != int(np.prod(field_shape)):
+        raise GlsphError(f"layout.assemble gives {index.shape} but the atlas reads as {tuple(field_shape)}")
+    index = index.reshape(field_shape)
+    if not (np.isfinite(index).all() and (index == np.round(index)).all()
+            and index.min() >= 0 and index.max() < offsets[-1]):
+        raise GlsphError("layout.assemble does not copy texels (the probe's indices came back changed)")
+    return index.astype(np.int64), offsets
+
+
+def decode(flat, shapes, offsets):
+    """Flat texel indices -> (attachment, y, x, channel) arrays."""
+    flat = np.asarray(flat, np.int64)
+    a = np.searchsorted(offsets, flat, side="right") - 1
+    rem = flat - offsets[a]
+    width = np.array([s[1] for s in shapes])[a]
+    chans = np.array([s[2] if len(s) > 2 else 1 for s in shapes])[a]
+    return a, rem // (width * chans), (rem // chans) % width, rem % chans
+
+
+def slice_table(index, shapes, offsets):
+    """Where each (slice k, component) lives: a list of dicts with attachment, channel and
+    the texel (x0, y0) of cell (0, 0): cell (i, j) is texel (x0 + i, y0 + j). None when some
+    slice is not such a rectangle (the manifest then points at the full index map)."""
+    idx = index if index.ndim == 4 else index[..., None]
+    nz, ny, nx, ncomp = idx.shape
+    jj, ii = np.mgrid[0:ny, 0:nx]
+    table = []
+    for k in range(nz):
+        for c in range(ncomp):
+            a, y, x, ch = decode(idx[k, :, :, c], shapes, offsets)
+            x0, y0 = int(x[0, 0]), int(y[0, 0])
+            if not ((a == a[0, 0]).all() and (ch == ch[0, 0]).all()
+                    and (y - jj == y0).all() and (x - ii == x0).all()):
+                return None
+            table.append({"k": k, "component": c, "attachment": int(a[0, 0]), "channel": int(ch[0, 0]),
+                          "x0": x0, "y0": y0})
+    return table
