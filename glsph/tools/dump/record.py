@@ -158,7 +158,8 @@ def manifest(sim, cap, reason, atlas_info, checked) -> dict:
         "grid": {"shape": "fields are [z, y, x] = [k, j, i] (a 4th axis: components)",
                  "cells": list(params.field_grid), "dx": params.dx, "domain": list(params.domain),
                  "margin": FIELD_MARGIN,
-                 "cell_centre": "cell (i, j, k) has its centre at ((i + 0.5) dx, (j + 0.5) dx, (k + 0.5) dx)"},
+                 "cell_centre": "cell (i, j, k) has its centre at ((i - margin + 0.5) dx, (j - margin + 0.5) dx, "
+                                "(k - margin + 0.5) dx): the field grid reaches margin cells beyond every face"},
         "atlases": atlas_info,
         "state": {"count": state.count, "width": state.width, "height": state.height,
                   "sets": set_roles(state, sim.steps_done), "current_index": state.current_index,
