@@ -2,7 +2,7 @@
 
     python3 scripts/bench.py --out bench_full        # 10-20 minutes on llvmpipe, 2 cores
 
-Same code and options as `glsph bench` (glsph/tools/bench.py): --quick, --out DIR,
+Same code and options as `glsph bench` (glsph/tools/bench/): --quick, --out DIR,
 --budget SECONDS, --no-baseline, --only GROUPS, --report-only. The "grid" table
 of results.md is the per-pass table of the settled cup at 16^3, 32^3, 64^3 and
 128^3 beside the paper's FPS; the headline error is the force per mass in g on

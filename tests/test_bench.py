@@ -102,7 +102,7 @@ def test_bench_tiny_sweep(ctx, tmp_path):
     lines = []
     rows = bench.run(groups, settings, log=lines.append, command="test")
     assert lines[0].startswith("renderer: ")
-    assert vars(passes) == original, "the pass timer must put the pass functions back"
+    assert vars(passes) == original, "the pass timer observes the passes; it must not replace them"
     for name in ("results.csv", "results.md", "bench_pareto.png", "bench_figure4.png"):
         assert (tmp_path / name).is_file(), name
 

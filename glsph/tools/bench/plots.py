@@ -7,8 +7,9 @@ import json
 import math
 from pathlib import Path
 
-from .bench_report import PAPER_CARD, PAPER_FPS, PARETO_ERROR, _in, _split, pareto_front, read_csv, report
-from .plot import INK, PAPER_INK, Axes, font, limits, shape_marker
+from ..plot import INK, PAPER_INK, Axes, font, limits, shape_marker
+from .report import in_group, is_split, pareto_front, report
+from .results import PAPER_CARD, PAPER_FPS, PARETO_ERROR, read_csv
 
 GRID_COLORS = {16: (31, 119, 180), 32: (44, 160, 44), 64: (255, 127, 14), 128: (148, 103, 189)}
 
@@ -19,7 +20,7 @@ SHAPES = {("float32", "exact"): "o", ("float32", "hardware"): "s", ("float16", "
 
 def plot_pareto(rows, path, info):
     from PIL import Image
-    pts = [r for r in rows if _in(r, "pareto") and math.isfinite(r.get(PARETO_ERROR, math.nan))]
+    pts = [r for r in rows if in_group(r, "pareto") and math.isfinite(r.get(PARETO_ERROR, math.nan))]
     if not pts:
         return
     image = Image.new("RGB", (980, 640), "white")
@@ -32,12 +33,12 @@ def plot_pareto(rows, path, info):
     ax.line([(r["ms_step"], r[PARETO_ERROR]) for r in front], (120, 120, 120), width=3)
     for r in pts:
         ax.marker(r["ms_step"], r[PARETO_ERROR], GRID_COLORS.get(r["n"], INK),
-                  SHAPES.get((r["precision"], r["sampling"]), "o") if _split(r) else "x", filled=r["self_correction"])
+                  SHAPES.get((r["precision"], r["sampling"]), "o") if is_split(r) else "x", filled=r["self_correction"])
     placed = []
     for r in front:
         px, py = ax.px(r["ms_step"], r[PARETO_ERROR])
         ax.draw.ellipse((px - 9, py - 9, px + 9, py + 9), outline=INK, width=1)
-        label = (f"{r['n']}^3{' corr' if r['self_correction'] else ''}{'' if _split(r) else ' p(x_c)'}"
+        label = (f"{r['n']}^3{' corr' if r['self_correction'] else ''}{'' if is_split(r) else ' p(x_c)'}"
                  f"{' f16' if r['precision'] == 'float16' else ''}{' hw' if r['sampling'] == 'hardware' else ''}"
                  + (f" {r['knobs']}" if r.get("knobs") else ""))
         for dy in (-12, 16, -26, 30):        # first free spot beside the point, else no label
@@ -75,8 +76,8 @@ def plot_pareto(rows, path, info):
 
 def plot_figure4(rows, path, info):
     from PIL import Image
-    count = sorted((r for r in rows if _in(r, "count")), key=lambda r: r["particles"])
-    hs = sorted((r for r in rows if _in(r, "h")), key=lambda r: r["h"])
+    count = sorted((r for r in rows if in_group(r, "count")), key=lambda r: r["particles"])
+    hs = sorted((r for r in rows if in_group(r, "h")), key=lambda r: r["h"])
     if not count and not hs:
         return
     image = Image.new("RGB", (1140, 520), "white")
@@ -96,7 +97,7 @@ def plot_figure4(rows, path, info):
             ax.marker(r[key], r["fps"], ours)
         ax.marker(2400 if key == "particles" else 0.2, PAPER_FPS[32], paper, "s")
         if key == "particles":
-            cup = [r for r in rows if _in(r, "grid") and r["n"] == 32]
+            cup = [r for r in rows if in_group(r, "grid") and r["n"] == 32]
             for r in cup:
                 ax.marker(r["particles"], r["fps"], (31, 119, 180), "d")
     from PIL import ImageDraw

@@ -1,4 +1,5 @@
-"""The outputs of `glsph bench`: results.csv (read back for --report-only) and results.md.
+"""results.md of `glsph bench`: every table of a run, from its rows (as measured or
+read back from results.csv).
 
 The headline error is the force per mass in units of |g| on the settled states
 (glsph.tools.accuracy); the relative L2 of the acceleration stays as a column only: near
@@ -6,73 +7,17 @@ rest its denominator, the reference's net acceleration, is near zero.
 """
 from __future__ import annotations
 
-import csv
 import math
-import os
-import platform
-import time
-from pathlib import Path
 
-import numpy as np
-
-from ..model.params import Params
-
-PAPER_FPS = {16: 14.5, 32: 12.0, 64: 2.3}          # GeForce 6800 GT, the cup, 2400 particles, h = 0.2
-PAPER_CARD = "GeForce 6800 GT"
-GOAL_FACTOR = {16: 2.0, 32: 2.0, 64: 1.0}           # the goals: 2x the paper at 16^3 and 32^3, 1x at 64^3
-# the Params fields every row names (other knobs go into the row's "knobs" column)
-BASE_KNOBS = ("precision", "sampling", "pressure_kernel", "self_correction", "split_pressure")
-# relative errors (the old headline): L2 over the particles and p99 of |g - r| / max(|r|, rms |r|)
-TERMS = (("density", "density"), ("pressure", "pressure_force"), ("viscosity", "viscosity_force"),
-         ("surface", "surface_force"), ("acceleration", "acceleration"), ("force", "force_per_mass"))
-ACCURACY = (["total_g_rms", "total_g_p99", "total_net_g", "total_ref_g_rms"]
-            + [f"{t}_g_{s}" for t in ("pressure", "viscosity", "surface") for s in ("rms", "p99")]
-            + ["pressure_ref_g_rms", "density_rms", "density_p99", "compression_rms", "density_vs_compression",
-               "wall_particles", "density_rms_wall", "density_rms_inside", "total_g_rms_wall", "total_g_rms_inside"])
-SETTLED_COLUMNS = ["cup_g_rms", "tank_g_rms", "settled_g_rms"]
-PASSES = ("density", "color", "force", "integrate", "other")
-COLUMNS = (["group", "state", "particles", "n", "grid", "h", "h_dx", "neighbours_mean", "neighbours_max",
-            *BASE_KNOBS, "knobs", "speedups", "ms_step", "ms_step_min", "fps", "steps_timed"]
-           + ["ms_" + p for p in PASSES] + ["passes"] + ["fenced_" + p for p in PASSES]
-           + ACCURACY + SETTLED_COLUMNS
-           + [f"{t}_rel_{m}" for t, _ in TERMS for m in ("l2", "p99")]
-           + ["nonfinite", "reference", "baseline_ms", "speedup", "load", "note"])
-INTEGER = ("particles", "n", "steps_timed", "nonfinite", "wall_particles")
-PARETO_ERROR = "settled_g_rms"
-
-
-# ---------------------------------------------------------------- machine and one-line rows
-
-def _source() -> str:
-    """The git commit the code came from (+ "dirty" with uncommitted changes), or $GLSPH_COMMIT."""
-    import subprocess
-    root = Path(__file__).resolve().parents[2]
-    try:
-        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
-                              text=True, timeout=10)
-        if head.returncode == 0:
-            dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                                   capture_output=True, text=True, timeout=10).stdout.strip()
-            return head.stdout.strip() + (" + uncommitted changes" if dirty else "")
-    except (OSError, subprocess.SubprocessError):
-        pass
-    return os.environ.get("GLSPH_COMMIT", "unknown")
-
-
-def machine(ctx) -> dict:
-    from .. import __version__
-    info = ctx.info
-    return {"renderer": info.get("GL_RENDERER", "?"), "vendor": info.get("GL_VENDOR", "?"),
-            "version": info.get("GL_VERSION", "?"), "cpus": os.cpu_count(),
-            "python": f"Python {platform.python_version()}, numpy {np.__version__}",
-            "glsph": f"{__version__} ({_source()})", "date": time.strftime("%Y-%m-%d %H:%M")}
+from ...model.params import Params
+from .results import BASE_KNOBS, GOAL_FACTOR, PAPER_CARD, PAPER_FPS, PARETO_ERROR, PASSES
 
 
 def describe(row: dict) -> str:
     if "ms_step" not in row:
         return f"{row['state']} n={row['n']}: {row.get('note', '')}"
     text = (f"{row['state']} N={row['particles']} n={row['n']} h={row['h']:g} {_knobs(row)}"
-            f"{'' if row.get('speedups', True) else ', paper scheme'}: {row['ms_step']:.1f} ms/step, "
+            f"{'' if row['speedups'] else ', paper scheme'}: {row['ms_step']:.1f} ms/step, "
             f"force error {_g(row.get('total_g_rms'))} g RMS, density {_pct(row.get('density_rms'))} of rho_0")
     if math.isfinite(row.get("settled_g_rms", math.nan)):
         text += f", settled cup+tank {_g(row['settled_g_rms'])} g"
@@ -81,46 +26,6 @@ def describe(row: dict) -> str:
     if "speedup" in row:
         text += f", numpy {row['baseline_ms']:.0f} ms ({row['speedup']:.1f}x)"
     return text
-
-
-# ---------------------------------------------------------------- CSV
-
-def write_csv(rows: list, path: Path):
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
-        w.writeheader()
-        for row in rows:
-            w.writerow({k: _csv(row.get(k)) for k in COLUMNS})
-    os.replace(tmp, path)
-
-
-def _csv(value):
-    if value is None:
-        return ""
-    if isinstance(value, float):
-        return "nan" if math.isnan(value) else float.__repr__(value)   # round-trips exactly: --report-only == the run
-    return value
-
-
-def read_csv(path) -> list:
-    """Rows of results.csv with numbers and booleans back as Python values."""
-    rows = []
-    with open(path, newline="") as f:
-        for raw in csv.DictReader(f):
-            row = {}
-            for k, v in raw.items():
-                if v in ("True", "False"):
-                    row[k] = v == "True"
-                elif v == "":
-                    continue
-                else:
-                    try:
-                        row[k] = int(v) if k in INTEGER else float(v)
-                    except ValueError:
-                        row[k] = v
-            rows.append(row)
-    return rows
 
 
 # ---------------------------------------------------------------- formatting
@@ -161,17 +66,19 @@ def _table(headers, lines) -> str:
     return "\n".join(out) + "\n"
 
 
-def _in(row, group):
+def in_group(row, group) -> bool:
+    """A measured row of that group (a row may belong to several: "grid+pareto")."""
     return group in row.get("group", "").split("+") and "ms_step" in row
 
 
-def _split(row) -> bool:
+def is_split(row) -> bool:
+    """p_i applied at the particle (split_pressure), not p(x_c) in the force field."""
     return row["split_pressure"]
 
 
 def _knobs(row):
     text = (f"{row['precision']}, {row['sampling']}, {row['pressure_kernel']}, "
-            f"corr {'on' if row['self_correction'] else 'off'}, {'p_i split' if _split(row) else 'p(x_c)'}")
+            f"corr {'on' if row['self_correction'] else 'off'}, {'p_i split' if is_split(row) else 'p(x_c)'}")
     return text + (f", {row['knobs']}" if row.get("knobs") else "")
 
 
@@ -232,7 +139,7 @@ def report(rows: list, info: dict, command: str = "", elapsed: float | None = No
 
 
 def _grid_section(rows):
-    grid = sorted((r for r in rows if _in(r, "grid")), key=lambda r: r["n"])
+    grid = sorted((r for r in rows if in_group(r, "grid")), key=lambda r: r["n"])
     if not grid:
         return []
     lines = []
@@ -248,7 +155,7 @@ def _grid_section(rows):
           _table(["grid", *(f"{p} query / fenced" for p in PASSES), "full step ms", "min", "FPS",
                   f"paper FPS ({PAPER_CARD})", "ratio", "goal", "force error g RMS / p99", "accel rel. L2",
                   "numpy ms", "x"], lines)]
-    paper_scheme = {r["n"]: r for r in rows if _in(r, "paper_scheme")}
+    paper_scheme = {r["n"]: r for r in rows if in_group(r, "paper_scheme")}
     if paper_scheme:
         md.append("\nThe paper's scheme: its summands (p(x_c) in the force field) and the speed switches off:\n")
         lines = [[f"{n}^3", _ms(r["ms_step"]), f"{r['fps']:.1f}",
@@ -259,10 +166,10 @@ def _grid_section(rows):
 
 
 def _accuracy_section(rows):
-    acc = sorted((r for r in rows if _in(r, "accuracy")), key=lambda r: (r["state"], r["n"]))
+    acc = sorted((r for r in rows if in_group(r, "accuracy")), key=lambda r: (r["state"], r["n"]))
     if not acc:
         return []
-    lines = [[r["state"], r["particles"], r.get("grid") or f"{r['n']}^3", _ms(r["ms_step"]),
+    lines = [[r["state"], r["particles"], r["grid"], _ms(r["ms_step"]),
               _both(r, "pressure_g"), _both(r, "viscosity_g"), _both(r, "surface_g"), _both(r, "total_g"),
               _g(r.get("total_net_g")), _g(r.get("total_ref_g_rms")),
               f"{_pct(r.get('density_rms'))} / {_pct(r.get('density_p99'))}", _pct(r.get("compression_rms")),
@@ -279,7 +186,7 @@ def _accuracy_section(rows):
 
 
 def _pareto_section(rows):
-    pareto = [r for r in rows if _in(r, "pareto")]
+    pareto = [r for r in rows if in_group(r, "pareto")]
     if not pareto:
         return []
     front = {id(r) for r in pareto_front(pareto)}
@@ -296,7 +203,7 @@ def _pareto_section(rows):
 
 
 def _count_section(rows):
-    count = sorted((r for r in rows if _in(r, "count")), key=lambda r: r["particles"])
+    count = sorted((r for r in rows if in_group(r, "count")), key=lambda r: r["particles"])
     if not count:
         return []
     lines = [[r["particles"], f"{r['neighbours_mean']:.0f} / {r['neighbours_max']:.0f}", _ms(r["ms_step"]),
@@ -308,7 +215,7 @@ def _count_section(rows):
 
 
 def _h_section(rows):
-    hs = sorted((r for r in rows if _in(r, "h")), key=lambda r: r["h"])
+    hs = sorted((r for r in rows if in_group(r, "h")), key=lambda r: r["h"])
     if not hs:
         return []
     lines = [[f"{r['h']:g}", f"{r['h_dx']:.1f}", f"{r['neighbours_mean']:.0f}", _ms(r["ms_step"]),
@@ -320,7 +227,7 @@ def _h_section(rows):
 
 
 def _regimes_section(rows):
-    regimes = sorted((r for r in rows if _in(r, "regimes")), key=lambda r: (r["particles"], -r["h"], r["n"]))
+    regimes = sorted((r for r in rows if in_group(r, "regimes")), key=lambda r: (r["particles"], -r["h"], r["n"]))
     if not regimes:
         return []
     lines = [[r["particles"], f"{r['h']:g}", f"{r['neighbours_mean']:.0f} / {r['neighbours_max']:.0f}",
@@ -333,7 +240,7 @@ def _regimes_section(rows):
 
 
 def _states_section(rows):
-    states = sorted((r for r in rows if _in(r, "states")), key=lambda r: (r["state"], _order(r)))
+    states = sorted((r for r in rows if in_group(r, "states")), key=lambda r: (r["state"], _order(r)))
     if not states:
         return []
     lines = [[r["state"], r["particles"], f"{r['n']}^3", _knobs(r), _ms(r["ms_step"]), _both(r, "total_g"),
@@ -355,7 +262,7 @@ def _versus(a: dict, b: dict) -> str:
 
 def summary(rows: list) -> str:
     """The defaults' error, what each knob buys, and which configurations are on the front."""
-    pareto = [r for r in rows if _in(r, "pareto")]
+    pareto = [r for r in rows if in_group(r, "pareto")]
     by = {_config(r): r for r in pareto}
     d = Params()
     base = tuple(getattr(d, k) for k in BASE_KNOBS)

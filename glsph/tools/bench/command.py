@@ -1,0 +1,73 @@
+"""`glsph bench` and scripts/bench.py: the command line of the benchmark."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ...model.errors import GlsphError, ParameterError
+from ..commands import Parser
+from .measure import Settings, run
+from .plots import rebuild
+from .sweep import sweep
+
+
+DESCRIPTION = ("Measure ms per step (wall clock and per pass by GL timer queries) and the error against "
+               "Müller's float64 direct sums (force per mass in g, density against rho_0, near walls and "
+               "inside) over a sweep of grids, knobs, kernel radii and particle counts, beside a plain-numpy "
+               "cell-list baseline; write DIR/results.csv, results.md, bench_pareto.png, bench_figure4.png.")
+
+
+def add_parser(subparsers):
+    return _options(subparsers.add_parser("bench", help="time per step against error; the paper's Figure 4",
+                                           description=DESCRIPTION))
+
+
+def _options(p):
+    p.add_argument("--quick", action="store_true", help="a small sweep (a few minutes on llvmpipe, 2 cores; the "
+                   "first run also builds the direct-sum states)")
+    p.add_argument("--out", type=Path, default=Path("bench"), metavar="DIR",
+                   help="output folder (default ./bench); the direct-sum states are cached there")
+    p.add_argument("--budget", type=float, metavar="SECONDS",
+                   help="wall-clock timing per configuration (default 6, --quick 2)")
+    p.add_argument("--no-baseline", action="store_true", help="skip the numpy baseline")
+    p.add_argument("--report-only", action="store_true",
+                   help="measure nothing: rewrite results.md and the plots from DIR/results.csv")
+    p.add_argument("--only", metavar="GROUPS", help="comma-separated groups of the sweep to run: grid, pareto, "
+                   "accuracy, paper_scheme, states, h, count, regimes (e.g. --only accuracy,pareto)")
+    return p
+
+
+def run_command(args) -> int:
+    if args.report_only:
+        rebuild(args.out)
+        return 0
+    settings = Settings(out=args.out, baseline=not args.no_baseline,
+                        budget_s=args.budget or (2.0 if args.quick else 6.0))
+    if args.quick:
+        settings.max_steps, settings.min_steps = 12, 4
+        settings.baseline_budget_s = 1.0
+    flags = [("--quick" if args.quick else ""), f"--out {args.out}", (f"--budget {args.budget:g}" if args.budget else ""),
+             ("--no-baseline" if args.no_baseline else "")]
+    groups = sweep(args.quick)
+    if args.only:
+        wanted = [g.strip() for g in args.only.split(",") if g.strip()]
+        unknown = sorted(set(wanted) - set(groups))
+        if unknown:
+            raise ParameterError(f"--only: unknown group(s) {unknown}; this sweep has {sorted(groups)}")
+        groups = {g: groups[g] for g in wanted}
+        flags.append(f"--only {','.join(wanted)}")
+    prefix = getattr(args, "command_prefix", "glsph bench")
+    run(groups, settings, command=prefix + " " + " ".join(f for f in flags if f))
+    return 0
+
+
+def main(argv=None) -> int:
+    """scripts/bench.py: the same command without the console entry point, and the same
+    one-line errors."""
+    args = _options(Parser(prog="scripts/bench.py", description=DESCRIPTION)).parse_args(argv)
+    args.command_prefix = "python3 scripts/bench.py"
+    try:
+        return run_command(args)
+    except GlsphError as exc:
+        print(f"glsph: error: {exc}", file=sys.stderr)
+        return 1
