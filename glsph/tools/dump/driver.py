@@ -70,7 +70,7 @@ def _run_fields(sim, run) -> dict:
     the cells its particles sample, Params.mask_cells)."""
     from ... import passes as gpu
     if "force" in run:
-        return {name: field for name, field in sim.read_fields().items() if field is not None}
+        return {name: values for name, values in sim.read_fields().items() if values is not None}
     gpu.density(sim.pipeline)
     return {"density": sim.pipeline.density_atlas.read()}
 
