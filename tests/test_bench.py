@@ -89,6 +89,7 @@ def test_bench_tiny_sweep(ctx, tmp_path):
     groups = {
         "grid": [case("cup", 16)],
         "pareto": [case("cup", 16, self_correction=c) for c in (False, True)] + [case("cup", 16, precision="float16")]
+                  + [case("cup", 16, scheme="paper")]
                   + [case("cup", 16, no_such_knob=1)],          # a knob this Params lacks: skipped, said why
         "accuracy": [case("tank", 16), case("cloud", 32, count=600)],
         "h": [case("cup", 16, h=0.15)],
@@ -109,10 +110,11 @@ def test_bench_tiny_sweep(ctx, tmp_path):
     with open(tmp_path / "results.csv") as f:
         assert f.readline().strip().split(",") == bench.COLUMNS
     table = bench.read_csv(tmp_path / "results.csv")
-    assert len(table) == len(rows) == 9          # grid and pareto share the cup at 16^3
+    assert len(table) == len(rows) == 10         # grid and pareto share the cup at 16^3
     assert table[0]["group"] == "grid+pareto"
     measured = [r for r in table if "ms_step" in r]
-    assert len(measured) == 7
+    assert len(measured) == 8
+    assert sorted(r["scheme"] for r in measured).count("paper") == 1
     skipped = [r for r in table if "ms_step" not in r]
     assert any("no_such_knob" in r["note"] for r in skipped)
     assert any("h = 0.092" in r["note"] and "two cells" in r["note"] for r in skipped)

@@ -121,7 +121,7 @@ def test_attachments_reassemble_through_the_manifest(full, ctx, tmp_path, packed
     if packed:
         d, m, fields = full["dir"], full["manifest"], full["fields"]
     else:
-        sim = cup(packed_density=False)
+        sim = cup(scheme="paper")         # the paper's scheme: one density slice per texel
         fields = sim.read_fields()
         d = dumps.dump(sim, tmp_path, passes="density")
         m = manifest_of(d)
@@ -149,7 +149,7 @@ def test_state_sets_and_which_is_current(full):
 def test_oracle_errors_are_float32_rounding(full):
     m, d = full["manifest"], full["dir"]
     errors = m["oracle"]["errors"]
-    assert set(errors) == {"density", "color", "force", "pressure_weights"}   # split_pressure by default
+    assert set(errors) == {"density", "color", "force", "pressure_weights"}   # the glsph scheme's pressure weights
     for name, e in errors.items():
         assert e["max_abs_oracle"] > 0 and e["relative"] < FIELD_TOL, (name, e["relative"])
         assert len(e["slices"]) == full["sim"].params.field_grid[2] and max(s["relative"] for s in e["slices"]) == pytest.approx(e["relative"])

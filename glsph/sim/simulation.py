@@ -129,8 +129,9 @@ class Simulation:
     # ---- construction from scenes and checkpoints ----
 
     @classmethod
-    def from_scene(cls, name_or_path, debug=None, max_memory=None, **overrides):
-        """A built-in name, a TOML file or a loaded glsph.sim.scenes.Scene."""
+    def from_scene(cls, name_or_path, debug=None, max_memory=None, scheme="glsph", **overrides):
+        """A built-in name, a TOML file or a loaded glsph.sim.scenes.Scene; overrides are
+        Params fields."""
         from .scenes import Scene, load_scene
         if isinstance(name_or_path, Scene):
             if overrides:
@@ -139,7 +140,7 @@ class Simulation:
         else:
             scene = load_scene(name_or_path, **overrides)
         return cls(scene.params, scene.position, scene.velocity, scene.alive, scene.obstacles,
-                   scene.emit_time, scene=scene, debug=debug, max_memory=max_memory)
+                   scene.emit_time, scene=scene, debug=debug, max_memory=max_memory, scheme=scheme)
 
     @property
     def count(self) -> int:

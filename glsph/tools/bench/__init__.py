@@ -27,10 +27,10 @@ from .measure import Bench, Settings, rel_errors, run
 from .plots import rebuild, write_outputs
 from .report import describe, pareto_front, report
 from .results import BASE_KNOBS, COLUMNS, PAPER_FPS, TERMS, machine, read_csv, write_csv
-from .sweep import KNOBS, PAPER_SUMMANDS, QUICK_KNOBS, SPEED_SWITCHES, Case, case, case_params, sweep
+from .sweep import KNOBS, PAPER_SUMMANDS, QUICK_KNOBS, Case, case, case_params, sweep
 from .timing import PassTimer, time_simulation
 
 __all__ = ["add_parser", "main", "run_command", "Bench", "Settings", "rel_errors", "run", "rebuild", "write_outputs",
            "describe", "pareto_front", "report", "BASE_KNOBS", "COLUMNS", "PAPER_FPS", "TERMS", "machine", "read_csv",
-           "write_csv", "KNOBS", "PAPER_SUMMANDS", "QUICK_KNOBS", "SPEED_SWITCHES", "Case", "case", "case_params",
+           "write_csv", "KNOBS", "PAPER_SUMMANDS", "QUICK_KNOBS", "Case", "case", "case_params",
            "sweep", "PassTimer", "time_simulation"]

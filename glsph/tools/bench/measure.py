@@ -165,19 +165,21 @@ class Bench:
         import warnings
         from ...sim.simulation import Simulation
         state, params, note = self.resolve(case)
-        row = {"state": case.state, "n": case.n, "speedups": case.speedups, "note": note,
+        row = {"state": case.state, "n": case.n, "scheme": case.scheme, "note": note,
                "knobs": ", ".join(f"{k}={v}" for k, v in case.knobs if k not in BASE_KNOBS)}
         if params is None:
             return row
         alive = np.asarray(state.alive, bool)
         row.update(particles=int(alive.sum()), h=params.h, h_dx=params.h / params.dx,
-                   grid="x".join(map(str, params.grid)), **{k: getattr(params, k) for k in BASE_KNOBS})
+                   grid="x".join(map(str, params.grid)),
+                   **{k: getattr(params, k) for k in BASE_KNOBS if k != "scheme"})
         row["reference"] = self.reference(case, state, params)[1]
         row["neighbours_mean"], row["neighbours_max"] = self.neighbour_stats[case.physical]
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                sim = Simulation(params, state.position, state.velocity, alive, state.obstacles, ctx=self.ctx)
+                sim = Simulation(params, state.position, state.velocity, alive, state.obstacles, ctx=self.ctx,
+                                 scheme=case.scheme)
         except GlsphError as exc:
             row["note"] = f"skipped: {exc}"
             return row
@@ -222,7 +224,7 @@ def run(groups: dict, settings: Settings, log=print, command: str = "") -> list:
     for group, cases in groups.items():
         for case in cases:
             state, params, _ = bench.resolve(case)
-            key = (case.state, case.count, params) if params is not None else case
+            key = (case.state, case.count, case.scheme, params) if params is not None else case
             entry = membership.setdefault(key, [case, []])
             entry[1].append(group)
     rows = []

@@ -17,7 +17,7 @@ def describe(row: dict) -> str:
     if "ms_step" not in row:
         return f"{row['state']} n={row['n']}: {row.get('note', '')}"
     text = (f"{row['state']} N={row['particles']} n={row['n']} h={row['h']:g} {_knobs(row)}"
-            f"{'' if row['speedups'] else ', paper scheme'}: {row['ms_step']:.1f} ms/step, "
+            f"{'' if is_split(row) else ', paper scheme'}: {row['ms_step']:.1f} ms/step, "
             f"force error {_g(row.get('total_g_rms'))} g RMS, density {_pct(row.get('density_rms'))} of rho_0")
     if math.isfinite(row.get("settled_g_rms", math.nan)):
         text += f", settled cup+tank {_g(row['settled_g_rms'])} g"
@@ -72,8 +72,8 @@ def in_group(row, group) -> bool:
 
 
 def is_split(row) -> bool:
-    """p_i applied at the particle (split_pressure), not p(x_c) in the force field."""
-    return row["split_pressure"]
+    """glsph's scheme (p_i applied at the particle), not the paper's (p(x_c) in the force field)."""
+    return row["scheme"] == "glsph"
 
 
 def _knobs(row):
@@ -157,7 +157,7 @@ def _grid_section(rows):
                   "numpy ms", "x"], lines)]
     paper_scheme = {r["n"]: r for r in rows if in_group(r, "paper_scheme")}
     if paper_scheme:
-        md.append("\nThe paper's scheme: its summands (p(x_c) in the force field) and the speed switches off:\n")
+        md.append("\nThe paper's scheme (p(x_c) in the force field, no work skipped) with its own summands:\n")
         lines = [[f"{n}^3", _ms(r["ms_step"]), f"{r['fps']:.1f}",
                   next((f"{r['ms_step'] / g['ms_step']:.1f}x" for g in grid if g["n"] == n), "-"),
                   _both(r, "total_g")] for n, r in sorted(paper_scheme.items())]
@@ -265,7 +265,7 @@ def summary(rows: list) -> str:
     pareto = [r for r in rows if in_group(r, "pareto")]
     by = {_config(r): r for r in pareto}
     d = Params()
-    base = tuple(getattr(d, k) for k in BASE_KNOBS)
+    base = tuple("glsph" if k == "scheme" else getattr(d, k) for k in BASE_KNOBS)
     lines = []
     for n in sorted({r["n"] for r in pareto}):
         r = by.get((n, *base, ""))
@@ -275,7 +275,7 @@ def summary(rows: list) -> str:
     variants = (("trilinear sampling and the spiky gradient (the earlier defaults)",
                  dict(sampling="exact", pressure_kernel="spiky")),
                 ("the spiky gradient", dict(pressure_kernel="spiky")), ("trilinear sampling", dict(sampling="exact")),
-                ("self-correction off", dict(self_correction=False)), ("p(x_c) in F", dict(split_pressure=False)),
+                ("self-correction off", dict(self_correction=False)), ("the paper's scheme", dict(scheme="paper")),
                 ("hardware sampling", dict(sampling="hardware")), ("float16", dict(precision="float16")))
     for n in sorted({r["n"] for r in pareto}):
         a = by.get((n, *base, ""))

@@ -14,8 +14,8 @@ import numpy as np
 PAPER_FPS = {16: 14.5, 32: 12.0, 64: 2.3}          # GeForce 6800 GT, the cup, 2400 particles, h = 0.2
 PAPER_CARD = "GeForce 6800 GT"
 GOAL_FACTOR = {16: 2.0, 32: 2.0, 64: 1.0}           # the goals: 2x the paper at 16^3 and 32^3, 1x at 64^3
-# the Params fields every row names (other knobs go into the row's "knobs" column)
-BASE_KNOBS = ("precision", "sampling", "pressure_kernel", "self_correction", "split_pressure")
+# what every row names: Params fields and the scheme (other knobs go into the row's "knobs" column)
+BASE_KNOBS = ("precision", "sampling", "pressure_kernel", "self_correction", "scheme")
 # relative errors (the old headline): L2 over the particles and p99 of |g - r| / max(|r|, rms |r|)
 TERMS = (("density", "density"), ("pressure", "pressure_force"), ("viscosity", "viscosity_force"),
          ("surface", "surface_force"), ("acceleration", "acceleration"), ("force", "force_per_mass"))
@@ -26,7 +26,7 @@ ACCURACY = (["total_g_rms", "total_g_p99", "total_net_g", "total_ref_g_rms"]
 SETTLED_COLUMNS = ["cup_g_rms", "tank_g_rms", "settled_g_rms"]
 PASSES = ("density", "color", "force", "integrate", "other")
 COLUMNS = (["group", "state", "particles", "n", "grid", "h", "h_dx", "neighbours_mean", "neighbours_max",
-            *BASE_KNOBS, "knobs", "speedups", "ms_step", "ms_step_min", "fps", "steps_timed"]
+            *BASE_KNOBS, "knobs", "ms_step", "ms_step_min", "fps", "steps_timed"]
            + ["ms_" + p for p in PASSES] + ["passes"] + ["fenced_" + p for p in PASSES]
            + ACCURACY + SETTLED_COLUMNS
            + [f"{t}_rel_{m}" for t, _ in TERMS for m in ("l2", "p99")]

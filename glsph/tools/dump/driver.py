@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ...model.errors import GlsphError, ParameterError
+from ...passes import density
 from . import record
 from .files import Writer
 from .layout import FIELD_PASSES, PASSES, atlas_of, slice_table, texel_map
@@ -21,8 +22,7 @@ def plan(passes, has_surface_tension: bool) -> tuple[list, list]:
     """(passes that run, in step order; those of them not asked for).
 
     The passes run as the step runs them: density alone, or the step's field passes
-    (density, [color], force: glsph.passes.fields, which may fuse colour and force
-    into one draw), or the whole step. So asking for force runs density, colour
+    (density, [color], force: glsph.passes.step.run_fields), or the whole step. So asking for force runs density, colour
     (with surface tension) and force, and every pass that ran is dumped."""
     if passes is None:
         asked = list(PASSES)
@@ -36,7 +36,7 @@ def plan(passes, has_surface_tension: bool) -> tuple[list, list]:
             raise ParameterError("passes: color runs only with surface tension (surface_tension > 0 "
                                  "in the parameters); this simulation has none")
     last = max(PASSES.index(p) for p in asked)
-    if last >= PASSES.index("color"):      # colour and force run together (glsph.passes.fields)
+    if last >= PASSES.index("color"):      # colour and force run together (glsph.passes.step.run_fields)
         last = max(last, PASSES.index("force"))
     run = [p for p in PASSES[:last + 1] if p != "color" or has_surface_tension]
     return run, [p for p in run if p not in asked]
@@ -66,12 +66,11 @@ class Capture:
 
 def _run_fields(sim, run) -> dict:
     """The field passes from the current state: density alone, or all of them through
-    sim.read_fields() (whole fields: the step itself may compute colour and force only at
-    the cells its particles sample, Params.mask_cells)."""
-    from ... import passes as gpu
+    sim.read_fields() (whole fields: the step itself computes colour and force only at
+    the cells its particles sample, the glsph scheme's mask)."""
     if "force" in run:
         return {name: values for name, values in sim.read_fields().items() if values is not None}
-    gpu.density(sim.pipeline)
+    density.run(sim.pipeline)
     return {"density": sim.pipeline.density_atlas.read()}
 
 

@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from ...model.errors import GlsphError
+from ...passes import FIELDS, step
 
 PASSES = ("density", "color", "force", "integrate")
 FIELD_PASSES = ("density", "color", "force")
-WRITTEN_BY = {"pressure_weights": "force"}   # fields named otherwise than the pass that writes them
+# the pass that writes each field, from the step's declarations
+WRITTEN_BY = {name: p.name for p in step.ALL for name in p.writes if name in FIELDS}
 
 # The field components of each pass's atlas: short names (for files and tables) and meanings.
 COMPONENTS = {
@@ -18,11 +20,11 @@ COMPONENTS = {
               ("grad_z", "z of grad c"),
               ("lapl", "lapl c: sum_j m/rho_j lapl W_poly6(|x_c - P_j|)")),
     "force": (("x", "x of F: sum_j -m (p(c) + p_j)/(2 rho_j) grad W_spiky(x_c - P_j) "
-                    "+ mu m v_j/rho_j lapl W_visc(|x_c - P_j|); p(c) = 0 with split_pressure"),
+                    "+ mu m v_j/rho_j lapl W_visc(|x_c - P_j|); p(c) = 0 in the glsph scheme"),
               ("y", "y of F (as x)"),
               ("z", "z of F (as x)"),
               ("w", "sum_j m/rho_j lapl W_visc(|x_c - P_j|) (the integrate pass subtracts mu v_i times it)")),
-    # written by the force pass too, with split_pressure (the integrate pass subtracts p_i times it)
+    # written by the force pass too, in the glsph scheme (the integrate pass subtracts p_i times it)
     "pressure_weights": (("x", "x of A: sum_j m/(2 rho_j) grad W_spiky(x_c - P_j)"),
                          ("y", "y of A"),
                          ("z", "z of A"),
@@ -31,9 +33,8 @@ COMPONENTS = {
 
 
 def atlas_of(pipe, name):
-    """The pipeline's atlas that holds the field `name`."""
-    return {"density": pipe.density_atlas, "color": pipe.color_atlas, "force": pipe.force_atlas,
-            "pressure_weights": pipe.weight_atlas}[name]
+    """The pipeline's atlas that holds the field `name` (its declaration says which)."""
+    return getattr(pipe, FIELDS[name].atlas)
 
 
 def texel_map(layout, shapes, field_shape):

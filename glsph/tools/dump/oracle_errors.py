@@ -31,6 +31,7 @@ def check(sim, capture) -> OracleCheck:
     alive = x4[:, 3] > 0.5
     D = cap.fields.get("density")
     walls = sim.pipeline.walls          # the static wall field, when params.walls
+    scheme = sim.pipeline.scheme.name   # the pressure form the force field holds
     for name in cap.fields:
         if name == "density":
             # with walls the GPU's density pass starts from the walls' density
@@ -40,7 +41,7 @@ def check(sim, capture) -> OracleCheck:
         elif name == "pressure_weights":
             out.reference[name] = ref.pressure_weights(x4, alive, D, params)
         else:
-            out.reference[name] = ref.force(x4, v4, alive, D, params)
+            out.reference[name] = ref.force(x4, v4, alive, D, params, scheme=scheme)
         index, offsets, _ = cap.maps[name]
         names = [c[0] for c in COMPONENTS[name]]
         out.errors[name] = field_errors(cap.fields[name], out.reference[name], index,
@@ -49,7 +50,7 @@ def check(sim, capture) -> OracleCheck:
         prev = cap.inputs[(cap.current_before - 1) % len(cap.inputs)][0] if params.integrator == "verlet" else None
         step_params = params if cap.dt == params.dt else params.replace(dt=cap.dt)
         out.step = ref.step(x4, v4, alive, step_params, sim.obstacles, prev_positions=prev,
-                            time=cap.time_before, emit_times=cap.emit, walls=walls)
+                            time=cap.time_before, emit_times=cap.emit, walls=walls, scheme=scheme)
         out_pos, out_vel = cap.outputs[cap.current_after]
         out.integrate = state_errors(out_pos, out_vel, x4, out.step)
     cap.timing["oracle"] = time.perf_counter() - t

@@ -95,7 +95,7 @@ def write_field(writer, cap, name, checked) -> dict:
 
 def _step_field(writer, name, got, whole) -> dict:
     """What the step's own field pass left in the atlas, against the whole field: the same,
-    or (Params.mask_cells) only the cells its particles sample, then also written."""
+    or (the glsph scheme's mask) only the cells its particles sample, then also written."""
     if np.array_equal(got, whole, equal_nan=True):
         return {"identical_to_field": True}
     cells = got != 0 if got.ndim == 3 else (got != 0).any(axis=-1)
@@ -125,14 +125,11 @@ def write_oracle(writer, cap, checked):
 
 def programs(pipe) -> list:
     """The shader programs the pipeline has built so far (vertex, fragment and the pass's
-    own #defines; the pipeline adds the scene's common ones): which .glsl files made the
-    textures of this dump."""
+    own #defines, and the scene's and scheme's flags the files declare): which .glsl files
+    made the textures of this dump. The keys are glsph.gpu.shaders.build_program's."""
     out = []
-    for key in getattr(pipe, "cache", {}):
-        if isinstance(key, tuple) and len(key) == 3:
-            vertex, fragment, defines = key
-            out.append({"vertex": vertex, "fragment": fragment,
-                        "pass_defines": {str(k): v for k, v in defines}})
+    for vertex, fragment, defines, _flags in pipe.cache:
+        out.append({"vertex": vertex, "fragment": fragment, "pass_defines": {str(k): v for k, v in defines}})
     return out
 
 
@@ -149,7 +146,7 @@ def manifest(sim, cap, reason, atlas_info, checked) -> dict:
                  "steps_after": sim.steps_done, "time_after": sim.time, "dt": cap.dt},
         "passes": {"ran": cap.run, "added_as_prerequisites": cap.added, "failed": cap.failures,
                    "note": ("the passes ran as the step runs them (with integrate: sim.step(1); colour and "
-                            "force: glsph.passes.fields, which may fuse them into one draw) from the state "
+                            "force: glsph.passes.step.run_fields) from the state "
                             "after steps_before steps; the field atlases were read afterwards (integrate "
                             "writes only the next state set)"),
                    "programs": programs(sim.pipeline)},
