@@ -5,8 +5,8 @@
     python3 scripts/compare.py --out /tmp/cmp --steps-scale 0.25    # a quicker look
     python3 scripts/compare.py --report-only     # compare.md again from images/compare/*_numbers.csv
 
-The runs, curves, plots and numbers are glsph.tools.compare's; this script only loops over
-the scenes and writes the summary.
+The runs, curves, plots and numbers are glsph.tools.compare's, the summary
+glsph.tools.compare_report's; this script only loops over the scenes.
 """
 import argparse
 import sys
@@ -16,7 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from glsph.tools import compare  # noqa: E402
+from glsph.tools import compare, compare_report  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -34,7 +34,7 @@ def main(argv=None) -> int:
     results = {}
     for scene in args.scenes.split(","):
         if args.report_only:
-            results[scene] = compare.read_numbers(images / f"{scene}_numbers.csv")
+            results[scene] = compare_report.read_numbers(images / f"{scene}_numbers.csv")
             continue
         steps = max(10, round(compare.DEFAULT_STEPS[scene] * args.steps_scale))
         results[scene] = compare.run(scene, images, steps, args.grid)
@@ -45,7 +45,7 @@ def main(argv=None) -> int:
     info = (f"{get_context().info.get('GL_RENDERER', '?')}, {time.strftime('%Y-%m-%d')}, "
             f"{elapsed / 60:.1f} min in all")
     command = args.command or f"python3 scripts/compare.py {flags}".strip()
-    text = compare.markdown(results, command, info, "images/compare")
+    text = compare_report.markdown(results, command, info, "images/compare")
     (args.out / "compare.md").write_text(text)
     print(f"wrote {args.out / 'compare.md'} and {images} in {elapsed:.0f} s")
     return 0
