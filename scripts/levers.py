@@ -2,11 +2,12 @@
 
 For each configuration it measures, on the same particle states, the GPU's
 per-particle terms (sim.evaluate()) against the float64 direct sums of the
-same model (glsph.reference.oracle.evaluate), in units that stay meaningful near rest:
+same model (glsph.reference.baseline.evaluate, the cell-list twin of
+glsph.reference.oracle.evaluate), in units that stay meaningful near rest:
 
-- density error / rho_0 (RMS), for particles within 0.05 of a wall and inside;
-- pressure force per mass and total acceleration error / |g| (RMS and 99th
-  percentile), likewise at walls and inside;
+- density error / rho_0 (RMS), over all particles and those within 0.05 of a wall;
+- pressure force per mass error / |g| (RMS) and the total acceleration's
+  (RMS, 99th percentile, and RMS within 0.05 of a wall);
 
 and the step time of the tank scene (2400 particles, walls on) with that
 configuration, all in one run, interleaved.
@@ -25,6 +26,8 @@ it does not vanish near rest.
 
     python3 scripts/levers.py [--grids 32 64] [--steps 20] [--csv out.csv] [--markdown out.md] [--against REV]
 
+The metrics are glsph.tools.accuracy's (`metrics`: force per mass in units of
+|g|, density in rho_0, "at walls" within WALL_BAND h of a face of the box).
 --against REV also measures a git revision's own defaults on the same states
 (in a subprocess importing that revision; its truth is its own oracle), e.g.
 the commit before the field margin, to show what the margin alone buys.
@@ -44,16 +47,15 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-if __name__ == "__main__":
-    sys.path.insert(0, str(ROOT))      # this checkout's glsph (a revision's own, under --against)
+sys.path.insert(0, str(ROOT))
 
 import glsph  # noqa: E402
 import glsph.gpu.context  # noqa: E402
-from glsph.reference import oracle  # noqa: E402
 from glsph.sim.scenes import load_scene  # noqa: E402
+from glsph.tools import accuracy  # noqa: E402
 
 CONFIGS = [("exact", "spiky"), ("cubic", "spiky"), ("exact", "wendland"), ("cubic", "wendland")]
-G = 9.81
+TERMS = ("density", "pressure_force", "viscosity_force", "surface_force", "acceleration")
 
 
 def tank_state(rng):
@@ -61,7 +63,8 @@ def tank_state(rng):
     s = 0.05
     x = np.clip(sc.position + rng.uniform(-0.3, 0.3, sc.position.shape) * s, 0.0, 1.0)
     x[:, 1] = np.clip(x[:, 1] - 0.5 * s, 0.0, 1.0)        # the bottom layer on the floor
-    params = {k: v for k, v in sc.params.to_dict().items() if k != "grid"}
+    # the scene's own settings only, so that a revision under --against keeps its defaults
+    params = {k: v for k, v in sc.spec["params"].items() if k != "n"}
     return params, x, rng.normal(0, 0.05, x.shape)
 
 
@@ -91,35 +94,14 @@ def lattice_state(rng):
 STATES = {"tank": tank_state, "cloud": cloud_state, "lattice": lattice_state, "stiff": stiff_state}
 
 
-def _stats(err, mask):
-    e = err[mask]
-    if len(e) == 0:
-        return float("nan"), float("nan")
-    return float(np.sqrt(np.mean(e ** 2))), float(np.percentile(e, 99))
-
-
-def measure(state, params, x, v):
-    sim = glsph.Simulation(params, x, v)
-    got = sim.evaluate()
-    walls = sim.pipeline.walls
-    sim.release()
-    ref = oracle.evaluate(x, v, params, walls=walls)
-    L = np.array(params.domain)
-    near = np.minimum(x, L - x).min(axis=1) < 0.05 if params.walls else np.zeros(len(x), bool)
-    rho_err = np.abs(got["density"] - ref["density"]) / params.rest_density
-    fp_err = np.linalg.norm(got["pressure_force"] / got["density"][:, None]
-                            - ref["pressure_force"] / ref["density"][:, None], axis=1) / G
-    acc_err = np.linalg.norm(got["acceleration"] - ref["acceleration"], axis=1) / G
-    compression = np.sqrt(np.mean((ref["density"] - params.rest_density) ** 2)) / params.rest_density
-    # the pressure force itself does not vanish at rest (it holds the weight), so
-    # its relative L2 is a fair measure; the net acceleration's would not be
-    rel = np.linalg.norm(got["pressure_force"] - ref["pressure_force"]) / np.linalg.norm(ref["pressure_force"])
-    row = {"state": state, "compression": compression, "pressure_rel_l2": float(rel)}
-    for name, err in (("density", rho_err), ("pressure", fp_err), ("acceleration", acc_err)):
-        for where, mask in (("all", np.ones(len(x), bool)), ("walls", near), ("inside", ~near)):
-            rms, p99 = _stats(err, mask)
-            row[f"{name}_{where}_rms"], row[f"{name}_{where}_p99"] = rms, p99
-    return row
+def measure(name, params, x, v, got=None, ref=None):
+    """glsph.tools.accuracy's metrics of the GPU on one state against the direct sums `ref`
+    (computed when None), or of `got` (a revision's own terms) against `ref`, split at the walls."""
+    state = accuracy.State(name, params, x, v, np.ones(len(x), bool))
+    if got is None:
+        return {"state": name, **accuracy.measure(state, ref=ref)}
+    near = accuracy.wall_distance(x, params) < accuracy.WALL_BAND * params.h
+    return {"state": name, **accuracy.metrics(got, ref, params, state.alive, near)}
 
 
 def step_ms(params, steps):
@@ -134,31 +116,98 @@ def step_ms(params, steps):
     return ms
 
 
+# Runs under the revision's own glsph, so it uses only what every revision since the
+# levers has: Params.create, Simulation.evaluate, pipeline.walls and oracle.evaluate.
 REVISION_PROBE = """
-import importlib.util, json, sys
+import json, sys
 import numpy as np
-spec = importlib.util.spec_from_file_location("levers", sys.argv[1])
-levers = importlib.util.module_from_spec(spec); spec.loader.exec_module(levers)
 import glsph
-rows = []
-for name, build in levers.STATES.items():
-    base, x, v = build(np.random.default_rng(123))
-    for n in json.loads(sys.argv[2]):
-        rows.append(dict(levers.measure(name, glsph.Params.create(n=n, **base), x, v), grid=n))
-print(json.dumps(rows))
+try:
+    from glsph.reference import oracle
+except ImportError:                     # a revision before the layer folders
+    from glsph import oracle
+cases, states, out = json.loads(sys.argv[1]), np.load(sys.argv[2]), {}
+for i, case in enumerate(cases):
+    x, v = states[f"x{i}"], states[f"v{i}"]
+    params = glsph.Params.create(n=case["grid"], **case["params"])
+    sim = glsph.Simulation(params, x, v)
+    got, walls = sim.evaluate(), sim.pipeline.walls
+    sim.release()
+    ref = oracle.evaluate(x, v, params, walls=walls)
+    for k in json.loads(sys.argv[4]):
+        out[f"got{i}_{k}"], out[f"ref{i}_{k}"] = got[k], ref[k]
+np.savez(sys.argv[3], **out)
 """
 
 
 def measure_revision(rev, grids):
-    """The metrics of `rev`'s own defaults on the same states, from a subprocess."""
+    """The metrics of `rev`'s own defaults on the same states: its GPU terms and its own
+    direct sums from a subprocess importing that revision, measured here."""
+    cases, arrays = [], {}
+    for name, build in STATES.items():
+        base, x, v = build(np.random.default_rng(123))
+        for n in grids:
+            arrays[f"x{len(cases)}"], arrays[f"v{len(cases)}"] = x, v
+            cases.append({"state": name, "grid": n, "params": base})
     with tempfile.TemporaryDirectory() as tmp:
         archive = Path(tmp) / "rev.tar"
         subprocess.run(["git", "-C", str(ROOT), "archive", "-o", str(archive), rev], check=True)
         subprocess.run(["tar", "-xf", str(archive), "-C", tmp], check=True)
-        out = subprocess.run([sys.executable, "-c", REVISION_PROBE, str(Path(__file__).resolve()), json.dumps(grids)],
-                             cwd=tmp, env={**os.environ, "PYTHONPATH": tmp}, check=True,
-                             capture_output=True, text=True).stdout
-    return json.loads(out.strip().splitlines()[-1])
+        states, terms = Path(tmp) / "states.npz", Path(tmp) / "terms.npz"
+        np.savez(states, **arrays)
+        subprocess.run([sys.executable, "-c", REVISION_PROBE, json.dumps(cases), str(states), str(terms),
+                        json.dumps(TERMS)], cwd=tmp, env={**os.environ, "PYTHONPATH": tmp}, check=True)
+        with np.load(terms) as data:
+            out = {k: data[k] for k in data.files}
+    rows = []
+    for i, case in enumerate(cases):
+        params = glsph.Params.create(n=case["grid"], **case["params"])
+        got, ref = ({k: out[f"{side}{i}_{k}"] for k in TERMS} for side in ("got", "ref"))
+        row = measure(case["state"], params, arrays[f"x{i}"], arrays[f"v{i}"], got, ref)
+        rows.append(dict(row, grid=case["grid"], sampling=f"{rev} defaults", pressure_kernel=""))
+    return rows
+
+
+def describe(row) -> str:
+    return (f"{row['state']:5s} {row['grid']:3d}^3 {row['sampling']:5s} {row['pressure_kernel']:8s}  "
+            f"density {row['density_rms']:.3%} (walls {row['density_rms_wall']:.3%})  "
+            f"pressure {row['pressure_g_rms']:.3f} g  accel {row['total_g_rms']:.3f} g rms, "
+            f"{row['total_g_p99']:.3f} g p99 (walls {row['total_g_rms_wall']:.3f} g)  "
+            f"pressure rel. L2 {row['pressure_rel_l2']:.2%}")
+
+
+def measure_configs(grids, log=print):
+    """One row per state, grid and configuration of CONFIGS, on this checkout."""
+    rows = []
+    for name, build in STATES.items():
+        base, x, v = build(np.random.default_rng(123))
+        for n in grids:
+            refs = {}
+            for sampling, kernel in CONFIGS:
+                p = glsph.Params.create(n=n, **{**base, "sampling": sampling, "pressure_kernel": kernel})
+                # the direct sums depend on the kernel, and with walls on on how they sample the wall field
+                key = (kernel, sampling if p.walls else None)
+                if key not in refs:
+                    refs[key] = accuracy.reference(accuracy.State(name, p, x, v, np.ones(len(x), bool)), p)
+                row = measure(name, p, x, v, ref=refs[key])
+                rows.append(dict(row, grid=n, sampling=sampling, pressure_kernel=kernel))
+                log(describe(rows[-1]))
+    return rows
+
+
+def time_configs(grids, steps, repeats, log=print):
+    """{(grid, sampling, kernel): median tank ms per step} over `repeats` interleaved rounds."""
+    times = {}
+    for _ in range(repeats):
+        for n in grids:
+            for sampling, kernel in CONFIGS:
+                ms = step_ms(dict(n=n, sampling=sampling, pressure_kernel=kernel), steps)
+                times.setdefault((n, sampling, kernel), []).append(ms)
+    log(f"\ntank step time, median of {repeats} interleaved rounds of {steps} steps:")
+    for (n, sampling, kernel), ms in times.items():
+        base = np.median(times[(n, "exact", "spiky")])
+        log(f"  {n:3d}^3 {sampling:5s} {kernel:8s} {np.median(ms):7.1f} ms  ({np.median(ms) / base:.2f}x exact+spiky)")
+    return {key: float(np.median(ms)) for key, ms in times.items()}
 
 
 def _run_header(argv) -> str:
@@ -180,11 +229,11 @@ def markdown(rows) -> str:
     lines = [head]
     for r in rows:
         config = f"{r['sampling']} {r['pressure_kernel']}".strip()
-        walls = f" ({r['density_walls_rms']:.3%})" if r["density_walls_rms"] == r["density_walls_rms"] else ""
-        awalls = f" ({r['acceleration_walls_rms']:.3f} g)" if r["acceleration_walls_rms"] == r["acceleration_walls_rms"] else ""
+        walls = f" ({r['density_rms_wall']:.3%})" if r["density_rms_wall"] == r["density_rms_wall"] else ""
+        awalls = f" ({r['total_g_rms_wall']:.3f} g)" if r["total_g_rms_wall"] == r["total_g_rms_wall"] else ""
         ms = f"{r['tank_ms_step']:.1f}" if r.get("tank_ms_step", float("nan")) == r.get("tank_ms_step") else "-"
-        lines.append(f"| {r['state']} | {r['grid']}^3 | {config} | {r['density_all_rms']:.3%}{walls} | "
-                     f"{r['pressure_all_rms']:.3f} g | {r['acceleration_all_rms']:.3f} g, {r['acceleration_all_p99']:.3f} g"
+        lines.append(f"| {r['state']} | {r['grid']}^3 | {config} | {r['density_rms']:.3%}{walls} | "
+                     f"{r['pressure_g_rms']:.3f} g | {r['total_g_rms']:.3f} g, {r['total_g_p99']:.3f} g"
                      f"{awalls} | {r['pressure_rel_l2']:.2%} | {ms} |")
     return "\n".join(lines) + "\n"
 
@@ -198,41 +247,16 @@ def main(argv=None):
     ap.add_argument("--against", default=None, help="also measure this git revision's own defaults")
     ap.add_argument("--markdown", type=Path, default=None, help="write the table as markdown")
     args = ap.parse_args(argv)
+    log = lambda message: print(message, flush=True)  # noqa: E731
     rows = []
     if args.against:
-        for row in measure_revision(args.against, args.grids):
-            row.update(sampling=f"{args.against} defaults", pressure_kernel="")
-            rows.append(row)
-            print(f"{row['state']:5s} {row['grid']:3d}^3 {args.against} defaults  density {row['density_all_rms']:.3%} "
-                  f"(walls {row['density_walls_rms']:.3%})  pressure {row['pressure_all_rms']:.3f} g  "
-                  f"accel {row['acceleration_all_rms']:.3f} g rms, {row['acceleration_all_p99']:.3f} g p99 "
-                  f"(walls {row['acceleration_walls_rms']:.3f} g)  pressure rel. L2 {row['pressure_rel_l2']:.2%}",
-                  flush=True)
-    for name, build in STATES.items():
-        base, x, v = build(np.random.default_rng(123))
-        for n in args.grids:
-            for sampling, kernel in CONFIGS:
-                p = glsph.Params.create(n=n, **{**base, "sampling": sampling, "pressure_kernel": kernel})
-                row = measure(name, p, x, v)
-                row.update(grid=n, sampling=sampling, pressure_kernel=kernel)
-                rows.append(row)
-                print(f"{name:5s} {n:3d}^3 {sampling:5s} {kernel:8s}  density {row['density_all_rms']:.3%} "
-                      f"(walls {row['density_walls_rms']:.3%})  pressure {row['pressure_all_rms']:.3f} g  "
-                      f"accel {row['acceleration_all_rms']:.3f} g rms, {row['acceleration_all_p99']:.3f} g p99 "
-                      f"(walls {row['acceleration_walls_rms']:.3f} g)  pressure rel. L2 {row['pressure_rel_l2']:.2%}", flush=True)
-    times = {}
-    for _ in range(args.repeats):
-        for n in args.grids:
-            for sampling, kernel in CONFIGS:
-                ms = step_ms(dict(n=n, sampling=sampling, pressure_kernel=kernel), args.steps)
-                times.setdefault((n, sampling, kernel), []).append(ms)
-    print("\ntank step time, median of", args.repeats, "interleaved rounds of", args.steps, "steps:")
-    for (n, sampling, kernel), ms in times.items():
-        base = np.median(times[(n, "exact", "spiky")])
-        print(f"  {n:3d}^3 {sampling:5s} {kernel:8s} {np.median(ms):7.1f} ms  ({np.median(ms) / base:.2f}x exact+spiky)")
+        rows = measure_revision(args.against, args.grids)
+        for row in rows:
+            log(describe(row))
+    rows += measure_configs(args.grids, log)
+    times = time_configs(args.grids, args.steps, args.repeats, log)
     for row in rows:
-        key = (row["grid"], row["sampling"], row["pressure_kernel"])
-        row["tank_ms_step"] = float(np.median(times[key])) if key in times else float("nan")
+        row["tank_ms_step"] = times.get((row["grid"], row["sampling"], row["pressure_kernel"]), float("nan"))
     if args.markdown:
         args.markdown.write_text(_run_header(argv) + markdown(rows))
     if args.csv:

@@ -107,6 +107,7 @@ def test_metrics_in_units_of_g_and_rest_density():
     assert m["total_net_g"] == pytest.approx(0.5) and m["pressure_g_rms"] == pytest.approx(0.5)
     assert m["pressure_ref_g_rms"] == pytest.approx(1.0) and m["total_ref_g_rms"] == pytest.approx(1.0)
     assert m["viscosity_g_rms"] == 0.0
+    assert m["pressure_rel_l2"] == pytest.approx((2.24 * 1.5 - 2.2) / 2.2)
     assert m["density_rms"] == pytest.approx(0.02) and m["compression_rms"] == pytest.approx(0.1)
     assert m["density_vs_compression"] == pytest.approx(0.2)
     assert m["wall_particles"] == 2 and m["density_rms_wall"] == pytest.approx(0.02)

@@ -12,6 +12,7 @@ same state (`glsph.reference.baseline.evaluate`, the cell-list twin of
   99th percentile over the alive particles, and the net error, |mean of
   a_gpu - a_ref| (the error of the total force on the liquid over its mass:
   a systematic error, a pressure force 10% off, shows here above the noise);
+- the pressure force's relative L2 over the particles, |f_p,gpu - f_p,ref| / |f_p,ref|;
 - density: |rho_gpu - rho_ref| / rho_0 (RMS, p99), and its RMS over the RMS
   compression |rho_ref - rho_0| of the reference itself (above 1: the density
   error is larger than the liquid's own compression);
@@ -124,6 +125,11 @@ def metrics(got: dict, ref: dict, params, alive, near=None) -> dict:
         out["total_net_g"] = float(np.linalg.norm(diff.mean(axis=0))) / g if len(diff) else math.nan
         force_ref = np.asarray(ref["acceleration"], np.float64)[alive] - np.asarray(params.gravity)
         out["total_ref_g_rms"] = float(np.sqrt(np.mean(np.sum(force_ref ** 2, axis=1)))) / g
+        # the pressure force holds a liquid's weight at rest, so unlike the net
+        # acceleration its relative L2 does not divide by a vanishing reference
+        fp_ref = np.asarray(ref["pressure_force"], np.float64)[alive]
+        fp_err = np.linalg.norm(np.asarray(got["pressure_force"], np.float64)[alive] - fp_ref)
+        out["pressure_rel_l2"] = float(fp_err / np.linalg.norm(fp_ref)) if np.isfinite(fp_err) else math.inf
     for name, err in errs.items():
         err = np.where(np.isfinite(err), err, np.inf)
         _stats(name if name == "density" else name + "_g", err, out)
