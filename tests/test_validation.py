@@ -63,7 +63,9 @@ MODEL_FRONT_ERROR = 0.38
 
 
 def test_dambreak_front_follows_martin_moyce(ctx):
-    """Up to T = 2.1 on the scene's grid. Bounds from data, theory and a budget:
+    """Up to T = 2.0 on the scene's grid: the data's third point is at T = 1.997 and the
+    front is sampled every 0.05 in T, so the run covers it and no more time than that.
+    Bounds from data, theory and a budget:
     - |Z_sim - Z_data| < the model's own error (MODEL_FRONT_ERROR, direct sums)
       + the grid's resolution of the front (foremost particle + s/2): a kernel
       radius h plus half a spacing, (h + s/2) / a;
@@ -77,7 +79,7 @@ def test_dambreak_front_follows_martin_moyce(ctx):
     passes.py's constants) runs the front 1.0 a past the data at T = 1.22.
     (The pressure force quartered, u_wendland_grad / 4, is not caught: the
     column then compresses less than the density budget allows.)"""
-    r = V.run_dambreak(T_end=2.1)
+    r = V.run_dambreak(T_end=2.0)
     assert r["start"] == "shipped"      # the column settled behind the gate, walls on
     e = V.front_error(r)
     assert e["points"] == 3
@@ -97,7 +99,10 @@ def test_dambreak_front_follows_martin_moyce(ctx):
 
 
 def test_hydrostatic_tank(ctx):
-    """The tank scene (walls on) after 0.5 s, against bounds from the kernel:
+    """The tank scene (walls on) after 0.5 s, against bounds from the kernel. No shorter:
+    the lattice start sloshes until then (p_half_all between 0.16 and 0.23 from 0.2 to
+    0.45 s on the GPU), and from 0.5 s on the profile is flat (p_half_all 0.176-0.179,
+    top / H 0.909-0.910 up to 0.64 s), so the test sees the pool at rest.
     - the top h of the pool reads low and, with clamp_pressure, is squeezed to
       rest: at most by int_0^h f(d) dd = E[z+] of W_poly6 = 0.123 h (f(d) the
       kernel's share beyond a plane at depth d); the top particle layer sits s/2

@@ -43,8 +43,9 @@ def test_column_at_rest_stays_at_rest(ctx):
     runs, docs/validation.md): kinetic energy 0.016 g a per unit mass at 0.1 s, about
     0.03 g a from 0.3 s to 1 s, flat; from the lattice the same column reached 0.1-0.3
     g a in 0.1-0.3 s. The bound 0.05 g a is three times the measurement at 0.1 s and
-    fails if the walls feed the column again. Density next to the walls: the goal,
-    within 2% of rho_0 (measured 0.2%)."""
+    fails if the walls feed the column again; 0.1 s is as short as that shows (the
+    lattice start, fed by its walls, took 0.1 s to reach 0.1 g a). Density next to
+    the walls: the goal, within 2% of rho_0 (measured 0.2%)."""
     _, x = shipped()
     r = run_rest(0.1, "gpu", every=0.02, state=(np.clip(x, 0, [0.1, 0.25, 0.075]), np.zeros_like(x)))
     assert r["kinetic"][-1] < 0.05, r["kinetic"]
