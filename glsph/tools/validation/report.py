@@ -26,9 +26,9 @@ def table(headers, rows):
 
 
 def machine():
-    """The renderer, CPUs, glsph revision and date (glsph.tools.bench_report.machine) and the load."""
+    """The renderer, CPUs, glsph revision and date (glsph.tools.bench.results.machine) and the load."""
     from ...gpu.context import get_context
-    from ..bench_report import machine as bench_machine
+    from ..bench.results import machine as bench_machine
     info = bench_machine(get_context())
     try:
         info["load"] = "%.1f %.1f %.1f" % os.getloadavg()
