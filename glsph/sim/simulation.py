@@ -1,6 +1,7 @@
-"""Simulation: owns the GPU state and the passes; step() is the pass list.
+"""Simulation: owns the GPU state and the pipeline; step() runs the declared step
+(glsph.passes.step):
 
-    mask -> density -> particle density -> [color] -> force -> integrate (A -> B) -> swap
+    [mask] -> density -> particle density -> [color] -> force -> integrate (A -> B) -> swap
 
 Python only orchestrates: between passes and between steps the data stays on
 the GPU. Readbacks (read_particles, evaluate, read_fields) are for output,
