@@ -1,7 +1,7 @@
 """Measures of a triangle mesh: closedness, enclosed volume, area, curvature radius.
 
 The tests, the benchmark and the README numbers all use these, so each is
-checked on meshes whose answers are known (tests/test_mesh.py).
+checked on meshes whose answers are known (tests/render/test_mesh.py).
 """
 from __future__ import annotations
 

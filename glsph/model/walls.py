@@ -35,7 +35,7 @@ C(a, b, c) = integral over u_x < a, u_y < b, u_z < c, whose edges are the
 half-integer multiples of dx at which the faces lie from every cell centre
 (midpoint rule on sub-cells of at most h/50). It agrees with a direct 3-D
 quadrature to 0.1% at floors, edges, corners and in the margin
-(tests/test_walls.py) and takes about a second. An obstacle's wall may be
+(tests/model/test_walls.py) and takes about a second. An obstacle's wall may be
 thinner than h (the cup's is 0.06 against h = 0.2) with air behind it, so it
 is taken as the half-space beyond its nearest face instead: D_w = f(d) and
 G = g(d) n at distance d from the face with outward normal n, f and g being

@@ -4,7 +4,7 @@ The oracle shows that the GPU computes Müller's sums; these cases show how the
 liquid behaves. Each `run_*` function runs a built-in scene and returns plain
 numbers and curves (a dict of floats and numpy arrays); `report` runs the
 sets of them (`runs`), draws (`plots`) and tabulates them for docs/validation.md
-(`scripts/validate.py`, `scripts/validate_walls.py`), `tests/test_validation.py`
+(`scripts/validate.py`, `scripts/validate_walls.py`), `tests/tools/test_validation.py`
 runs short versions.
 
 1. Dam break (`dambreak`): the surge front z/a of a collapsing column against

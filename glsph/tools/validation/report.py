@@ -48,7 +48,7 @@ def _intro(db, info, command, elapsed):
              f"on {info.get('renderer', '?')} ({info.get('cpus', '?')} CPUs, load average at the end "
              f"{info.get('load', '?')}), glsph {info.get('glsph', '?')}, {info.get('date', '')}; "
              f"the whole run took {elapsed / 60:.1f} min. Short versions with stated tolerances are "
-             "`tests/test_validation.py`.",
+             "`tests/tools/test_validation.py`.",
              "", "\"Direct sums\" are Müller's model without any grid: the float64 sums over neighbour pairs of "
              "`glsph.reference.baseline` (a cell list that visits exactly the pairs of `glsph.reference.oracle.evaluate`). "
              f"Checked against `glsph.reference.oracle.step(direct=True)` itself over the first {db['check']['steps']} "

@@ -14,7 +14,7 @@ import pytest
 from glsph import Params
 from glsph.tools import accuracy as A
 
-DATA = Path(__file__).resolve().parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 SHIPPED = {"cup": "cup_direct_1800.npz", "tank": "tank_direct_300.npz"}
 
 # Bounds from the accuracy goals, not from the code's output: near rest the force

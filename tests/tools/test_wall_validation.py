@@ -2,7 +2,7 @@
 
 Bounds come from the runs of scripts/validate_walls.py (docs/validation.md,
 sections 1 and 4). The settled dam break's front against Martin & Moyce is
-tests/test_validation.py's (one run of the scene serves both checks).
+tests/tools/test_validation.py's (one run of the scene serves both checks).
 """
 import numpy as np
 import pytest

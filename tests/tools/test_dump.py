@@ -22,11 +22,11 @@ import glsph
 from glsph.tools import dump as dumps
 from glsph.model.errors import GlsphError, ParameterError, ShaderError
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCENE = dict(n=16, h=0.15, surface_tension=0.02)
 STEPS = 30
 # float32 GPU against the float64 oracle: max |gpu - oracle| / max |oracle| per field
-# (the same tolerance as tests/test_gpu_fields.py); the integrate pass's position error
+# (the same tolerance as tests/passes/test_gpu_fields.py); the integrate pass's position error
 # is relative to the largest displacement of the step, its velocity error to the
 # largest speed (max norm over particles, so wider than test_gpu_particles' L2 norm)
 FIELD_TOL = 2e-5
@@ -277,7 +277,7 @@ def test_failure_hook_dumps_before_the_health_error(ctx, tmp_path):
 
 def test_render_in_debug_mode_dumps_the_failing_state(tmp_path, monkeypatch, capsys):
     """glsph render with GLSPH_DEBUG set registers the dump's failure hook; gas_constant
-    1e37 overflows float32 pressures within two steps (as in tests/test_faults.py)."""
+    1e37 overflows float32 pressures within two steps (as in tests/sim/test_faults.py)."""
     from glsph import cli
     monkeypatch.setenv("GLSPH_DEBUG", "1")
     monkeypatch.setenv("GLSPH_DUMP_DIR", str(tmp_path / "failure"))

@@ -19,7 +19,7 @@ from PIL import Image
 
 from glsph.sim.scenes import SCENES
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SMALL = ["--set", "n=16", "--size", "96x72", "--no-gif"]  # h = 0.2 keeps dt under the CFL bound
 
 

@@ -26,7 +26,7 @@ import glsph
 from glsph import cli
 from glsph.model.errors import CheckpointError
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 # 8 frames of 5 steps of the tank at 16^3: about 2 s on llvmpipe
 RUN = ["tank", "--frames", "8", "--steps-per-frame", "5", "--checkpoint-every", "1", "--set", "n=16",
        "--size", "48x36", "--no-gif"]

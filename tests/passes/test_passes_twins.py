@@ -4,7 +4,7 @@ declarations name (glsph.passes.FIELDS, glsph.passes.step.ALL).
 The oracle function is found by the declared name and called with its arguments
 bound by parameter name from one pool (positions, velocities, alive, D, params,
 scheme), so a new pass or field is tested by being declared. Tolerance: float32
-sums against float64, 2e-5 of the field's largest magnitude (tests/test_gpu_fields.py);
+sums against float64, 2e-5 of the field's largest magnitude (tests/passes/test_gpu_fields.py);
 rho_j 1e-5 relative. Mutation caught: a declaration naming the wrong atlas or twin,
 and any kernel or layout change in the pass (as in test_gpu_fields)."""
 import inspect

@@ -9,7 +9,7 @@ fields, the viscosity weights F.w, rho_i and the viscous force. The pressure
 force differs by the form of Müller's -(p_i + p_j) term (p(x_c) against p_i, an
 interpolation error of p over one cell): it is held to the accuracy goal of the
 32^3 grid, 0.15 g RMS (docs/accuracy.md). Each scheme also matches its own float64
-twin (tests/test_gpu_fields.py, tests/test_gpu_particles.py).
+twin (tests/passes/test_gpu_fields.py, tests/passes/test_gpu_particles.py).
 """
 import numpy as np
 import pytest

@@ -1,6 +1,6 @@
 """The results at the defaults are those recorded before the code was restructured.
 
-    python3 tests/test_unchanged.py      # re-record tests/data/step_reference.npz
+    python3 tests/passes/test_unchanged.py      # re-record tests/data/step_reference.npz
 
 The file names the revision that wrote it. A restructuring must reproduce it to
 float32 rounding: every array within 1e-5 of its own largest magnitude (a few ulp
@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-DATA = Path(__file__).parent / "data" / "step_reference.npz"
+DATA = Path(__file__).resolve().parents[1] / "data" / "step_reference.npz"
 STEPS = 3
 REL = 1e-5
 CASES = ("cup", "tank", "cloud")
@@ -73,7 +73,9 @@ def test_results_unchanged(case, reference, ctx):
 
 
 if __name__ == "__main__":
-    root = Path(__file__).resolve().parents[1]
+    if sys.argv[1:] != ["--record"]:
+        sys.exit(f"usage: python3 {Path(__file__).name} --record  (overwrites {DATA.name})")
+    root = Path(__file__).resolve().parents[2]
     sys.path.insert(0, str(root))
     data = {f"{case}/{k}": v for case in CASES for k, v in record(case).items()}
     rev = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],

@@ -78,7 +78,7 @@ def test_neighbour_counts(rng):
 
 # ---- glsph bench on a tiny sweep ----
 
-DATA = Path(__file__).resolve().parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def test_bench_tiny_sweep(ctx, tmp_path):
