@@ -1,6 +1,6 @@
 // Shared by every simulation pass: Müller's kernels, the slice-atlas
 // addressing and field sampling (CONVENTIONS.md). Constants arrive as
-// uniforms computed once on the CPU (glsph/model/kernels.py, glsph/passes.py).
+// uniforms computed once on the CPU (glsph/model/kernels.py, glsph/passes/pipeline.py).
 //
 // Macros: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND (pressure_kernel)
 // Macros: CLAMP_PRESSURE (clamp_pressure); the stencil size is derived here, not injected
