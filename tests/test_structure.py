@@ -1,4 +1,5 @@
-"""The package's layers import only downward, and no tool imports the CLI.
+"""The package's shape: its layers import only downward, no tool imports the CLI, and
+every module and function is of a size one can read at once.
 
     model < gpu < reference < passes < sim < mesh < render < tools < cli
 
@@ -59,3 +60,25 @@ def test_imports_point_down():
             if rank(b) > rank(a) or (a in ("gpu", "reference") and b in ("gpu", "reference")):
                 upward.append(f"{path.relative_to(ROOT.parent)}:{line}: {module} imports {target}")
     assert not upward, "imports against the layer order:\n" + "\n".join(upward)
+
+
+MAX_MODULE_LINES, MAX_FUNCTION_LINES = 400, 80
+
+
+def test_modules_and_functions_read_at_once():
+    """No module over 400 lines, no function over 80, unless its docstring gives the
+    reason on a line starting "Long:". Mutation caught: the 903-line dump module this
+    package once had, or its 205-line dump()."""
+    too_long = []
+    for path in sorted(ROOT.rglob("*.py")):
+        text = path.read_text()
+        name = path.relative_to(ROOT.parent)
+        if text.count("\n") > MAX_MODULE_LINES:
+            too_long.append(f"{name}: {text.count(chr(10))} lines")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                length = node.end_lineno - node.lineno + 1
+                reason = any(line.strip().startswith("Long:") for line in (ast.get_docstring(node) or "").splitlines())
+                if length > MAX_FUNCTION_LINES and not reason:
+                    too_long.append(f"{name}:{node.lineno} {node.name}(): {length} lines")
+    assert not too_long, "too long to read at once:\n" + "\n".join(too_long)
