@@ -8,7 +8,9 @@ ROOT = Path(__file__).resolve().parent.parent
 def test_setup_cfg_lists_every_package_and_shader_kind():
     cfg = configparser.ConfigParser()
     cfg.read(ROOT / "setup.cfg")
-    listed = {p.strip() for p in cfg["options"]["packages"].split(",")}
+    # as setuptools itself reads the list (a comma list broken over lines reads as one name)
+    from setuptools.config.setupcfg import read_configuration
+    listed = set(read_configuration(ROOT / "setup.cfg")["options"]["packages"])
     found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "glsph").rglob("__init__.py")}
     assert found | {"glsph.glsl"} == listed, "setup.cfg [options] packages is out of date"
     patterns = {p.strip().lstrip("*") for p in cfg["options.package_data"]["glsph.glsl"].split(",")}
