@@ -6,19 +6,16 @@ the forces into four textures instead of moving the particles.
 """
 import numpy as np
 
-from . import color, density, force, integrate, mask, particle_density
+from . import force, integrate, step
 from .declare import Pass
 
 OUTPUTS = ("density", "pressure_force", "viscosity_force", "surface_force", "acceleration")
 
 
 def run(pipe) -> dict:
-    if pipe.masking:
-        mask.run(pipe)
-    density.run(pipe)
-    particle_density.run(pipe)
-    if pipe.has_surface_tension:
-        color.run(pipe)
+    for p in step.field_passes(pipe):
+        if p is not force.PASS:
+            p.run(pipe)
     force.run(pipe, "pressure")
     force.run(pipe, "viscosity")
     state = pipe.state
