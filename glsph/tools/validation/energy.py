@@ -82,7 +82,8 @@ def _scatter(out, i, j, vec):
 
 
 class EnergyLab:
-    """The column at rest by direct sums, with the force variants and the energy account.
+    """The column at rest by direct sums, with the force variants and the energy account:
+    the shipped settled state for width 0.1 m, the lattice otherwise.
 
     form "muller" | "consistent", kernel the pressure gradient's ("wendland" | "poly6"),
     wallscale the wall force's strength (1 = the model's -(p_i/rho_i^2) G, 0.5 = the
@@ -95,7 +96,10 @@ class EnergyLab:
         if form not in FORMS or kernel not in KERNELS or wallgrad not in ("field", "exact"):
             raise ValueError(f"form {form!r}, kernel {kernel!r}, wallgrad {wallgrad!r}: "
                              f"one of {FORMS}, {KERNELS}, ('field', 'exact')")
-        sc = build_scene(rest_column_spec(width), **overrides)
+        spec = rest_column_spec(width)
+        if abs(width - 0.1) > 1e-12:
+            spec["block"][0].pop("settled", None)    # the shipped state is the 0.1 m column's
+        sc = build_scene(spec, **overrides)
         self.p = p = sc.params
         self.x = np.array(sc.position[:, :3], np.float64)
         self.v = np.array(sc.velocity[:, :3], np.float64)
@@ -253,7 +257,7 @@ def run_energy(t_end, every=0.025, t_settle=0.0, progress=None, **options):
         lab.settle(t_settle)
     chunk = max(1, int(round(every / lab.p.dt)))
     rows = [lab.sample()]
-    while lab.t < t_end - 1e-12:
+    while lab.t < t_end - 0.5 * chunk * lab.p.dt:     # the last sample may fall a rounding short
         for _ in range(chunk):
             lab.step()
         rows.append(lab.sample())
