@@ -331,6 +331,7 @@ def plot_energy(results, path):
     ax.line([(0, 1e-4), (t_hi, 1e-4)], (170, 170, 170), 1)
     for r in results:
         ax.line([(t, e) for t, e in zip(r["t"], r["ke"]) if e > 0], CASE_COLORS.get(r["name"], (20, 20, 20)), 2)
-    legend(ax, 110, 80, [(f"{r['name']}: {r['label']}", CASE_COLORS.get(r["name"], (20, 20, 20)), "line")
+    # the plot's font has no ü
+    legend(ax, 110, 80, [(f"{r['name']}: {r['label']}".replace("ü", "ue"), CASE_COLORS.get(r["name"], (20, 20, 20)), "line")
                          for r in results])
     img.save(path)
