@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-from ...sim.scenes import SCENES, build_scene
+from ...sim.builtin import SCENES
+from ...sim.scenes import build_scene
 from .core import Run, _info, martin_moyce, settle
 
 

@@ -5,7 +5,8 @@ import math
 
 import numpy as np
 
-from ...sim.scenes import SCENES, build_scene, load_scene
+from ...sim.builtin import SCENES
+from ...sim.scenes import build_scene, load_scene
 from .core import Run, _info
 
 
