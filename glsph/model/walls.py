@@ -43,9 +43,11 @@ the 1-D integrals of the kernels over a half-space; where that half-space
 reaches through the box's floor or ceiling (a base standing on the floor),
 the part the box already counts is taken out. A radial face is taken as the
 whole cylinder it lies on (cylinder_profiles, a 3-D quadrature per face).
-Contributions of several obstacles add up: a concave corner between two
-obstacles (the cup's wall on its base) counts its overlap twice, 13-22% too
-much D_w within h of the corner.
+Contributions of several obstacles add up; where two of them meet in a concave
+corner (the cup's wall standing on its base) the solid behind both faces would
+count twice, so that overlap, the ring {rho > r_in, y < the base's top}, is
+taken out once (corner_profiles: a 3-D quadrature per table point, in the
+corner's (rho, y) half-plane).
 """
 from __future__ import annotations
 
@@ -156,7 +158,63 @@ def obstacle_field(params, obstacles, centres) -> np.ndarray:
             out[both, 1] -= sign * np.interp(depth[both], d_tab, g_tab)
             out[both, 3] -= np.interp(depth[both], d_tab, f_tab)
             out[both, 4] -= np.interp(depth[both], d_tab, l_tab)
+    for wall, base in _corners(obstacles):
+        out -= _corner_correction(params, wall, base, centres)
     return out
+
+
+def corner_profiles(params, R, samples=17, Q=64):
+    """The kernels' integrals over the ring {rho > R, y < 0} seen from a point at rho =
+    R - a, y = b (a, b in [0, h]: inside a cup's wall, above its base), tabulated on a
+    samples x samples grid of (a, b): (5, samples, samples) with G's radial (outward from
+    the axis), vertical and tangential components first, then D_w and L_w. The midpoint
+    rule on Q^3 points over the kernel's cube; the ring's side depends on (x, z) only, so
+    each a sums the cube's y planes once and each b takes the planes below -b."""
+    h = params.h
+    s = 2 * h / Q
+    axis = -h + (np.arange(Q) + 0.5) * s
+    u = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1)       # [x, y, z]
+    k = np.stack(_kernels(params, u), axis=-1) * s ** 3                       # (Q, Q, Q, 5)
+    d = np.linspace(0.0, h, samples)
+    out = np.zeros((5, samples, samples))
+    for n, a in enumerate(d):                                      # the point at x = R - a, z = 0
+        beyond = np.hypot(R - a + axis[:, None], axis[None, :]) > R            # [x, z]
+        planes = np.einsum("xz,xyzc->yc", beyond.astype(float), k)            # per y plane
+        for m, b in enumerate(d):
+            out[:, n, m] = planes[axis < -b].sum(axis=0)
+    return d, out
+
+
+def _corner_correction(params, walls_of, base, centres):
+    """(N, 5) to subtract where `walls_of`'s inner face meets `base`'s top face."""
+    d, table = corner_profiles(params, walls_of.r_in)
+    ox, oz = centres[:, 0] - walls_of.center[0], centres[:, 2] - walls_of.center[1]
+    rho = np.hypot(ox, oz)
+    a, b = walls_of.r_in - rho, centres[:, 1] - base.y1
+    near = (a >= 0) & (b >= 0) & (a <= params.h) & (b <= params.h) & (centres[:, 1] <= walls_of.y1)
+    out = np.zeros((len(centres), 5))
+    if not near.any():
+        return out
+    # bilinear in the table's (a, b) grid
+    step = d[1] - d[0]
+    fa, fb = a[near] / step, b[near] / step
+    ia, ib = np.minimum(fa.astype(int), len(d) - 2), np.minimum(fb.astype(int), len(d) - 2)
+    ta, tb = fa - ia, fb - ib
+    vals = ((1 - ta) * (1 - tb) * table[:, ia, ib] + ta * (1 - tb) * table[:, ia + 1, ib]
+            + (1 - ta) * tb * table[:, ia, ib + 1] + ta * tb * table[:, ia + 1, ib + 1]).T
+    radial = np.column_stack([ox[near], oz[near]]) / np.maximum(rho[near], 1e-300)[:, None]
+    out[near, 0] = vals[:, 0] * radial[:, 0] - vals[:, 2] * radial[:, 1]
+    out[near, 2] = vals[:, 0] * radial[:, 1] + vals[:, 2] * radial[:, 0]
+    out[near, 1], out[near, 3], out[near, 4] = vals[:, 1], vals[:, 3], vals[:, 4]
+    return out
+
+
+def _corners(obstacles):
+    """(wall, base) pairs that meet in a concave ring: the same axis, the base's top inside
+    the wall's height and the base reaching under the wall's inner face."""
+    return [(w, b) for w in obstacles for b in obstacles
+            if w is not b and w.r_in > 0 and tuple(w.center) == tuple(b.center)
+            and w.y0 <= b.y1 < w.y1 and b.r_in < w.r_in <= b.r_out]
 
 
 def _kernels(params, u):

@@ -115,5 +115,11 @@ def test_cup_floor_and_wall_match_the_quadrature():
     i_wall = M + int((cx + wall.r_in) / p.dx) - 1                     # last cell inside the wall
     j_mid = M + int(0.3 / p.dx)                                       # more than h from base and rim
     cells += [(i_wall, j_mid, c), (i_wall - 2, j_mid, c)]             # the annular wall
+    # the inner corner, wall on base: the solid behind both faces must count once (it
+    # counted twice before: +13% to +22% in D_w, 37-59% in G); one ring of cells off the
+    # x axis as well, where G's radial part has both x and z components
+    cells += [(i_wall, j_base, c), (i_wall - 1, j_base + 1, c), (i_wall - 3, j_base, c), (i_wall, j_base + 3, c)]
+    r45 = (wall.r_in - 0.6 * p.dx) / np.sqrt(2)
+    cells += [(M + int((cx + r45) / p.dx), j_base, M + int((cz + r45) / p.dx))]
     for cell in cells:
         check(p, W, cell, solid, scale)
