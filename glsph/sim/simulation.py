@@ -23,7 +23,7 @@ from ..model import inputs
 from ..model.errors import CheckpointError, GlsphWarning, ParameterError
 from ..model.files import write_atomic
 from ..model.obstacles import MAX_OBSTACLES, Annulus
-from ..model.params import Params, names
+from ..model.params import SCHEMES, Params, names
 from ..passes import FIELDS, Pipeline, step as passes_step
 from ..passes.evaluate import run as evaluate_pass
 from . import resources, timestep
@@ -31,7 +31,7 @@ from .health import HealthCheck, HealthError, HealthReport, describe_failure
 
 ADAPT_EVERY = 10   # steps between dt updates with adaptive_dt
 
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2   # 2: the scheme is saved, and Params lost the retired speed-up switches
 
 
 def _rows(name, value, count=None):
@@ -229,7 +229,7 @@ class Simulation:
     def checkpoint(self) -> dict:
         """Everything needed to continue bit-identically."""
         pos, vel = self.state.download()
-        data = {"version": CHECKPOINT_VERSION, "position": pos, "velocity": vel,
+        data = {"version": CHECKPOINT_VERSION, "position": pos, "velocity": vel, "scheme": self.pipeline.scheme.name,
                 "time": self.time, "steps_done": self.steps_done, "dt": self.dt,
                 "params": repr(self.params.to_dict()),
                 "scene": self.scene.to_toml() if self.scene is not None else "",
@@ -275,12 +275,16 @@ class Simulation:
     def _from_checkpoint(cls, data):
         import ast
         from .scenes import scene_from_toml
-        missing = {"version", "position", "velocity", "time", "steps_done", "dt", "params", "scene",
-                   "obstacles"} - set(data)
+        if "version" not in data:
+            raise CheckpointError("not a glsph checkpoint: no version")
+        # an older version is named as such, not as a file missing what this version added
+        if data["version"].shape != () or int(data["version"]) != CHECKPOINT_VERSION:
+            raise CheckpointError(f"checkpoint version {data['version']!r} is not {CHECKPOINT_VERSION} "
+                                  "(written by another glsph version: start the run again)")
+        missing = {"position", "velocity", "time", "steps_done", "dt", "params", "scene",
+                   "obstacles", "scheme"} - set(data)
         if missing:
             raise CheckpointError(f"not a glsph checkpoint: no {', '.join(sorted(missing))}")
-        if data["version"].shape != () or int(data["version"]) != CHECKPOINT_VERSION:
-            raise CheckpointError(f"checkpoint version {data['version']!r} is not {CHECKPOINT_VERSION}")
         try:
             raw = ast.literal_eval(str(data["params"]))
         except (ValueError, SyntaxError, MemoryError, RecursionError):
@@ -300,7 +304,9 @@ class Simulation:
         steps = inputs.number("steps_done", data["steps_done"].item() if data["steps_done"].shape == ()
                               else data["steps_done"], lo=0, integer=True)
         # the run was checked against the bound when it started
-        sim = cls(params, pos[:, :3], vel[:, :3], pos[:, 3] > 0.5, obstacles, emit, scene=scene, warn_dt=False)
+        scheme = inputs.choice("scheme", str(data["scheme"]), SCHEMES)
+        sim = cls(params, pos[:, :3], vel[:, :3], pos[:, 3] > 0.5, obstacles, emit, scene=scene, warn_dt=False,
+                  scheme=scheme)
         # exact bits back, density in velocity.w included
         sim.state.upload_rows(pos, vel)
         if "prev_position" in data:

@@ -125,7 +125,11 @@ def test_a_checkpoint_with_wrong_contents_is_refused(ctx, tmp_path):
                           (lambda d: d.update(position=d["position"][:, :3]), "position is not a finite"),
                           (lambda d: d.update(params="{'h': 'x'}"), "invalid values: h = 'x'"),
                           (lambda d: d.update(params="__import__('os')"), "not a parameter table"),
-                          (lambda d: d.update(dt=-1.0), "dt = -1.0")):
+                          (lambda d: d.update(dt=-1.0), "dt = -1.0"),
+                          (lambda d: d.update(scheme="fast"), "scheme = 'fast'"),
+                          (lambda d: d.pop("scheme"), "no scheme"),
+                          # an older version: named as one, not as a file missing what came later
+                          (lambda d: (d.update(version=1), d.pop("scheme")), "checkpoint version 1 is not 2")):
         bad = dict(data)
         change(bad)
         np.savez(tmp_path / "c.npz", **bad)

@@ -86,11 +86,15 @@ def test_toml_scene_roundtrip_and_errors(tmp_path):
         load_scene(tmp_path / "missing.toml")
 
 
-def test_checkpoint_roundtrip_is_bit_exact(ctx, tmp_path):
-    sim = glsph.Simulation.from_scene("cup", n=16, h=0.15)
+@pytest.mark.parametrize("scheme", ["glsph", "paper"])
+def test_checkpoint_roundtrip_is_bit_exact(ctx, tmp_path, scheme):
+    """The checkpoint keeps the scheme: the paper's run continues in the paper's scheme
+    (its p(x_c) force would differ from the default's after one step)."""
+    sim = glsph.Simulation.from_scene("cup", n=16, h=0.15, scheme=scheme)
     sim.step(30)
     sim.save_checkpoint(tmp_path / "c.npz")
     again = glsph.Simulation.load_checkpoint(tmp_path / "c.npz")
+    assert again.pipeline.scheme.name == scheme
     sim.step(10)
     again.step(10)
     a, b = sim.read_particles(), again.read_particles()
