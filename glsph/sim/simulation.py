@@ -279,7 +279,7 @@ class Simulation:
             raise CheckpointError("not a glsph checkpoint: no version")
         # an older version is named as such, not as a file missing what this version added
         if data["version"].shape != () or int(data["version"]) != CHECKPOINT_VERSION:
-            raise CheckpointError(f"checkpoint version {data['version']!r} is not {CHECKPOINT_VERSION} "
+            raise CheckpointError(f"checkpoint version {data['version']} is not {CHECKPOINT_VERSION} "
                                   "(written by another glsph version: start the run again)")
         missing = {"position", "velocity", "time", "steps_done", "dt", "params", "scene",
                    "obstacles", "scheme"} - set(data)
