@@ -7,9 +7,12 @@ p_i applied at the particle) are run on the same particles. What only the layout
 and the skipping change is equal to float32 rounding: the density and colour
 fields, the viscosity weights F.w, rho_i and the viscous force. The pressure
 force differs by the form of Müller's -(p_i + p_j) term (p(x_c) against p_i, an
-interpolation error of p over one cell): it is held to the accuracy goal of the
-32^3 grid, 0.15 g RMS (docs/accuracy.md). Each scheme also matches its own float64
-twin (tests/passes/test_gpu_fields.py, tests/passes/test_gpu_particles.py).
+interpolation error of p over one cell). On these soft clouds (gas_constant 20)
+the two differ by 0.05-0.08 g RMS, held here to 0.15 g, the 32^3 accuracy goal:
+the check is that both schemes run the same model, not that the paper's form is
+accurate (on the settled cup and tank at 32^3 it is 0.74 g RMS off the direct sums, against
+glsph's 0.10: docs/bench.md). Each scheme also matches its own float64 twin
+(tests/passes/test_gpu_fields.py, tests/passes/test_gpu_particles.py).
 """
 import numpy as np
 import pytest
