@@ -21,43 +21,29 @@ def dambreak_discussion(db):
              if k in runs and runs[k]["T"][-1] >= T1 and e[k]["T_wall"] >= T1}
     data_speed = (np.interp(T1, Td, Zd) - np.interp(T0, Td, Zd)) / (T1 - T0)
     c = runs["coarse"]
-    cw, cn = db["columns"][True], db["columns"][False]
+    vd = db["vs_direct"]
+    side = lambda x: "ahead of" if x > 0 else "behind"      # noqa: E731 (the sign of a front error)
+    model = e["direct"]
     out = ["**Where glsph and the data disagree, and why.**", "",
-           f"- At the scene's grid (h = {c['h_over_dx']:.1f} dx) most of the error is the method's: glsph's front "
-           f"runs ahead of the direct sums by {db['vs_direct']['coarse']['rms']:.2f} a rms and ahead of the data by "
-           f"{e['coarse']['mean']:+.2f} a on average. A grid of 3 cells per h samples the pressure force "
-           "poorly (the README's accuracy section: 33% relative error in the acceleration at h = 3.2 dx), "
-           "and the noise pushes the thin front along. At twice the resolution (h = "
-           f"{runs['fine']['h_over_dx']:.1f} dx) glsph follows the direct sums to "
-           f"{db['vs_direct']['fine']['rms']:.2f} a rms: the method's error has gone, what is left is the model's.",
-           f"- The model (direct sums) lags the data ({e['direct']['mean']:+.2f} a on average, "
-           f"{e['direct']['err'][-1]:+.2f} a at T = {e['direct']['T'][-1]:.1f}). It is under-resolved: with 16 "
-           f"particles across a instead of 12 the lag halves ({e['direct_fine']['mean']:+.2f} a on average, "
-           f"rms {e['direct_fine']['rms']:.2f} a)" if "direct_fine" in e else
-           f"- The model (direct sums) lags the data ({e['direct']['mean']:+.2f} a on average)",
-           ]
+           f"- At the scene's grid (h = {c['h_over_dx']:.1f} dx) glsph's front is {vd['coarse']['rms']:.2f} a rms "
+           f"from the direct sums of the same scene and {side(e['coarse']['mean'])} the data by "
+           f"{abs(e['coarse']['mean']):.2f} a on average; at twice the resolution (h = "
+           f"{runs['fine']['h_over_dx']:.1f} dx) it is {vd['fine']['rms']:.2f} a rms from the direct sums. Where that "
+           "is small against the error to the data, what is left is the model's, not the grid's.",
+           f"- The model (direct sums) runs {side(model['mean'])} the data by {abs(model['mean']):.2f} a on "
+           f"average ({model['err'][-1]:+.2f} a at T = {model['T'][-1]:.1f})"
+           + (f"; with 16 particles across a instead of 12: {e['direct_fine']['mean']:+.2f} a on average, "
+              f"rms {e['direct_fine']['rms']:.2f} a" if "direct_fine" in e else "")]
     out[-1] += (f". Its viscosity is 1000 times water's (Re = sqrt(g a) a / nu = "
-                f"{math.sqrt(9.81 * c['a']) * c['a'] / c['viscosity']:.0f}), and the column starts from a "
-                "lattice at zero pressure, so its first moments go into compressing itself, most of all at the "
-                "floor, whose kernels are half empty without the wall field.")
+                f"{math.sqrt(9.81 * c['a']) * c['a'] / c['viscosity']:.0f}) and its walls have no friction.")
     if speed:
         out.append(f"- Front speed dZ/dT between T = {T0} and {T1}: the data {data_speed:.2f}; " +
                    ", ".join(f"{db_label(k, runs[k])} {v:.2f}" for k, v in speed.items()) +
                    ". Shallow-water theory on a frictionless floor (Ritter) gives 2; the experiment's floor "
                    "has friction, this model's walls have none.")
-    out.append(f"- With the wall field on (walls = true) the front runs far ahead: mean error "
-               f"{e['walls']['mean']:+.2f} a (glsph) and {e['walls_direct']['mean']:+.2f} a (direct sums), and "
-               "faster than Ritter's dZ/dT = 2 at times, which an inviscid model cannot do without gaining "
-               "energy. At t = 0 the wall field makes the lattice's floor and back layers read up to "
-               f"{100 * (db['start_density']['max'] - 1):.0f}% over rest density (p = "
-               f"{db['start_density']['p_max']:.0f} kPa against rho_0 g 2a = {2 * 9.81 * c['a']:.0f} kPa), which "
-               "kicks the column off the back wall. The "
-               f"same column behind a gate (`glsph.tools.validation.column_at_rest`, a box exactly a wide, direct "
-               f"sums): with walls on its mean speed grows to {cw['v_rms'][-1]:.2f} m/s in "
-               f"{1e3 * cw['t'][-1]:.0f} ms instead of settling; with walls off it does not stand either, it "
-               f"sinks from {cn['top'][0]:.2f} a to {cn['top'][-1]:.2f} a (v_rms {cn['v_rms'][-1]:.2f} m/s) onto "
-               "its half-empty floor layer. The tank scene's viscosity (0.2, 200 times this one) hides the "
-               "first; the dam break cannot afford it. So the scene leaves walls off.")
+    out.append("- The scene runs with the wall field on, from its column settled behind the gate with the walls "
+               "(glsph/data/dambreak_settled.npz): section 4 has the walls' own runs (scripts/validate_walls.py), "
+               "a column at rest, the slip and no-slip floors, and where the column at rest gains energy.")
     out.append(f"- Method settings of these runs: self_correction {c['self_correction']}, sampling "
                f"{c['sampling']}, {c['precision']} fields. A run is repeatable: the same run twice on llvmpipe "
                "gives the same front to the bit.")

@@ -96,10 +96,7 @@ class EnergyLab:
         if form not in FORMS or kernel not in KERNELS or wallgrad not in ("field", "exact"):
             raise ValueError(f"form {form!r}, kernel {kernel!r}, wallgrad {wallgrad!r}: "
                              f"one of {FORMS}, {KERNELS}, ('field', 'exact')")
-        spec = rest_column_spec(width)
-        if abs(width - 0.1) > 1e-12:
-            spec["block"][0].pop("settled", None)    # the shipped state is the 0.1 m column's
-        sc = build_scene(spec, **overrides)
+        sc = build_scene(rest_column_spec(width), **overrides)
         self.p = p = sc.params
         self.x = np.array(sc.position[:, :3], np.float64)
         self.v = np.array(sc.velocity[:, :3], np.float64)

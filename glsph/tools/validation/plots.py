@@ -11,12 +11,12 @@ from .dambreak import front_error
 from .runs import WALL_LABELS, db_label, grid_name, ms, tank_label
 
 COLORS = {"data": (20, 20, 20), "coarse": (214, 96, 20), "fine": (30, 110, 200), "direct": (40, 150, 60),
-          "direct_fine": (130, 60, 170), "walls": (240, 170, 120), "walls_direct": (150, 210, 150),
+          "direct_fine": (130, 60, 170),
           "nowalls": (214, 96, 20), "line": (20, 20, 20), "weight": (150, 150, 150), "raw": (160, 190, 230)}
 WALL_COLORS = {"gpu": (30, 110, 200), "gpu_noslip": (214, 96, 20), "direct": (40, 150, 60),
                "gpu_mirror": (150, 150, 150), "direct_small": (130, 60, 170), "gpu_visc": (214, 96, 20),
                "data": (20, 20, 20)}
-DB_ORDER = ("walls", "walls_direct", "coarse", "fine", "direct", "direct_fine")
+DB_ORDER = ("coarse", "fine", "direct", "direct_fine")
 
 
 def image(w, h):

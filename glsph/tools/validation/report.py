@@ -67,11 +67,11 @@ def _dambreak_section(db):
               f"A column a = {c['a']:g} m wide and 2a high, {c['count']} particles (a / {round(c['a'] / c['spacing'])} "
               f"spacing, h = {c['h']:g} m), in a tank {c['L'] / c['a']:g} a long; gas constant "
               f"{c['gas_constant']:g} (c = {math.sqrt(c['gas_constant']):.0f} m/s), viscosity {c['viscosity']:g}, "
-              f"dt = {c['dt'] * 1e3:g} ms, slip walls. The front is the foremost particle plus half a spacing. "
+              f"dt = {c['dt'] * 1e3:g} ms, the wall field on with slip walls, from the column settled behind the gate. The front is the foremost particle plus half a spacing. "
               "Errors are Z_sim - Z_data (in a) at the data's times, up to the point where the front comes within "
               "a / 2 of the far wall.", ""]
     rows = []
-    for key in ("coarse", "fine", "direct", "direct_fine", "walls", "walls_direct"):
+    for key in ("coarse", "fine", "direct", "direct_fine"):
         if key not in runs:
             continue
         r, e = runs[key], errs[key]
@@ -84,8 +84,7 @@ def _dambreak_section(db):
     lines += [f"Method error, glsph against the direct sums on the same particles (rms / max |Z_glsph - Z_direct| "
               f"up to the wall): grid {grid_name(runs['coarse'])}: {vd['coarse']['rms']:.2f} / {vd['coarse']['max_abs']:.2f} a; "
               f"grid {grid_name(runs['fine'])}: {vd['fine']['rms']:.2f} / {vd['fine']['max_abs']:.2f} a "
-              f"(ratio {vd['coarse']['rms'] / max(vd['fine']['rms'], 1e-9):.1f} for twice the resolution). "
-              f"With walls on: {db['walls_vs_direct']['rms']:.2f} a.", ""]
+              f"(ratio {vd['coarse']['rms'] / max(vd['fine']['rms'], 1e-9):.1f} for twice the resolution).", ""]
     lines += dambreak_discussion(db)
     return lines
 

@@ -18,7 +18,8 @@ from .dambreak import dambreak_spec
 
 def rest_column_spec(width=0.1, **params):
     """The dam break's column, `width` wide (a multiple of a / 6 = 0.0167) and twice as
-    high, in a closed box `width` x 2.5 `width` x 0.75 a (0.75 a deep as the tank is)."""
+    high, in a closed box `width` x 2.5 `width` x 0.75 a (0.75 a deep as the tank is);
+    it starts from the dam break's shipped settled state at width 0.1, else from the lattice."""
     spec = dambreak_spec()
     block = spec["block"][0]
     s = float(block["spacing"])
@@ -32,6 +33,8 @@ def rest_column_spec(width=0.1, **params):
         raise ValueError(f"width {width}: the box {domain} must be a multiple of 4 cells of {dx:g}")
     spec["params"].update(grid=grid, domain=domain, **params)
     block["hi"] = [width, 2 * width, depth]
+    if abs(width - 0.1) > 1e-12:
+        block.pop("settled", None)      # the shipped settled state is the 0.1 m column's: a lattice
     spec["name"] = f"column-{width:g}"
     spec["description"] = f"the dam break's column {width:g} m wide at rest in a closed box"
     return spec

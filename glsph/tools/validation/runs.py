@@ -33,8 +33,8 @@ def timed(log, label, fn, *args, **kwargs):
 # ---------------------------------------------------------------- docs/validation.md, sections 1-3
 
 def dambreak_runs(quick, log):
-    """The dam break on both grids, by direct sums (finer particles too unless quick), walls on,
-    the oracle check, the column behind a gate, and the front errors of every run."""
+    """The dam break (walls on, from its settled column) on both grids and by direct sums
+    (finer particles too unless quick), the oracle check, and the front errors of every run."""
     T_end, T_short = (2.6, 2.6) if quick else (5.5, 4.5)
     runs = {
         "coarse": timed(log, "dam break, scene grid", D.run_dambreak, T_end),
@@ -44,18 +44,11 @@ def dambreak_runs(quick, log):
     if not quick:
         runs["direct_fine"] = timed(log, "dam break, direct sums a/16", D.run_dambreak, T_short, method="direct",
                                     spacing_per_a=16)
-    runs["walls"] = timed(log, "dam break, walls on", D.run_dambreak, T_short, walls=True)
-    runs["walls_direct"] = timed(log, "dam break, walls on, direct sums", D.run_dambreak, T_short,
-                                 method="direct", walls=True)
     check = timed(log, "dam break, oracle check", D.oracle_check, 3 if quick else 20)
-    columns = {w: timed(log, f"column behind a gate, walls {'on' if w else 'off'}", D.column_at_rest,
-                        0.05 if quick else 0.125, walls=w) for w in (True, False)}
     data = martin_moyce()
-    return {"runs": runs, "check": check, "data": data, "columns": columns,
-            "start_density": D.initial_density(walls=True),
+    return {"runs": runs, "check": check, "data": data,
             "errors": {k: D.front_error(r, data) for k, r in runs.items()},
-            "vs_direct": {k: D.front_difference(runs[k], runs["direct"]) for k in ("coarse", "fine")},
-            "walls_vs_direct": D.front_difference(runs["walls"], runs["walls_direct"])}
+            "vs_direct": {k: D.front_difference(runs[k], runs["direct"]) for k in ("coarse", "fine")}}
 
 
 def tank_runs(quick, log):
