@@ -40,8 +40,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..reference import baseline, oracle
+from ..model.files import write_atomic
 from ..model.params import Params
+from ..reference import baseline, oracle
 
 STANDARD_G = 9.80665            # the unit of force per mass where a scene has no gravity
 WALL_BAND = 0.25                # "near a wall": within 0.25 h of a wall (0.05 at h = 0.2)
@@ -219,9 +220,7 @@ def _cached(path: Path, key: str):
 
 def _save(path: Path, **arrays):
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, **arrays)
-    os.replace(tmp, path)
+    write_atomic(path, write=lambda f: np.savez_compressed(f, **arrays), prefix="")
 
 
 def direct_run(scene, steps, snapshots=(), log=None):

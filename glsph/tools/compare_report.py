@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
-import os
 from pathlib import Path
 
 import numpy as np
+
+from ..model.files import write_atomic
 
 COLORS = {"gpu": (30, 110, 200), "direct": (40, 150, 60), "data": (20, 20, 20), "line": (150, 150, 150)}
 
@@ -17,13 +19,12 @@ def write_csvs(out: Path, scene: str, numbers: dict, curves: dict):
     for name, rows, header in ((f"{scene}_numbers.csv", [[k, v] for k, v in numbers.items()], ["name", "value"]),
                                (f"{scene}_curves.csv", [[c, *vals] for c, xs in curves.items()
                                                         for vals in zip(*xs)], ["curve", "x", "gpu", "direct"])):
-        tmp = out / (name + ".tmp")
-        with open(tmp, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(header)
-            w.writerows([[repr(float(c)) if isinstance(c, (float, np.floating)) else c for c in row]
-                         for row in rows])
-        os.replace(tmp, out / name)
+        text = io.StringIO(newline="")
+        w = csv.writer(text)
+        w.writerow(header)
+        w.writerows([[repr(float(c)) if isinstance(c, (float, np.floating)) else c for c in row]
+                     for row in rows])
+        write_atomic(out / name, text.getvalue().encode())
 
 
 def read_numbers(path) -> dict:
@@ -71,9 +72,7 @@ def plot(path: Path, curves: dict, panels: list):
         for j, (label, _, _, color) in enumerate(s for s in series if s[0]):
             ax.draw.line((box[0] + 12, box[1] + 16 + 18 * j, box[0] + 36, box[1] + 16 + 18 * j), fill=color, width=3)
             ax.text((box[0] + 42, box[1] + 16 + 18 * j), label, anchor="lm")
-    tmp = path.with_suffix(".tmp.png")
-    image.save(tmp)
-    os.replace(tmp, path)
+    write_atomic(path, write=lambda f: image.save(f, format="PNG"))
 
 
 # ---------------------------------------------------------------- docs/compare.md

@@ -3,6 +3,7 @@ ran on, and the CSV itself (read back for --report-only)."""
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 import platform
@@ -10,6 +11,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from ...model.files import write_atomic
 
 PAPER_FPS = {16: 14.5, 32: 12.0, 64: 2.3}          # GeForce 6800 GT, the cup, 2400 particles, h = 0.2
 PAPER_CARD = "GeForce 6800 GT"
@@ -61,13 +64,12 @@ def machine(ctx) -> dict:
 
 
 def write_csv(rows: list, path: Path):
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
-        w.writeheader()
-        for row in rows:
-            w.writerow({k: _csv(row.get(k)) for k in COLUMNS})
-    os.replace(tmp, path)
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, fieldnames=COLUMNS, extrasaction="ignore")
+    w.writeheader()
+    for row in rows:
+        w.writerow({k: _csv(row.get(k)) for k in COLUMNS})
+    write_atomic(path, text.getvalue().encode())
 
 
 def _csv(value):

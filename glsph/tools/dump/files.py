@@ -6,12 +6,12 @@ from __future__ import annotations
 import io
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ...model.errors import GlsphError, ParameterError
+from ...model.files import write_atomic
 from .layout import WRITTEN_BY
 
 FORMAT = "glsph-dump"
@@ -72,15 +72,7 @@ class Writer:
         self._atomic(JOURNAL, text.encode())
 
     def _atomic(self, name: str, data: bytes):
-        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=self.directory)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-            os.chmod(tmp, 0o644)   # mkstemp makes it private; a dump is an ordinary output
-            os.replace(tmp, self.directory / name)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        write_atomic(self.directory / name, data)
 
     def _add(self, name: str, data: bytes, info: dict):
         if name in self.files:

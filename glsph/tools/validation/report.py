@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ...model.files import write_atomic
+
 from . import plots
 from .core import martin_moyce
 from .dambreak import front_difference, front_error
@@ -169,9 +171,7 @@ def write_validation(out, quick=False, command="python3 scripts/validate.py", lo
     plots.plot_drop(dr, images / "validation_drop.png")
     elapsed = time.perf_counter() - start
     text = summary(db, tk, dr, machine(), command, elapsed)
-    tmp = out / "validation.md.tmp"
-    tmp.write_text(text)
-    os.replace(tmp, out / "validation.md")
+    write_atomic(out / "validation.md", text.encode())
     log(stamped(f"wrote {out / 'validation.md'} and {images}/validation_*.png in {elapsed / 60:.1f} min"))
 
 
