@@ -20,6 +20,20 @@ def axis_weights(f, params):
     return 0.5 * np.stack([2 * f2 - f - f3, 2 - 5 * f2 + 3 * f3, f + 4 * f2 - 3 * f3, f3 - f2], axis=-1)
 
 
+def axis_derivatives(f, params):
+    """d/df of axis_weights (N, 3, S): what the gradient of a sampled field needs."""
+    if params.sampling != "cubic":
+        return np.stack([-np.ones_like(f), np.ones_like(f)], axis=-1)
+    f2 = f * f
+    return 0.5 * np.stack([4 * f - 1 - 3 * f2, -10 * f + 9 * f2, 1 + 8 * f - 9 * f2, 3 * f2 - 2 * f], axis=-1)
+
+
+def _offsets(S):
+    """Corner c's offsets (c % S, (c // S) % S, c // S^2) from the stencil's lowest cell, (S^3, 3)."""
+    c = np.arange(S ** 3)
+    return np.stack([c % S, (c // S) % S, c // (S * S)], axis=1)
+
+
 def corners(points, params):
     """The sampling stencil of each point: field cell indices (N, S^3, 3) as (i, j, k),
     kept on the field grid, and weights (N, S^3), exactly as CONVENTIONS.md
@@ -34,8 +48,7 @@ def corners(points, params):
     base = i0.astype(np.int64) - (S // 2 - 1)
     if S == 4:                                    # the cubic stencil moves as a whole
         base = np.clip(base, 0, n - 4)
-    c = np.arange(S ** 3)
-    offs = np.stack([c % S, (c // S) % S, c // (S * S)], axis=1)          # (S^3, 3)
+    offs = _offsets(S)
     idx = np.clip(base[:, None, :] + offs[None], 0, n - 1)
     w = wa[:, 0, offs[:, 0]] * wa[:, 1, offs[:, 1]] * wa[:, 2, offs[:, 2]]
     return idx, w
@@ -52,6 +65,24 @@ def sample(field, points, params):
     idx, w = corners(np.asarray(points, dtype=np.float64)[:, :3], params)
     vals = gather(field, idx)                     # (N, S^3) or (N, S^3, C)
     return np.einsum("nc,nc...->n...", w, vals)
+
+
+def sample_gradient(field, points, params):
+    """grad S(P) of a scalar field (nz, ny, nx) at points (N, 3): the exact derivative of
+    the sampling (so -grad S(D_w) is the force whose potential is S(D_w))."""
+    idx, _ = corners(points, params)
+    f = points / params.dx - 0.5 + FIELD_MARGIN
+    f = f - np.floor(f)
+    wa, da = axis_weights(f, params), axis_derivatives(f, params) / params.dx
+    offs = _offsets(wa.shape[-1])
+    vals = gather(np.asarray(field, np.float64), idx)
+    out = np.zeros((len(points), 3))
+    for ax in range(3):
+        w = np.ones(vals.shape)
+        for b in range(3):
+            w = w * (da if b == ax else wa)[:, b, offs[:, b]]
+        out[:, ax] = np.einsum("nc,nc->n", w, vals)
+    return out
 
 
 def own_splat(points, params):

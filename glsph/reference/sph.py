@@ -46,6 +46,14 @@ def pressure(rho, params):
     return np.maximum(p, 0.0) if params.clamp_pressure else p
 
 
+def internal_energy(rho, params):
+    """u(rho) = k (ln(rho/rho_0) + rho_0/rho - 1), the internal energy per unit mass whose
+    derivative is pressure(rho) / rho^2 (0 below rho_0 where the pressure is clamped)."""
+    r0, k = params.rest_density, params.gas_constant
+    u = k * (np.log(rho / r0) + r0 / rho - 1.0)
+    return np.where(rho > r0, u, 0.0) if params.clamp_pressure else u
+
+
 def w_poly6(kc, r2):
     """W_poly6(r) = 315/(64 pi h^9) (h^2 - r^2)^3."""
     return kc.poly6 * np.clip(kc.h ** 2 - r2, 0.0, None) ** 3

@@ -250,3 +250,18 @@ def test_sampling_clamps_beyond_the_margin():
     pts = np.array([c[0] for c in cases])
     want = 0.25 + np.array([c[1] for c in cases]) @ coef
     np.testing.assert_allclose(oracle.sample(field, pts, p), want, rtol=1e-13)
+
+
+@pytest.mark.parametrize("sampling", ["exact", "cubic"])
+def test_sample_gradient_is_the_derivative_of_the_sampling(sampling):
+    """grad S(P) against central differences of S itself (the energy lab's exact wall
+    gradient); a wrong derivative weight is off by O(1), the differences by 1e-8."""
+    from glsph.reference.sampling import sample, sample_gradient
+    p = Params.create(n=16, h=0.2, sampling=sampling)
+    rng = np.random.default_rng(3)
+    field = rng.normal(size=p.field_grid[::-1])
+    x = rng.uniform(0.05, 0.95, (20, 3))
+    e = 1e-6
+    numeric = np.stack([(sample(field, x + e * d, p) - sample(field, x - e * d, p)) / (2 * e) for d in np.eye(3)], 1)
+    got = sample_gradient(field, x, p)
+    assert np.abs(got - numeric).max() < 1e-6 * np.abs(numeric).max()

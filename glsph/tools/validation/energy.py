@@ -30,7 +30,7 @@ from ...model.walls import wall_field
 from ...reference import sph
 from ...reference.baseline import CellList
 from ...reference.pairs import accumulate, grid_pairs
-from ...reference.sampling import axis_weights, corners, gather, sample
+from ...reference.sampling import sample, sample_gradient
 from ...sim.scenes import build_scene
 from .rest import near_wall, rest_column_spec
 
@@ -38,41 +38,6 @@ FORMS = ("muller", "consistent")
 KERNELS = ("wendland", "poly6")
 COLUMNS = ("t", "ke", "pe", "ui", "e_solid", "energy", "rho_wall", "rho_wall_max", "top", "collisions",
            "w_wall", "w_dev", "w_visc", "w_coll")
-
-
-def _axis_derivatives(f, params):
-    """d/df of `axis_weights` (N, 3, S)."""
-    if params.sampling != "cubic":
-        return np.stack([-np.ones_like(f), np.ones_like(f)], axis=-1)
-    f2 = f * f
-    return 0.5 * np.stack([4 * f - 1 - 3 * f2, -10 * f + 9 * f2, 1 + 8 * f - 9 * f2, 3 * f2 - 2 * f], axis=-1)
-
-
-def sample_gradient(field, points, params):
-    """grad S(P) of a scalar field (nz, ny, nx) at points (N, 3): the exact derivative of
-    the sampling, so that -grad S(D_w) is the force of the energy sum S(D_w)."""
-    idx, _ = corners(points, params)
-    f = points / params.dx - 0.5 + FIELD_MARGIN
-    f = f - np.floor(f)
-    wa, da = axis_weights(f, params), _axis_derivatives(f, params) / params.dx
-    S = wa.shape[-1]
-    c = np.arange(S ** 3)
-    offs = np.stack([c % S, (c // S) % S, c // (S * S)], axis=1)
-    vals = gather(np.asarray(field, np.float64), idx)
-    out = np.zeros((len(points), 3))
-    for ax in range(3):
-        w = np.ones((len(points), S ** 3))
-        for b in range(3):
-            w = w * (da if b == ax else wa)[:, b, offs[:, b]]
-        out[:, ax] = np.einsum("nc,nc->n", w, vals)
-    return out
-
-
-def internal(rho, params):
-    """u(rho), the internal energy per unit mass whose derivative is p / rho^2."""
-    r0, k = params.rest_density, params.gas_constant
-    u = k * (np.log(rho / r0) + r0 / rho - 1.0)
-    return np.where(rho > r0, u, 0.0) if params.clamp_pressure else u
 
 
 def _scatter(out, i, j, vec):
@@ -166,7 +131,7 @@ class EnergyLab:
         P[on] = sph.pressure(D[on], p) / D[on] ** 2
         for q, f, rv, r2 in found:
             accumulate(q, (vol * P[f] * sph.grad_poly6(kc, r2))[:, None] * rv, n, acc)
-        return float(vol * np.sum(internal(D[on], p)) / (n * m)), acc
+        return float(vol * np.sum(sph.internal_energy(D[on], p)) / (n * m)), acc
 
     def fields(self):
         """Everything a step and a sample need, in the particles' own order."""
@@ -236,7 +201,7 @@ class EnergyLab:
         ga = self.ga
         ke = 0.5 * np.mean(np.sum(self.v ** 2, axis=1)) / ga
         pe = -np.mean(self.x @ self.g) / ga
-        ui = np.mean(internal(F["rho"], self.p)) / ga
+        ui = np.mean(sph.internal_energy(F["rho"], self.p)) / ga
         es = F["e_solid"] / ga
         rho = F["rho"] / self.p.rest_density
         wall = near_wall(self.x, self.p, self.spacing)
