@@ -17,13 +17,13 @@ from .errors import ParameterError
 
 INTEGRATORS = ("symplectic_euler", "verlet")
 SAMPLINGS = ("cubic", "exact", "hardware")
-PRESSURE_KERNELS = ("spiky", "wendland")
+PRESSURE_KERNELS = ("spiky", "wendland", "poly6")
 # Cells of field grid beyond each face of the domain: a particle on a wall then
 # has its whole sampling stencil (four cells per axis for cubic) on cells that
 # really hold the splatted sums, instead of clamped copies half a cell inside.
 FIELD_MARGIN = 2
 PRECISIONS = ("float32", "float16")
-WALL_FORCES = ("gradient", "mirror")
+WALL_FORCES = ("gradient", "mirror", "solid")
 NO_SLIP = ("none", "floor", "all")
 # How the step computes the model (not a Params field: the same model either way up to the
 # pressure form; CONVENTIONS.md): glsph's passes, or Kolb & Cuntz's scheme as published
@@ -60,13 +60,16 @@ class Params:
     integrator: str = "symplectic_euler"
     sampling: str = "cubic"             # cubic: Catmull-Rom over 4^3 cells; exact: trilinear
                                         # texelFetch of 8 cells; hardware: bilinear texture()
-    pressure_kernel: str = "wendland"   # grad W of the pressure force: Müller's spiky, or
-                                        # Wendland C2 (smooth at r = 0, so the grid resolves it)
+    pressure_kernel: str = "wendland"   # grad W of the pressure force: Müller's spiky,
+                                        # Wendland C2 (smooth at r = 0, so the grid resolves it), or
+                                        # poly6, the density's own kernel (energy-consistent)
     self_correction: bool = True        # remove the particle's own interpolated splat (CONVENTIONS.md);
                                         # on the Pareto front at no measurable cost (docs/bench.md)
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
     walls: bool = False                 # solids count as liquid at rest (glsph/model/walls.py)
-    wall_force: str = "gradient"        # -(p_i/rho_i) grad D_w (conservative); mirror: -(p_i/rho_i) G_p
+    wall_force: str = "gradient"        # -(p_i/rho_i) grad D_w; mirror: -(p_i/rho_i) G_p; solid: half
+                                        # of grad D_w plus the solid's own pressure (glsph/model/walls.py)
+    solid_mass: float = 1.0             # wall_force = "solid": a solid cell's mass, in rho_0 dx^3
     no_slip: str = "none"               # walls with friction (-mu v_i L_w): none, floor (y = 0) or all
     precision: str = "float32"          # attachment format of the fields
 
@@ -88,13 +91,13 @@ class Params:
                 "domain[a] / grid[a] must be equal on all three axes")
         set_("gravity", _vec3("gravity", self.gravity))
         for name in ("h", "mass", "rest_density", "gas_constant", "viscosity",
-                     "surface_tension", "surface_threshold", "dt", "restitution"):
+                     "surface_tension", "surface_threshold", "dt", "restitution", "solid_mass"):
             set_(name, inputs.number(name, getattr(self, name)))
         positive = ("h", "mass", "rest_density", "dt")
         for name in positive:
             if getattr(self, name) <= 0:
                 raise ParameterError(f"{name} = {getattr(self, name)} must be > 0")
-        for name in ("gas_constant", "viscosity", "surface_tension", "surface_threshold"):
+        for name in ("gas_constant", "viscosity", "surface_tension", "surface_threshold", "solid_mass"):
             if getattr(self, name) < 0:
                 raise ParameterError(f"{name} = {getattr(self, name)} must be >= 0")
         if not 0.0 <= self.restitution <= 1.0:

@@ -13,8 +13,7 @@ liquid at rest density rho_0 that neither moves nor splats:
 D_w is added to the density field (at every cell and at every particle), and
 each particle feels the wall's pressure as f_w = -(p_i / rho_i) G(x_i), i.e.
 the acceleration -(p_i / rho_i^2) grad D_w: the derivative of the particle's
-internal energy through the wall part of its own density. The wall force is
-then conservative with the density it acts through (`wall_force =
+internal energy through the wall part of its own density (`wall_force =
 "gradient"`). The older Müller-style mirror (`wall_force = "mirror"`, the
 wall's pressure mirrored from the particle) takes G = rho_0 integral_solid
 grad W_p dy with W_p the pressure kernel instead; it is not the gradient of
@@ -24,6 +23,28 @@ liquid at rest for the viscosity too: f_v += -mu v_i L_w(x_i) (Müller's
 viscosity term with v_w = 0 and m_w / rho_w = dy); with `no_slip = "floor"`
 L_w is the floor's alone (y < 0), so that a thin slice of a wide tank has
 friction on its floor but not on the side walls that only bound the slice.
+
+The wall force above is the derivative of the whole of sum_i m u(rho_i) through
+D_w, but Müller's pair force conserves only half of it (to second order it is
+the gradient of (1/2) sum_i m u(rho_i)): half of -(p_i / rho_i^2) grad D_w then
+has no potential behind it and, through p_i, does work on a liquid at rest
+(docs/validation.md measures it). `wall_force = "solid"` keeps the energy at
+the box's walls: the particle feels half of their force, -(1/2)(p_i / rho_i^2)
+grad D_w (G holds the box's half), and the field margin's cells beyond the box
+(solid_cells) become frozen liquid of mass M = solid_mass rho_0 dx^3 each, with
+a pressure energy M u(D[c]) of their own, D[c] the density field at the cell
+(D_w and the liquid's splat); its exact gradient pushes the liquid off the
+wall, a_i = -sum_c M p(D[c]) / D[c]^2 grad W_poly6(x_i - x_c)
+(glsph/passes/solid.py). With the poly6 pressure gradient (`pressure_kernel =
+"poly6"`) the whole force then conserves KE + PE + (1/2) sum_i m u(rho_i) +
+sum_c M u(D[c]) to the pair form's second order (the GPU samples the solid's
+field, like every field). Only the margin's two cells are in the grid, so the
+solid behind a box face is 2 cells deep, not h: solid_mass is a strength, not
+a density. An obstacle keeps its whole -(p_i / rho_i^2) G: its wall may be
+thinner than h with air behind, and cells inside it could not hold the
+density a thick solid's would (its half-space D_w is a model of the liquid's
+side only).
+
 All are fixed once the domain and the obstacles are, so they are computed
 here once, in float64 on the CPU, and sampled on the GPU like the other
 fields (CONVENTIONS.md).
@@ -72,7 +93,7 @@ def half_space_profiles(params, samples=4001):
     vplane = 2 * np.pi * kc.visc_lapl * (h ** 3 / 6 - h * d * d / 2 + d ** 3 / 3)
     vcum = np.concatenate([[0.0], np.cumsum(0.5 * (vplane[1:] + vplane[:-1]) * np.diff(d))])
     lw = vcum[-1] - vcum
-    if params.wall_force == "gradient":
+    if params.wall_force != "mirror":
         return d, f, -rho0 * plane, lw          # g = df/dd with the sign of the outward normal
     # by the divergence theorem the normal component is -int_plane W_p dA, W_p the
     # pressure kernel over the plane at distance d: 2 pi int W_p(r) rho drho
@@ -89,6 +110,8 @@ def _pressure_kernel(params, kc, r):
     if params.pressure_kernel == "wendland":
         q = np.clip(r / kc.h, 0.0, 1.0)
         return kc.wendland * (1 - q) ** 4 * (1 + 4 * q)
+    if params.pressure_kernel == "poly6":
+        return kc.poly6 * np.clip(kc.h * kc.h - r * r, 0.0, None) ** 3
     return 15.0 / (np.pi * kc.h ** 6) * np.clip(kc.h - r, 0.0, None) ** 3
 
 
@@ -97,7 +120,7 @@ def _gradient_stencil(params, kc, r):
     wall force, else the pressure kernel; 0 at r = 0 for spiky)."""
     h = params.h
     with np.errstate(invalid="ignore", divide="ignore"):
-        if params.wall_force == "gradient":
+        if params.wall_force != "mirror" or params.pressure_kernel == "poly6":
             return np.where(r < h, kc.poly6_grad * (h * h - r * r) ** 2, 0.0)
         if params.pressure_kernel == "wendland":
             return np.where(r < h, kc.wendland_grad * (1 - r / h) ** 3, 0.0)
@@ -136,10 +159,10 @@ def obstacle_field(params, obstacles, centres) -> np.ndarray:
         dr = rho - np.clip(rho, o.r_in, o.r_out)
         dy = centres[:, 1] - np.clip(centres[:, 1], o.y0, o.y1)
         dist = np.hypot(dr, dy)
-        near = dist < params.h
         radial = np.where(rho[:, None] > 0, np.column_stack([ox, oz]) / np.maximum(rho, 1e-300)[:, None], [1.0, 0.0])
         with np.errstate(invalid="ignore", divide="ignore"):
             nr, ny = np.where(dist > 0, dr / dist, 0.0), np.where(dist > 0, dy / dist, 1.0)
+        near = dist < params.h
         normal = np.column_stack([nr * radial[:, 0], ny, nr * radial[:, 1]])
         g, f, lw = (np.interp(dist, d_tab, t) for t in (g_tab, f_tab, l_tab))
         for concave, R, face in ((True, o.r_in, (dr < 0) & (dy == 0)), (False, o.r_out, (dr > 0) & (dy == 0))):
@@ -277,18 +300,41 @@ def _box_field(params, sub=None, floor_only=False):
     return full[:, None, None, None] - box
 
 
+def cell_centres(params) -> np.ndarray:
+    """(nz ny nx, 3) centres of the field grid's cells, in [k, j, i] order."""
+    nx, ny, nz = params.field_grid
+    k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
+    return (np.column_stack([i.ravel(), j.ravel(), k.ravel()]) - FIELD_MARGIN + 0.5) * params.dx
+
+
+def solid_cells(params, centres=None) -> np.ndarray:
+    """(nz, ny, nx) bool: the field margin's cells beyond the box's faces, the frozen liquid of
+    `wall_force = "solid"` (an obstacle, as thin as h or less with air behind, has none)."""
+    c = cell_centres(params) if centres is None else centres
+    nx, ny, nz = params.field_grid
+    return ((c < 0) | (c > np.asarray(params.domain))).any(axis=1).reshape(nz, ny, nx)
+
+
 def wall_field(params, obstacles=()) -> np.ndarray:
-    """(nz, ny, nx, 5) at the field grid's cell centres (margin included):
-    [0:3] = G, [3] = D_w, [4] = L_w."""
-    out = np.ascontiguousarray(np.moveaxis(_box_field(params), 0, -1))   # [z, y, x, channel]
+    """(nz, ny, nx, 6) at the field grid's cell centres (margin included):
+    [0:3] = G (the box's half of it with wall_force = "solid"), [3] = D_w, [4] = L_w,
+    [5] = 1 in a solid cell (solid_cells, less those an obstacle's field reaches), else 0."""
+    box = np.moveaxis(_box_field(params), 0, -1)                       # [z, y, x, channel]
+    out = np.zeros(box.shape[:3] + (6,))
+    out[..., :5] = box
+    if params.wall_force == "solid":
+        out[..., 0:3] *= 0.5                        # the box's energy-consistent half
     if params.no_slip == "floor":
         out[..., 4] = _box_field(params, floor_only=True)[4]
+    centres = cell_centres(params)
     if obstacles:
-        nx, ny, nz = params.field_grid
-        k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
-        centres = (np.column_stack([i.ravel(), j.ravel(), k.ravel()]) - FIELD_MARGIN + 0.5) * params.dx
-        extra = obstacle_field(params, obstacles, centres).reshape(out.shape)
+        extra = obstacle_field(params, obstacles, centres).reshape(box.shape)
         if params.no_slip == "floor":
             extra[..., 4] = 0.0                     # friction on the box's floor alone
-        out += extra
+        out[..., :5] += extra
+    out[..., 5] = solid_cells(params, centres)
+    if obstacles:
+        # a margin cell an obstacle's half-space reaches (under a cup's base) would count
+        # solid there that is not: it is left out, the obstacle's own G holds the liquid
+        out[..., 5] *= extra[..., 3] == 0.0
     return out

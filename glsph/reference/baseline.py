@@ -34,6 +34,7 @@ import numpy as np
 from ..model.kernels import kernel_constants
 from .motion import integrate
 from .sampling import sample
+from .solid import solid_force
 from .sph import (alive_mask, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure, surface,
                   w_poly6, wall_forces, xyz)
 
@@ -159,6 +160,8 @@ def evaluate(positions, velocities, params, alive=None, walls=None):
     if walls is not None:
         wf, wv = wall_forces(walls, xs, np.stack(vs, axis=1), rho, params)
         fp, fv = fp + wf, fv + wv
+        if params.wall_force == "solid":     # the cells' density: exact sums at their centres
+            fp = fp + solid_force(None, walls, xs, rho, params)
     fs = surface(cn, cl, params)
     back = np.empty(n, dtype=np.int64)                        # from cell order back to particle order
     back[cells.order] = np.arange(n)

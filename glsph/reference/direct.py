@@ -7,6 +7,7 @@ import numpy as np
 from ..model.kernels import kernel_constants
 from .pairs import accumulate, direct_pairs
 from .sampling import sample
+from .solid import solid_force
 from .sph import (alive_mask, along, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure,
                   surface, w_poly6, wall_forces, xyz)
 
@@ -16,8 +17,9 @@ def evaluate(positions, velocities, params, alive=None, walls=None):
 
     Returns 'density' (N,), 'pressure_force', 'viscosity_force', 'surface_force',
     'acceleration' (N, 3); rows of particles not alive are zeros. `walls` (the
-    static field of glsph.model.walls, (nz, ny, nx, 4)) adds the walls' density and
-    pressure, sampled at the particles: it is a grid field on both paths."""
+    static field of glsph.model.walls, (nz, ny, nx, 6)) adds the walls' density and
+    pressure, sampled at the particles: it is a grid field on both paths; the solid's
+    own pressure (wall_force = "solid") is summed over its cells exactly."""
     alive = alive_mask(alive, positions)
     x, v = xyz(positions)[alive], xyz(velocities)[alive]
     kc, m, n = kernel_constants(params.h), params.mass, len(x)
@@ -43,5 +45,7 @@ def evaluate(positions, velocities, params, alive=None, walls=None):
     if walls is not None:
         wf, wv = wall_forces(walls, x, v, rho, params)
         fp, fv = fp + wf, fv + wv
+        if params.wall_force == "solid":     # the cells' density: exact sums at their centres
+            fp = fp + solid_force(None, walls, x, rho, params)
     fs = surface(cn, cl, params)
     return pack(alive, rho, fp, fv, fs, params)

@@ -19,6 +19,7 @@ from ..model.kernels import kernel_constants
 from ..model.params import scheme_name
 from .pairs import accumulate, grid_pairs
 from .sampling import gather, own_splat, sample
+from .solid import solid_force
 from .sph import (alive_mask, along, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure,
                   surface, w_poly6, wall_forces, xyz)
 
@@ -165,7 +166,8 @@ def evaluate_grid(positions, velocities, params, alive=None, walls=None, scheme=
     """The grid path of one step's force evaluation, same keys as `evaluate`:
     density pass -> [colour pass if sigma > 0] -> force pass -> per-particle terms.
     With `walls` the static wall density joins the density field everywhere it is
-    read, and each particle feels `wall_forces` (glsph/model/walls.py)."""
+    read, and each particle feels `wall_forces` (glsph/model/walls.py) and, with
+    wall_force = "solid", the solid field sampled (glsph.reference.solid)."""
     alive = alive_mask(alive, positions)
     x, v = xyz(positions)[alive], xyz(velocities)[alive]
     D = density(x, None, params)
@@ -177,6 +179,8 @@ def evaluate_grid(positions, velocities, params, alive=None, walls=None, scheme=
     if walls is not None:
         wf, wv = wall_forces(walls, x, v, rho, params)
         fp, fv = fp + wf, fv + wv
+        if params.wall_force == "solid":
+            fp = fp + solid_force(D, walls, x, rho, params, exact=False)
     if params.surface_tension > 0:
         cs = particle_color(color(x, None, D, params), D, x, rho, params)
         fs = surface(cs[:, :3], cs[:, 3], params)

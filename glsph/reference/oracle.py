@@ -7,7 +7,8 @@ Two paths, both in float64, both following CONVENTIONS.md to the letter:
 - The grid twin (glsph/reference/grid.py) mirrors the GPU passes of Kolb & Cuntz
   (2005) one for one and under the same names: `density`, `color`, `force`,
   `pressure_weights`, read back at particles by `sample`, `particle_density`,
-  `particle_color`, `particle_forces`, combined by `evaluate_grid`. It approaches
+  `particle_color`, `particle_forces`, combined by `evaluate_grid`; `solid` is the
+  twin of the solid pass (glsph/reference/solid.py, wall_force = "solid"). It approaches
   `evaluate` as the grid is refined.
 
 `collide`, `integrate` and `step` (glsph/reference/motion.py) complete one
@@ -30,8 +31,9 @@ from .grid import (color, density, evaluate_grid, force, particle_color, particl
                    particle_forces, pressure_weights)
 from .motion import collide, integrate, step
 from .sampling import sample
+from .solid import solid, solid_force
 from .sph import wall_forces
 
 __all__ = ["evaluate", "density", "color", "force", "pressure_weights", "sample", "particle_density",
-           "particle_color", "particle_forces", "evaluate_grid", "wall_forces", "collide", "integrate",
+           "particle_color", "particle_forces", "evaluate_grid", "wall_forces", "solid", "solid_force", "collide", "integrate",
            "step"]

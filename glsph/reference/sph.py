@@ -81,9 +81,14 @@ def grad_wendland(kc, r):
     return kc.wendland_grad * np.clip(1.0 - r / kc.h, 0.0, None) ** 3
 
 
+def grad_poly6_r(kc, r):
+    """grad_poly6 as a function of r, as the pressure force's kernels are called."""
+    return grad_poly6(kc, r * r)
+
+
 def grad_pressure(params):
     """The radial factor of the pressure force's grad W, as Params.pressure_kernel chooses."""
-    return grad_wendland if params.pressure_kernel == "wendland" else grad_spiky
+    return {"wendland": grad_wendland, "poly6": grad_poly6_r}.get(params.pressure_kernel, grad_spiky)
 
 
 def lapl_visc(kc, r):
@@ -111,7 +116,8 @@ def surface(n_vec, lapl, params):
 def wall_forces(walls, x, v, rho, params):
     """The walls' pressure and viscosity forces at particles x (N, 3) of density rho:
     -(p_i / rho_i) G(x_i), and with no-slip walls -mu v_i L_w(x_i) (else 0); G and L_w
-    are sampled from the static wall field (glsph.model.walls) like every field."""
+    are sampled from the static wall field (glsph.model.walls) like every field. The
+    solid's own pressure (wall_force = "solid") is glsph.reference.solid's."""
     s = sample(walls, x, params)
     fp = -(pressure(rho, params) / rho)[:, None] * s[:, 0:3]
     fv = np.zeros_like(fp)
