@@ -2,7 +2,7 @@
 // addressing and field sampling (CONVENTIONS.md). Constants arrive as
 // uniforms computed once on the CPU (glsph/model/kernels.py, glsph/passes/pipeline.py).
 //
-// Macros: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND (pressure_kernel)
+// Macros: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND, PRESSURE_POLY6 (pressure_kernel)
 // Macros: CLAMP_PRESSURE (clamp_pressure); the stencil size is derived here, not injected
 
 uniform float u_h;             // kernel radius
@@ -57,6 +57,8 @@ vec3 grad_wendland(vec3 r, float len) {
 vec3 grad_pressure(vec3 r, float len) {
 #if defined(PRESSURE_WENDLAND)
     return grad_wendland(r, len);
+#elif defined(PRESSURE_POLY6)
+    return grad_poly6(r, len * len);
 #else
     return grad_spiky(r, len);
 #endif

@@ -2,7 +2,7 @@
 // out the particle's own interpolated splat if asked, add the parts that are
 // not separable (viscosity's -mu v_i F.w, the surface force's normalisation).
 //
-// Macros: SPLIT_PRESSURE, FORCE_SPLIT, HAS_SURFACE_TENSION, SELF_CORRECTION, HAS_WALLS, WALL_NO_SLIP, HAS_VISCOSITY
+// Macros: SPLIT_PRESSURE, FORCE_SPLIT, HAS_SURFACE_TENSION, SELF_CORRECTION, HAS_WALLS, WALL_NO_SLIP, HAS_VISCOSITY, WALL_SOLID
 #include "density_field.glsl"
 
 uniform sampler2D u_force0;
@@ -30,6 +30,13 @@ uniform sampler2D u_color2;
 uniform sampler2D u_color3;
 uniform float u_surface_tension;
 uniform float u_surface_threshold;
+#endif
+#if defined(WALL_SOLID)
+// the solid pass's field S (solid.frag): the solid cells' pressure, -S(P_i) per unit mass
+uniform sampler2D u_solid0;
+uniform sampler2D u_solid1;
+uniform sampler2D u_solid2;
+uniform sampler2D u_solid3;
 #endif
 uniform vec3 u_gravity;
 
@@ -94,6 +101,17 @@ vec4 sampled_wall(vec3 p) {
 #endif
 }
 
+// The walls' pressure per unit volume: -(p_i / rho_i) G(P_i), G = grad D_w (the box's
+// half with WALL_SOLID, glsph/model/walls.py), and with WALL_SOLID the solid cells'
+// push -rho_i S(P_i).
+vec3 wall_pressure(vec3 p, float rho, float pressure_i, vec3 G) {
+    vec3 f = -(pressure_i / rho) * G;     // G is 0 without walls
+#if defined(WALL_SOLID)
+    f -= rho * sample_field(u_solid0, u_solid1, u_solid2, u_solid3, p).xyz;
+#endif
+    return f;
+}
+
 // -mu v_i (F.w [+ L_w with no-slip walls]) plus, in evaluate()'s split, the
 // viscosity part of F sampled from its own field.
 vec3 viscosity_force(vec3 p, vec3 v, float weights, float wall_weights) {
@@ -129,9 +147,8 @@ Forces particle_forces(vec3 p, vec3 v, float rho) {
 #if defined(SELF_CORRECTION)
     remove_own_splat(p, rho, pressure_i, F, C);
 #endif
-    // the walls' pressure: -(p_i / rho_i) G(P_i), G = grad D_w (glsph/model/walls.py)
     vec4 wall = sampled_wall(p);
-    f.pressure = F.xyz - (pressure_i / rho) * wall.xyz;
+    f.pressure = F.xyz + wall_pressure(p, rho, pressure_i, wall.xyz);
     f.viscosity = viscosity_force(p, v, F.w, wall.w);
     f.surface = surface_force(C);
     f.acceleration = (f.pressure + f.viscosity + f.surface) / rho + u_gravity;

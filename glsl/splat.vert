@@ -1,27 +1,12 @@
 #version 430 core
-// One point sprite per particle, drawn once per slice group (four slices).
-// Macros: PASS_DENSITY (the density pass: no density read), SIZED_SPRITES
-// The two clip distances drop a particle whose kernel sphere reaches none of
-// the group's slices; a particle not alive is dropped the same way.
+// One point sprite per particle, drawn once per slice group (sprite.glsl); a
+// particle not alive is dropped.
+// Macros: PASS_DENSITY (the density pass: no density read)
 #include "common.glsl"
 #include "state.glsl"
+#include "sprite.glsl"
 #if !defined(PASS_DENSITY)
 #include "density_field.glsl"
-#endif
-
-uniform int u_group;              // slice group g: slices S g .. S g + S - 1
-uniform int u_slices_per_group;   // S: 4, or 16 for the packed density field
-uniform float u_point_size;       // 2h/dx + 1 guard pixel
-
-out gl_PerVertex {
-    vec4 gl_Position;
-    float gl_PointSize;
-    float gl_ClipDistance[2];
-};
-
-flat out vec3 v_center;       // P_j
-flat out float v_reach2;      // squared radius of the kernel's cut with the group's nearest slice
-#if !defined(PASS_DENSITY)
 flat out float v_mass_over_rho;   // m / rho_j
 flat out float v_pressure;        // p_j
 flat out vec3 v_velocity;         // v_j
@@ -30,29 +15,7 @@ flat out vec3 v_velocity;         // v_j
 void main() {
     ivec2 texel = state_texel(gl_VertexID);
     vec4 position = texelFetch(u_position, texel, 0);
-    v_center = position.xyz;
-
-    float z_first = (float(u_slices_per_group * u_group - u_margin) + 0.5) * u_dx;
-    float z_last = (float(u_slices_per_group * (u_group + 1) - u_margin) - 0.5) * u_dx;
-    gl_ClipDistance[0] = is_alive(position) ? (position.z + u_h) - z_first : -1.0;
-    gl_ClipDistance[1] = z_last - (position.z - u_h);
-
-    // A point whose centre leaves the clip volume is dropped whole, so the
-    // centre is kept on the domain even if rounding pushes it a hair outside.
-    // (the viewport is the group's tile: the field grid, margin included)
-    vec2 ndc = clamp((position.xy / u_dx + float(u_margin)) / vec2(u_grid.xy) * 2.0 - 1.0, -1.0, 1.0);
-    gl_Position = vec4(ndc, 0.0, 1.0);
-#if defined(SIZED_SPRITES)
-    // The particle reaches the group only through the circle where its kernel
-    // sphere cuts the nearest slice: a sprite of that circle covers every cell
-    // with a non-zero term (plus the guard pixel against rounding).
-    float dz = max(max(z_first - position.z, position.z - z_last), 0.0);
-    v_reach2 = max(u_h2 - dz * dz, 0.0);
-    gl_PointSize = 2.0 * sqrt(v_reach2) / u_dx + 1.0;
-#else
-    v_reach2 = u_h2;
-    gl_PointSize = u_point_size;
-#endif
+    place_sprite(position.xyz, is_alive(position));
 
 #if !defined(PASS_DENSITY)
     float rho = particle_density_of(texel);

@@ -13,13 +13,15 @@ WEIGHT, WALL, BASE = 20, 24, 28                      # pressure weights, wall fi
 # copy pass that starts the density field, which reads nothing else
 PARTICLE_DENSITY = BASE
 PREV_VELOCITY, EXTREMES, COUNTS = 32, 33, 34          # the health check's reduction
-# GL 4.5 guarantees 80 combined units; the busiest fragment stage reads 26 of them
+SOLID_CELLS, SOLID = 35, 36                           # the solid pass's sources, its field
+# GL 4.5 guarantees 80 combined units; the busiest fragment stage reads 30 of them
 
 _ATLASES = {"density": DENSITY, "force": FORCE, "color": COLOR, "visc": VISC, "weight": WEIGHT,
-            "wall": WALL, "base": BASE}
+            "wall": WALL, "base": BASE, "solid": SOLID}
 SAMPLERS = {
     **{f"u_{name}{a}": unit + a for name, unit in _ATLASES.items() for a in range(ATTACHMENTS)},
     "u_position": POSITION, "u_velocity": VELOCITY, "u_prev_position": PREV_POSITION,
     "u_emit_time": EMIT_TIME, "u_particle_density": PARTICLE_DENSITY,
     "u_prev_velocity": PREV_VELOCITY, "u_extremes": EXTREMES, "u_counts": COUNTS,
+    "u_solid_cells": SOLID_CELLS,
 }

@@ -38,6 +38,7 @@ FIELDS = {f.name: f for f in (
     Field("color", ("n.x", "n.y", "n.z", "lapl c"), "slices", "color_atlas", "color"),
     Field("force", ("F.x", "F.y", "F.z", "F.w"), "slices", "force_atlas", "force"),
     Field("pressure_weights", ("A.x", "A.y", "A.z", "0"), "slices", "weight_atlas", "pressure_weights"),
+    Field("solid", ("S.x", "S.y", "S.z", "0"), "slices", "solid_atlas", "solid"),
 )}
 
 

@@ -26,4 +26,4 @@ def run(pipe):
 
 
 PASS = Pass("integrate", "fullscreen.vert", "integrate.frag",
-            reads=("state", "density", "rho", "color", "force", "pressure_weights"), writes=("state",), run=run, twin="integrate")
+            reads=("state", "density", "rho", "solid", "color", "force", "pressure_weights"), writes=("state",), run=run, twin="integrate")

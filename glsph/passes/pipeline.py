@@ -10,6 +10,7 @@ from __future__ import annotations
 from contextlib import contextmanager
 
 import moderngl
+import numpy as np
 
 from ..gpu import units
 from ..gpu.atlas import FusedAtlases, SliceAtlas, TileLayout
@@ -57,6 +58,8 @@ class Pipeline:
         self.color_atlas = self.atlas(4, "color", masked=True) if self.has_surface_tension else None
         self.masking = self.mask is not None   # read_fields() turns it off for whole fields
         self.walls = self.wall_atlas = self.density_base = None
+        self.solid_atlas = self.solid_cells = None
+        self.solid_count = 0
         if params.walls:
             self._upload_walls()
         # rho_j per particle, written once per step by the particle density pass
@@ -80,6 +83,11 @@ class Pipeline:
     def has_surface_tension(self) -> bool:
         return self.params.surface_tension > 0.0
 
+    @property
+    def has_solid(self) -> bool:
+        """The solid cells' own pressure (wall_force = "solid"): the solid pass runs."""
+        return self.params.walls and self.params.wall_force == "solid"
+
     def atlas(self, components, name, pack=1, masked=False, dtype=None, linear=None):
         depth = self.mask[0] if masked and self.mask else None
         return SliceAtlas(self.ctx, self.params.field_grid, components, dtype or self.dtype,
@@ -99,6 +107,24 @@ class Pipeline:
         self.density_base = self.atlas(1, "wall density", pack=self.density_atlas.layout.pack,
                                        dtype="f4", linear=False)
         self.density_base.write(self.walls[..., 3].astype("f4"))
+        if self.has_solid:
+            self._upload_solid_cells()
+
+    def _upload_solid_cells(self):
+        """The solid pass's sources: one texel per solid cell, (i, j, k, D_w) with D_w
+        rounded as the density field stores it (solid.vert compares the two), and the
+        field it writes."""
+        k, j, i = np.nonzero(self.walls[..., 5] > 0)
+        dw = self.walls[k, j, i, 3].astype(self.dtype).astype("f4")
+        cells = np.column_stack([i, j, k, dw]).astype("f4")
+        width = min(len(cells), 4096)
+        rows = -(-len(cells) // width)
+        padded = np.zeros((width * rows, 4), "f4")
+        padded[:len(cells)] = cells
+        self.solid_cells = self.ctx.texture((width, rows), 4, padded.tobytes(), dtype="f4")
+        self.solid_cells.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.solid_count = len(cells)
+        self.solid_atlas = self.atlas(4, "solid", masked=True)
 
     def viscosity_atlas(self):
         if self.visc_atlas is None:
@@ -110,9 +136,10 @@ class Pipeline:
     def _flags(self) -> dict:
         p = self.params
         flags = {"SAMPLING_HARDWARE": p.sampling == "hardware", "SAMPLING_CUBIC": p.sampling == "cubic",
-                 "PRESSURE_WENDLAND": p.pressure_kernel == "wendland", "SELF_CORRECTION": p.self_correction,
-                 "CLAMP_PRESSURE": p.clamp_pressure, "HAS_VISCOSITY": p.viscosity > 0.0,
-                 "HAS_WALLS": p.walls, "WALL_NO_SLIP": p.walls and p.no_slip != "none"}
+                 "PRESSURE_WENDLAND": p.pressure_kernel == "wendland", "PRESSURE_POLY6": p.pressure_kernel == "poly6",
+                 "SELF_CORRECTION": p.self_correction, "CLAMP_PRESSURE": p.clamp_pressure,
+                 "HAS_VISCOSITY": p.viscosity > 0.0, "HAS_WALLS": p.walls,
+                 "WALL_NO_SLIP": p.walls and p.no_slip != "none", "WALL_SOLID": self.has_solid}
         return {"MAX_OBSTACLES": MAX_OBSTACLES, **self.scheme.defines(),
                 **{k: True for k, on in flags.items() if on}}
 
@@ -132,6 +159,8 @@ class Pipeline:
             "u_domain": p.domain, "u_point_size": p.point_size, "u_state_width": self.state.width,
             "u_dt": p.dt, "u_restitution": p.restitution, **units.SAMPLERS,
         }
+        if self.has_solid:
+            values.update(u_solid_width=self.solid_cells.width, u_solid_mass=p.solid_mass * p.rest_density * p.dx ** 3)
         if self.obstacles:
             pad = [(0.0,) * 4] * (MAX_OBSTACLES - len(self.obstacles))
             values.update(u_obstacle_count=len(self.obstacles),
@@ -162,7 +191,8 @@ class Pipeline:
     def release(self):
         park_framebuffer(self.ctx)
         for atlas in (self.force_target, self.density_atlas, self.force_atlas, self.weight_atlas,
-                      self.color_atlas, self.visc_atlas, self.wall_atlas, self.density_base):
+                      self.color_atlas, self.visc_atlas, self.wall_atlas, self.density_base,
+                      self.solid_atlas, self.solid_cells):
             if atlas is not None:
                 atlas.release()
         if self.eval_targets is not None:
@@ -212,7 +242,8 @@ class Pipeline:
     def bind_fields(self):
         self.bind_density()
         for atlas, unit in ((self.force_atlas, units.FORCE), (self.weight_atlas, units.WEIGHT),
-                            (self.color_atlas, units.COLOR), (self.visc_atlas, units.VISC)):
+                            (self.color_atlas, units.COLOR), (self.visc_atlas, units.VISC),
+                            (self.solid_atlas, units.SOLID)):
             if atlas is not None:
                 atlas.bind(unit)
 
@@ -237,8 +268,9 @@ class Pipeline:
             return None
         return "record" if record else "skip"
 
-    def splat(self, program, atlas, slabs: str | None = None):
-        """One draw of all particles per slice group, additively into its slices.
+    def splat(self, program, atlas, slabs: str | None = None, vertices: int | None = None):
+        """One draw of all particles (or of `vertices` other sources: the solid cells)
+        per slice group, additively into its slices.
 
         slabs="record": each draw counts its fragments in an occlusion query;
         slabs="skip": a group is drawn only if the recorded draw that covered its
@@ -259,6 +291,7 @@ class Pipeline:
             ctx.enable(moderngl.DEPTH_TEST)
             ctx.depth_func = ">="    # fragments at depth 0.5 pass where the mask wrote 0
         vao = self.vao(program)
+        count = self.state.count if vertices is None else vertices
         program["u_slices_per_group"].value = layout.slices_per_tile
         for group in range(layout.tiles):
             x0, y0 = layout.tile_origin(group)
@@ -267,13 +300,13 @@ class Pipeline:
             program["u_tile_origin"].value = (x0, y0)
             if slabs == "record":
                 with self.slab_queries()[group]:
-                    vao.render(moderngl.POINTS, vertices=self.state.count)
+                    vao.render(moderngl.POINTS, vertices=count)
             elif slabs == "skip":
                 covering = group * layout.slices_per_tile // self.density_atlas.layout.slices_per_tile
                 with self.slab_queries()[covering].crender:
-                    vao.render(moderngl.POINTS, vertices=self.state.count)
+                    vao.render(moderngl.POINTS, vertices=count)
             else:
-                vao.render(moderngl.POINTS, vertices=self.state.count)
+                vao.render(moderngl.POINTS, vertices=count)
         ctx.disable_direct(GL_CLIP_DISTANCE0)
         ctx.disable_direct(GL_CLIP_DISTANCE0 + 1)
         ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)

@@ -1,19 +1,21 @@
 """The declared step: the passes of one time step, in order, as the scene needs them.
 
-    [mask] -> density -> particle density -> [color] -> force -> integrate (A -> B) -> swap
+    [mask] -> density -> particle density -> [solid] -> [color] -> force -> integrate (A -> B) -> swap
 
-mask runs in the "glsph" scheme only (the paper shades every cell); color only
-with surface tension. Every pass runs between the pipeline's observers.
+mask runs in the "glsph" scheme only (the paper shades every cell); solid only
+with wall_force = "solid"; color only with surface tension. Every pass runs between the pipeline's observers.
 """
-from . import color, density, force, integrate, mask, particle_density
+from . import color, density, force, integrate, mask, particle_density, solid
 
-ALL = (mask.PASS, density.PASS, particle_density.PASS, color.PASS, force.PASS, integrate.PASS)
+ALL = (mask.PASS, density.PASS, particle_density.PASS, solid.PASS, color.PASS, force.PASS, integrate.PASS)
 
 
 def field_passes(pipe) -> list:
     """The passes that fill the fields of the current state, before integrate."""
     todo = [mask.PASS] if pipe.masking else []
     todo += [density.PASS, particle_density.PASS]
+    if pipe.has_solid:
+        todo.append(solid.PASS)
     if pipe.has_surface_tension:
         todo.append(color.PASS)
     return todo + [force.PASS]

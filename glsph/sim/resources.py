@@ -119,6 +119,11 @@ def estimate(params, count: int, has_emitter: bool = False, scheme="glsph") -> E
     if p.walls:
         est.gpu["wall field"] = _atlas(grid, 4, 4)[1] + _atlas(grid, 1, 4, pack)[1]
         est.host["wall field"] = _wall_field_bytes(p)
+    if p.walls and p.wall_force == "solid":
+        # the solid pass's field, and one RGBA32F source texel per solid cell of the margin
+        # (an obstacle's cells add a few more)
+        est.textures["solid atlas"], est.gpu["solid atlas"] = _atlas(grid, 4, fb)
+        est.gpu["solid cells"] = (math.prod(grid) - math.prod(p.grid)) * TEXEL
     est.host["particle arrays"] = count * 8 * 8 * 2     # scene and upload copies, float64
     return est
 

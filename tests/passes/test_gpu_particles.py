@@ -137,10 +137,13 @@ def test_step_collisions_and_emission_match_oracle(ctx, rng):
 
 @pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"scheme": "paper", "self_correction": True},
                                 {"scheme": "paper"}, {"sampling": "cubic", "pressure_kernel": "wendland"},
-                                {"no_slip": "all"}, {"wall_force": "mirror"}])
+                                {"no_slip": "all"}, {"wall_force": "mirror"},
+                                {"wall_force": "solid", "pressure_kernel": "poly6"},
+                                {"wall_force": "solid", "scheme": "paper"}])
 def test_walls_match_the_grid_oracle(ctx, rng, kw):
-    """With walls the GPU adds the static wall density, -(p_i / rho_i) G and, with no-slip
-    walls, -mu v_i L_w as the oracle does."""
+    """With walls the GPU adds the static wall density, -(p_i / rho_i) G (half of it with
+    wall_force = "solid", plus the solid cells' pressure, the cup's cells included) and,
+    with no-slip walls, -mu v_i L_w as the oracle does."""
     # a sparse cloud over the whole box, rest density below its own: p > 0 everywhere
     kw = dict(kw)
     scheme = kw.pop("scheme", "glsph")

@@ -3,7 +3,7 @@ declarations name (glsph.passes.FIELDS, glsph.passes.step.ALL).
 
 The oracle function is found by the declared name and called with its arguments
 bound by parameter name from one pool (positions, velocities, alive, D, params,
-scheme), so a new pass or field is tested by being declared. Tolerance: float32
+scheme, walls), so a new pass or field is tested by being declared. Tolerance: float32
 sums against float64, 2e-5 of the field's largest magnitude (tests/passes/test_gpu_fields.py);
 rho_j 1e-5 relative. Mutation caught: a declaration naming the wrong atlas or twin,
 and any kernel or layout change in the pass (as in test_gpu_fields)."""
@@ -41,12 +41,16 @@ def test_every_declared_field_has_a_writer_and_a_twin():
     assert not missing, f"twins not in glsph.reference.oracle: {missing}"
 
 
+# fields only a scene with walls has: the solid cells' pressure, from a cloud against a corner
+WALLED = {"solid": dict(walls=True, wall_force="solid", clamp_pressure=True)}
+
+
 @pytest.mark.parametrize("scheme", ["glsph", "paper"])
 @pytest.mark.parametrize("name", sorted(FIELDS))
 def test_declared_field_matches_its_twin(ctx, rng, name, scheme):
     field = FIELDS[name]
-    x, v = cloud(rng, 400)
-    sim = make_sim(cloud_params(n=32), x, v, scheme=scheme)
+    x, v = cloud(rng, 400, *((0.0, 0.4) if name in WALLED else ()))
+    sim = make_sim(cloud_params(n=32, **WALLED.get(name, {})), x, v, scheme=scheme)
     pipe = sim.pipeline
     if getattr(pipe, field.atlas) is None:
         assert name == "pressure_weights" and scheme == "paper", f"{name} not allocated in {scheme}"
@@ -58,6 +62,9 @@ def test_declared_field_matches_its_twin(ctx, rng, name, scheme):
     alive = np.ones(len(x), bool)
     pool = {"positions": x, "velocities": v, "alive": alive, "params": sim.params, "scheme": scheme}
     pool["D"] = call_twin("density", pool)
+    if pipe.walls is not None:
+        pool["walls"] = pipe.walls
+        pool["D"] = pool["D"] + pipe.walls[..., 3]
     want = call_twin(field.twin, pool)
     err = rel_err(got, want)
     sim.release()

@@ -105,6 +105,9 @@ def test_dump_holds_exactly_the_files_its_manifest_lists(full):
 
 def test_fields_equal_read_fields(full):
     for name, want in full["fields"].items():
+        if want is None:                 # a field this scene does not compute (the solid's)
+            assert not (full["dir"] / f"{name}_field.npy").exists()
+            continue
         got = np.load(full["dir"] / f"{name}_field.npy")
         assert got.shape == want.shape and np.array_equal(got, want), name
         # what the step's own pass left for integrate: the same, or the same where computed

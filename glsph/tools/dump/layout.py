@@ -29,6 +29,11 @@ COMPONENTS = {
                          ("y", "y of A"),
                          ("z", "z of A"),
                          ("w", "unused (0)")),
+    # the solid pass (wall_force = "solid"): the integrate pass subtracts rho_i times it
+    "solid": (("x", "x of S: sum over the solid cells s of M p(D[s])/D[s]^2 grad W_poly6(x_c - x_s)"),
+              ("y", "y of S"),
+              ("z", "z of S"),
+              ("w", "unused (0)")),
 }
 
 
