@@ -35,7 +35,8 @@ def value_range(arrays):
 
 def colorize(values, lo, hi, signed):
     from ...render.colormap import VIRIDIS
-    t = (np.nan_to_num(values, nan=0.0, posinf=hi, neginf=lo) - lo) / (hi - lo)
+    # in float64: a float32 field near its limit (a blown-up state) would overflow hi - lo
+    t = (np.nan_to_num(np.asarray(values, np.float64), nan=0.0, posinf=hi, neginf=lo) - lo) / (hi - lo)
     rgb = _stops(DIVERGING if signed else VIRIDIS.astype(np.float64), t)
     out = (rgb * 255 + 0.5).astype(np.uint8)
     out[~np.isfinite(values)] = NONFINITE_RGB
