@@ -4,6 +4,11 @@ why its parameters are what they are."""
 from __future__ import annotations
 
 
+# Box walls that keep the energy: half the wall-density force, the solid cells' own
+# pressure, and the density's kernel for the pressure gradient (glsph/model/walls.py)
+ENERGY_WALLS = {"walls": True, "wall_force": "solid", "pressure_kernel": "poly6"}
+
+
 def _container_params(mass, viscosity, **more) -> dict:
     """The cup's and the tank's: the paper's 32^3 field, h = 0.2, walls, c = 20 m/s, no suction."""
     return {"n": 32, "h": 0.2, "mass": mass, "rest_density": 1.0, "clamp_pressure": True, "walls": True,
@@ -21,6 +26,11 @@ def _cup_spec() -> dict:
         # (walls, glsph/model/walls.py). Negative pressure is cut so the falling jet
         # does not clump by suction. The viscosity is numerical (about 0.025 h c)
         # and keeps the large-kernel liquid from churning.
+        # Its walls are obstacles, which keep the whole wall force, and the box's walls
+        # only meet spilled liquid: the box's energy-keeping walls would change little,
+        # and the poly6 pressure gradient clumps a liquid this many spacings per h wide
+        # (6.25; the settled surface mesh holds 24% less than N m / rho_0, against 1%
+        # with Wendland's), so the cup keeps the full wall force and Wendland's gradient.
         "params": _container_params(0.032 ** 3, 0.1, restitution=0.2),
         "emitter": {"center": [0.5, 0.85, 0.5], "radius": 0.1, "velocity": [0.0, -2.0, 0.0],
                     "spacing": 0.032, "count": 2400, "jitter": 0.05},
@@ -36,7 +46,7 @@ def _tank_spec() -> dict:
         "description": "a box of water at rest under gravity, 2400 particles, 32^3 grid",
         # at rest: the wall field holds the floor layer up; a numerical viscosity of
         # 0.05 h c damps the spurious currents of the large kernel
-        "params": _container_params(0.05 ** 3, 0.2),
+        "params": _container_params(0.05 ** 3, 0.2, **ENERGY_WALLS),
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 0.3, 1.0], "spacing": 0.05, "jitter": 0.0}],
         "camera": {"eye": [0.5, 1.0, 2.3], "target": [0.5, 0.2, 0.5], "fov": 40.0},
     }
@@ -74,7 +84,7 @@ def _dambreak_spec() -> dict:
         # long enough for the data's last point (Z = 14 at T = 9.2).
         "params": {"grid": [240, 40, 12], "domain": [15 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
                    "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.6e-4,
-                   "restitution": 0.0, "clamp_pressure": True, "walls": True},
+                   "restitution": 0.0, "clamp_pressure": True, **ENERGY_WALLS},
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12,
                    "settled": "dambreak_settled.npz"}],
         "camera": {"eye": [0.75, 0.3, 1.9], "target": [0.75, 0.06, 0.0375], "fov": 40.0},

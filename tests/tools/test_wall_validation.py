@@ -40,15 +40,15 @@ def test_the_settled_state_is_the_scene_start():
 
 def test_column_at_rest_stays_at_rest(ctx):
     """The settled column in its closed box, walls on, 0.1 s on the GPU. Measured (2 s
-    runs, docs/validation.md): kinetic energy 0.016 g a per unit mass at 0.1 s, about
-    0.03 g a from 0.3 s to 1 s, flat; from the lattice the same column reached 0.1-0.3
-    g a in 0.1-0.3 s. The bound 0.05 g a is three times the measurement at 0.1 s and
-    fails if the walls feed the column again; 0.1 s is as short as that shows (the
-    lattice start, fed by its walls, took 0.1 s to reach 0.1 g a). Density next to
-    the walls: the goal, within 2% of rho_0 (measured 0.2%)."""
+    runs, docs/validation.md): kinetic energy 0.9-1.7e-3 g a per unit mass up to 0.1 s,
+    falling to a few 1e-4 g a by 2 s; with the wall force of before (the whole
+    -(p_i/rho_i^2) grad D_w, Wendland's gradient, no solid pressure) the same start
+    reaches 0.07-0.44 g a within 0.1 s. The bound 6e-3 g a is 3.5 times the measurement
+    and fails if the walls feed the column again. Density next to the walls: the goal,
+    within 2% of rho_0 (measured 0.1-0.4%)."""
     _, x = shipped()
     r = run_rest(0.1, "gpu", every=0.02, state=(np.clip(x, 0, [0.1, 0.25, 0.075]), np.zeros_like(x)))
-    assert r["kinetic"][-1] < 0.05, r["kinetic"]
+    assert r["kinetic"][-1] < 6e-3, r["kinetic"]
     assert np.all(np.abs(r["rho_wall"] - 1.0) < 0.02), r["rho_wall"]
     assert r["top"][-1] > 1.85
 

@@ -25,11 +25,10 @@ from __future__ import annotations
 import numpy as np
 
 from ...model.kernels import kernel_constants
-from ...model.params import FIELD_MARGIN
 from ...model.walls import wall_field
-from ...reference import sph
+from ...reference import solid, sph
 from ...reference.baseline import CellList
-from ...reference.pairs import accumulate, grid_pairs
+from ...reference.pairs import accumulate
 from ...reference.sampling import sample, sample_gradient
 from ...sim.scenes import build_scene
 from .rest import near_wall, rest_column_spec
@@ -61,7 +60,8 @@ class EnergyLab:
         if form not in FORMS or kernel not in KERNELS or wallgrad not in ("field", "exact"):
             raise ValueError(f"form {form!r}, kernel {kernel!r}, wallgrad {wallgrad!r}: "
                              f"one of {FORMS}, {KERNELS}, ('field', 'exact')")
-        sc = build_scene(rest_column_spec(width), **overrides)
+        # the whole wall field's G: wallscale and solid choose the wall force here
+        sc = build_scene(rest_column_spec(width), **{"wall_force": "gradient", **overrides})
         self.p = p = sc.params
         self.x = np.array(sc.position[:, :3], np.float64)
         self.v = np.array(sc.velocity[:, :3], np.float64)
@@ -72,10 +72,6 @@ class EnergyLab:
         self.walls = wall_field(p)
         self.g = np.asarray(p.gravity, np.float64)
         self.ga = float(np.linalg.norm(self.g)) * width
-        nx, ny, nz = p.field_grid
-        k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
-        centre = (np.stack([i, j, k], -1).reshape(-1, 3) - FIELD_MARGIN + 0.5) * p.dx
-        self.solid_cells = ((centre < 0) | (centre > np.asarray(p.domain))).any(axis=1)
         self.t = 0.0
         self.reset_account()
 
@@ -117,21 +113,13 @@ class EnergyLab:
 
     def _solid(self, xs, n):
         """The solid's pressure energy E_w per unit mass of liquid and its force (sorted order)."""
-        p, kc, m = self.p, self.kc, self.m
-        acc = np.zeros((n, 3))
         if not self.solid:
-            return 0.0, acc
-        found = [(q[k], f[k], rv[k], r2[k]) for q, f, rv, r2 in grid_pairs(xs, p) for k in [self.solid_cells[f]]]
-        D = self.walls[..., 3].reshape(-1).copy()
-        for _, f, _, r2 in found:
-            D += np.bincount(f, m * sph.w_poly6(kc, r2), len(D))
-        vol = self.solid * p.rest_density * p.dx ** 3
-        on = self.solid_cells
-        P = np.zeros_like(D)
-        P[on] = sph.pressure(D[on], p) / D[on] ** 2
-        for q, f, rv, r2 in found:
-            accumulate(q, (vol * P[f] * sph.grad_poly6(kc, r2))[:, None] * rv, n, acc)
-        return float(vol * np.sum(sph.internal_energy(D[on], p)) / (n * m)), acc
+            return 0.0, np.zeros((n, 3))
+        p = self.p.replace(solid_mass=self.solid)
+        pairs = solid.solid_pairs(xs, self.walls, p)
+        D = solid.cell_density(self.walls, p, pairs)
+        acc = solid.solid_force(D, self.walls, xs, np.ones(n), p, pairs=pairs)
+        return solid.energy(D, self.walls, p) / (n * self.m), acc
 
     def fields(self):
         """Everything a step and a sample need, in the particles' own order."""
@@ -242,13 +230,13 @@ def balance(result):
 # name: (label, t_end, t_settle, sample every, EnergyLab options); "settled" = 0.2 s of damped
 # settling by the same options, then release; otherwise the shipped settled state.
 CASES = {
-    "A": ("model as shipped (Müller, Wendland, full wall), visc 0", 0.125, 0.0, 0.025, dict(viscosity=0.0)),
-    "A_s": ("model as shipped, visc 0.001, settled", 0.35, 0.2, 0.05, {}),
+    "A": ("the model before (Müller, Wendland, full wall), visc 0", 0.125, 0.0, 0.025, dict(viscosity=0.0)),
+    "A_s": ("the model before, visc 0.001, settled", 0.35, 0.2, 0.05, {}),
     "Cs": ("consistent form, poly6, exact-gradient wall, visc 0", 0.125, 0.0, 0.025,
            dict(form="consistent", kernel="poly6", wallgrad="exact", viscosity=0.0)),
     "Hsp6": ("Müller, poly6, half wall (energy-consistent), visc 0", 0.125, 0.0, 0.025,
              dict(kernel="poly6", wallscale=0.5, wallgrad="exact", viscosity=0.0)),
-    "HS1_s": ("Hsp6 + solid pressure energy beta = 1, visc 0.001, settled", 0.35, 0.2, 0.05,
+    "HS1_s": ("Hsp6 + solid pressure energy beta = 1 (the model now), visc 0.001, settled", 0.35, 0.2, 0.05,
               dict(kernel="poly6", wallscale=0.5, wallgrad="exact", solid=1.0)),
 }
 CASE_COLORS = {"A": (214, 96, 20), "A_s": (240, 170, 120), "Cs": (150, 150, 150), "Hsp6": (30, 110, 200),

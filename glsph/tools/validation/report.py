@@ -157,6 +157,19 @@ def summary(db, tk, dr, info, command, elapsed):
     return "\n".join(lines) + "\n"
 
 
+WALLS_HEADING = "## 4. The walls"
+
+
+def walls_section(path) -> str:
+    """Section 4 of an existing validation.md (from scripts/validate_walls.py's and
+    scripts/wall_energy.py's tables and their discussion), kept as it is: this report
+    rewrites sections 1-3 only."""
+    path = Path(path)
+    text = path.read_text() if path.exists() else ""
+    at = text.find(WALLS_HEADING)
+    return "\n" + text[at:] if at >= 0 else ""
+
+
 def write_validation(out, quick=False, command="python3 scripts/validate.py", log=print):
     """Run every case, draw OUT/images/validation_{dambreak,tank,drop}.png and write OUT/validation.md."""
     out = Path(out)
@@ -170,7 +183,7 @@ def write_validation(out, quick=False, command="python3 scripts/validate.py", lo
     dr = drop_runs(quick, log)
     plots.plot_drop(dr, images / "validation_drop.png")
     elapsed = time.perf_counter() - start
-    text = summary(db, tk, dr, machine(), command, elapsed)
+    text = summary(db, tk, dr, machine(), command, elapsed) + walls_section(out / "validation.md")
     write_atomic(out / "validation.md", text.encode())
     log(stamped(f"wrote {out / 'validation.md'} and {images}/validation_*.png in {elapsed / 60:.1f} min"))
 

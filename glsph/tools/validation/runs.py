@@ -76,8 +76,11 @@ def drop_runs(quick, log):
 # ---------------------------------------------------------------- the walls (sections 1 and 4)
 
 WALL_LABELS = {"gpu": "glsph, walls on, slip", "gpu_noslip": "glsph, walls on, no-slip floor",
-               "direct": "direct sums, walls on, slip", "gpu_mirror": "glsph, mirror wall force (old)",
+               "direct": "direct sums, walls on, slip",
+               "gpu_gradient": "glsph, full wall force, Wendland (before)",
                "direct_small": "direct sums, column a/2 wide", "gpu_visc": "glsph, viscosity 0.01 (10x)"}
+# the model before the solid's own pressure: the whole -(p_i/rho_i^2) grad D_w, Wendland's gradient
+PREVIOUS_WALLS = {"wall_force": "gradient", "pressure_kernel": "wendland"}
 
 
 def shipped_state():
@@ -88,15 +91,16 @@ def shipped_state():
 
 
 def rest_runs(quick, log):
-    """The settled column at rest: the GPU with today's wall force, the mirror force and ten
-    times the viscosity, and the direct sums on a column half as wide (settled first)."""
-    t = 0.2 if quick else 1.0
+    """The settled column at rest: the GPU as shipped for the goal's 2 s, the wall force before
+    the solid's own pressure and ten times the viscosity, and the direct sums on a column half
+    as wide (settled first)."""
+    t = 0.2 if quick else 2.0
     return {"gpu": timed(log, "rest: gpu", run_rest, t, "gpu", state=shipped_state()),
-            "gpu_mirror": timed(log, "rest: gpu mirror", run_rest, 0.3 * t, "gpu", state=shipped_state(),
-                                wall_force="mirror"),
-            "gpu_visc": timed(log, "rest: gpu, viscosity 0.01", run_rest, 0.3 * t, "gpu", state=shipped_state(),
+            "gpu_gradient": timed(log, "rest: gpu, wall force before", run_rest, 0.25 * t, "gpu",
+                                  state=shipped_state(), **PREVIOUS_WALLS),
+            "gpu_visc": timed(log, "rest: gpu, viscosity 0.01", run_rest, 0.25 * t, "gpu", state=shipped_state(),
                               viscosity=0.01),
-            "direct_small": timed(log, "rest: direct sums", run_rest, 0.4 * t, "direct", width=0.05,
+            "direct_small": timed(log, "rest: direct sums", run_rest, 0.2 * t, "direct", width=0.05,
                                   t_settle=0.15)}
 
 
