@@ -117,7 +117,7 @@ class Pipeline:
         k, j, i = np.nonzero(self.walls[..., 5] > 0)
         dw = self.walls[k, j, i, 3].astype(self.dtype).astype("f4")
         cells = np.column_stack([i, j, k, dw]).astype("f4")
-        width = min(len(cells), 4096)
+        width = max(1, min(len(cells), 4096))     # a texture of at least one texel
         rows = -(-len(cells) // width)
         padded = np.zeros((width * rows, 4), "f4")
         padded[:len(cells)] = cells

@@ -69,3 +69,15 @@ def test_declared_field_matches_its_twin(ctx, rng, name, scheme):
     err = rel_err(got, want)
     sim.release()
     assert err < TOL[field.layout], f"{name} ({scheme}): {err:.3g} against {field.twin}"
+
+
+def test_a_scene_pays_only_for_the_solid_it_uses(ctx, rng):
+    """The solid pass and its atlas exist only with wall_force = "solid" (and walls on)."""
+    x, v = cloud(rng, 100)
+    for kw, used in (({}, False), ({"walls": True}, False), ({"walls": True, "wall_force": "solid"}, True),
+                     ({"wall_force": "solid"}, False)):
+        sim = make_sim(cloud_params(n=16, **kw), x, v)
+        pipe = sim.pipeline
+        ran = WRITERS["solid"] in step.field_passes(pipe)
+        assert ran == used and (pipe.solid_atlas is not None) == used, kw
+        sim.release()
