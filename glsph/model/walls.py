@@ -40,7 +40,8 @@ wall, a_i = -sum_c M p(D[c]) / D[c]^2 grad W_poly6(x_i - x_c)
 sum_c M u(D[c]) to the pair form's second order (the GPU samples the solid's
 field, like every field). Only the margin's two cells are in the grid, so the
 solid behind a box face is 2 cells deep, not h: solid_mass is a strength, not
-a density. An obstacle keeps its whole -(p_i / rho_i^2) G: its wall may be
+a density, and a kernel much wider than 3 cells (the tank's 6.4) loses its
+floor layer onto the floor (docs/validation.md). An obstacle keeps its whole -(p_i / rho_i^2) G: its wall may be
 thinner than h with air behind, and cells inside it could not hold the
 density a thick solid's would (its half-space D_w is a model of the liquid's
 side only).

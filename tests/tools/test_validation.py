@@ -58,8 +58,8 @@ def test_direct_reference_is_the_oracle():
 
 
 # The model's own error against the data at this resolution, without any grid:
-# Müller's direct sums on the dambreak scene, 0.38 a rms (README, "Validation").
-MODEL_FRONT_ERROR = 0.38
+# Müller's direct sums on the dambreak scene, 0.22 a rms (docs/validation.md, section 1).
+MODEL_FRONT_ERROR = 0.22
 
 
 def test_dambreak_front_follows_martin_moyce(ctx):
@@ -115,10 +115,8 @@ def test_hydrostatic_tank(ctx):
       error at h = 6.4 dx, README) + 0.3% (trilinear sampling of the wall field,
       (dx/h)^2 / 8): 2.6%, bound 3%;
     - Müller's force carries the weight at twice the pressure, so p / 2 follows
-      rho_0 g (H - y) better than p does (p_half_all < p_all), and at worst the
-      clamped top h carries none: rms sqrt((h/H)^3 / 3). (Measured 0.26 against
-      0.50; with the full wall force of before, 0.18 against 0.81: the solid's own
-      pressure now carries part of the floor layer's weight, in a pool 1.5 h deep.)
+      rho_0 g (H - y) far better than p does (p_half_all < p_all / 2), and at
+      worst the clamped top h carries none: rms sqrt((h/H)^3 / 3);
     - the squeeze's potential energy bounds the motion: v_rms < sqrt(2 g 0.123 h).
     Mutation caught: the pressure force quartered (u_wendland_grad / 4 in
     the pipeline's constants) compresses the floor layer past its density budget."""
@@ -128,7 +126,7 @@ def test_hydrostatic_tank(ctx):
     c2, g = spec["params"]["gas_constant"], 9.81
     assert r["top_over_H"] > 1 - (0.123 * h + s / 2) / H
     assert abs(r["rho_sph_floor"] - 1) < 0.03 and 2 * g * H / c2 + 0.0083 + 0.003 < 0.03
-    assert r["p_half_all"] < r["p_all"]
+    assert r["p_half_all"] < r["p_all"] / 2
     assert r["p_half_all"] < math.sqrt((h / H) ** 3 / 3)
     assert r["v_rms"][-1] < math.sqrt(2 * g * 0.123 * h)
 
@@ -136,7 +134,7 @@ def test_hydrostatic_tank(ctx):
 def rayleigh_a4_bound(r, t):
     """|a4(t)| / |a4(0)| at most: the l = 4 mode a4(0) cos(2 pi t / T) exp(-t / tau)
     with Rayleigh's damped period T within 10% (the drop's measured period is
-    1.06x on the GPU, README) and Lamb's decay time tau, plus the lattice
+    1.03x on the GPU, docs/validation.md) and Lamb's decay time tau, plus the lattice
     ball's own |a4| < 0.08 (test_shape_measures_on_lattice_shapes)."""
     ray = r["rayleigh"][4]
     worst = max(abs(math.cos(2 * math.pi * t / (f * ray["damped_period"]))) for f in np.linspace(0.9, 1.1, 41))
