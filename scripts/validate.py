@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run glsph's validation cases and write the plots and the summary.
 
-    python3 scripts/validate.py              # the full run (about 15 min on llvmpipe, 2 cores)
+    python3 scripts/validate.py              # the full run (about 35 min on llvmpipe, 2 shared cores)
     python3 scripts/validate.py --quick      # shorter runs, a look only (writes to /tmp/glsph-validate)
 
 Writes docs/images/validation_dambreak.png, validation_tank.png,

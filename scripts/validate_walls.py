@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The walls' validation: a column at rest, the settled dam break, the wall field.
 
-    python3 scripts/validate_walls.py            # about 45 min on llvmpipe, 2 shared cores
+    python3 scripts/validate_walls.py            # about 15 min on llvmpipe, 2 shared cores
     python3 scripts/validate_walls.py --quick    # shorter runs, a look only
 
 Writes docs/images/validation_walls_rest.png (kinetic energy and density next

@@ -67,7 +67,7 @@ class Params:
                                         # on the Pareto front at no measurable cost (docs/bench.md)
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
     walls: bool = False                 # solids count as liquid at rest (glsph/model/walls.py)
-    wall_force: str = "gradient"        # -(p_i/rho_i) grad D_w; mirror: -(p_i/rho_i) G_p; solid: half
+    wall_force: str = "gradient"        # -(p_i/rho_i) grad D_w; mirror: -(p_i/rho_i) G_p; solid: the box's half
                                         # of grad D_w plus the solid's own pressure (glsph/model/walls.py)
     solid_mass: float = 1.0             # wall_force = "solid": a solid cell's mass, in rho_0 dx^3
     no_slip: str = "none"               # walls with friction (-mu v_i L_w): none, floor (y = 0) or all
