@@ -41,10 +41,10 @@ sum_c M u(D[c]) to the pair form's second order (the GPU samples the solid's
 field, like every field). Only the margin's two cells are in the grid, so the
 solid behind a box face is 2 cells deep, not h: solid_mass is a strength, not
 a density, and a kernel much wider than 3 cells (the tank's 6.4) loses its
-floor layer onto the floor (docs/validation.md). An obstacle keeps its whole -(p_i / rho_i^2) G: its wall may be
-thinner than h with air behind, and cells inside it could not hold the
-density a thick solid's would (its half-space D_w is a model of the liquid's
-side only).
+floor layer onto the floor (docs/validation.md). An obstacle keeps its whole
+-(p_i / rho_i^2) G: its wall may be thinner than h with air behind, and cells
+inside it could not hold the density a thick solid's would (its half-space
+D_w is a model of the liquid's side only).
 
 All are fixed once the domain and the obstacles are, so they are computed
 here once, in float64 on the CPU, and sampled on the GPU like the other
@@ -160,10 +160,10 @@ def obstacle_field(params, obstacles, centres) -> np.ndarray:
         dr = rho - np.clip(rho, o.r_in, o.r_out)
         dy = centres[:, 1] - np.clip(centres[:, 1], o.y0, o.y1)
         dist = np.hypot(dr, dy)
+        near = dist < params.h
         radial = np.where(rho[:, None] > 0, np.column_stack([ox, oz]) / np.maximum(rho, 1e-300)[:, None], [1.0, 0.0])
         with np.errstate(invalid="ignore", divide="ignore"):
             nr, ny = np.where(dist > 0, dr / dist, 0.0), np.where(dist > 0, dy / dist, 1.0)
-        near = dist < params.h
         normal = np.column_stack([nr * radial[:, 0], ny, nr * radial[:, 1]])
         g, f, lw = (np.interp(dist, d_tab, t) for t in (g_tab, f_tab, l_tab))
         for concave, R, face in ((True, o.r_in, (dr < 0) & (dy == 0)), (False, o.r_out, (dr > 0) & (dy == 0))):
