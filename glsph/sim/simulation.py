@@ -32,6 +32,7 @@ from .health import HealthCheck, HealthError, HealthReport, describe_failure
 ADAPT_EVERY = 10   # steps between dt updates with adaptive_dt
 
 CHECKPOINT_VERSION = 2   # 2: the scheme is saved, and Params lost the retired speed-up switches
+FLOAT32_EPS = float(np.finfo(np.float32).eps)
 
 
 def _rows(name, value, count=None):
@@ -62,12 +63,15 @@ class Simulation:
                       else inputs.particle_array("velocity", velocities, count))
         alive = np.ones(count, bool) if alive is None else inputs.flags("alive", alive, count)
         domain = np.asarray(params.domain)
-        outside = ((positions < 0) | (positions > domain)).any(axis=1)
+        # a particle the GPU left on an upper face holds float32(L), which may lie a rounding
+        # beyond L: within a few float32 ulps it is on the face (and is put there)
+        outside = ((positions < 0) | (positions > domain * (1 + 4 * FLOAT32_EPS))).any(axis=1)
         if outside.any():
             i = int(np.flatnonzero(outside)[0])
             raise ParameterError(f"particle {i} at {positions[i].tolist()} is outside the domain "
                                  f"[0, {params.domain[0]:g}] x [0, {params.domain[1]:g}] x [0, {params.domain[2]:g}]; "
                                  f"{int(outside.sum())} particle(s) outside")
+        positions = np.minimum(positions, domain)
         if len(self.obstacles) > MAX_OBSTACLES or not all(isinstance(o, Annulus) for o in self.obstacles):
             raise ParameterError(f"obstacles must be at most {MAX_OBSTACLES} glsph.model.obstacles.Annulus")
         if emit_times is not None:

@@ -265,3 +265,19 @@ def test_a_failing_health_check_stops_the_render(capsys, tmp_path):
     good = glsph.Simulation.load_checkpoint(out / "checkpoint.npz")
     assert good.steps_done == 0 and good.check_health().ok
     good.release()
+
+
+def test_a_particle_on_an_upper_face_round_trips(ctx, tmp_path):
+    """The GPU keeps a particle that hit an upper face at float32(L), which for L = 0.3 is
+    a rounding beyond L: the state (and its checkpoint) is still accepted, and resumes
+    bit-identically; a particle clearly beyond the face is still refused."""
+    p = glsph.Params.create(grid=(8, 8, 8), domain=(0.3, 0.3, 0.3), h=0.1)
+    face = float(np.float32(0.3))
+    assert face > 0.3
+    x = np.array([[0.15, 0.15, face], [0.1, 0.1, 0.1]])
+    sim = glsph.Simulation(p, x)
+    sim.save_checkpoint(tmp_path / "c.npz")
+    back = glsph.Simulation.load_checkpoint(tmp_path / "c.npz")
+    assert np.array_equal(back.state.download()[0], sim.state.download()[0])
+    with pytest.raises(glsph.model.errors.ParameterError, match="outside the domain"):
+        glsph.Simulation(p, x + [0.0, 0.0, 1e-4])
