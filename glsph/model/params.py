@@ -153,6 +153,16 @@ class Params:
         return tuple(c + 2 * FIELD_MARGIN for c in self.grid)
 
     @property
+    def solid_walls(self) -> bool:
+        """The solid cells' own pressure is on (walls with wall_force = "solid")."""
+        return self.walls and self.wall_force == "solid"
+
+    @property
+    def solid_cell_mass(self) -> float:
+        """M = solid_mass rho_0 dx^3: the frozen liquid of one solid cell."""
+        return self.solid_mass * self.rest_density * self.dx ** 3
+
+    @property
     def groups(self) -> int:
         """Slice groups: four z slices each, one draw per group."""
         return self.grid[2] // 4

@@ -86,7 +86,7 @@ class Pipeline:
     @property
     def has_solid(self) -> bool:
         """The solid cells' own pressure (wall_force = "solid"): the solid pass runs."""
-        return self.params.walls and self.params.wall_force == "solid"
+        return self.params.solid_walls
 
     def atlas(self, components, name, pack=1, masked=False, dtype=None, linear=None):
         depth = self.mask[0] if masked and self.mask else None
@@ -160,7 +160,7 @@ class Pipeline:
             "u_dt": p.dt, "u_restitution": p.restitution, **units.SAMPLERS,
         }
         if self.has_solid:
-            values.update(u_solid_width=self.solid_cells.width, u_solid_mass=p.solid_mass * p.rest_density * p.dx ** 3)
+            values.update(u_solid_width=self.solid_cells.width, u_solid_mass=p.solid_cell_mass)
         if self.obstacles:
             pad = [(0.0,) * 4] * (MAX_OBSTACLES - len(self.obstacles))
             values.update(u_obstacle_count=len(self.obstacles),

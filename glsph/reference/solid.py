@@ -27,7 +27,7 @@ def weights(D, walls, params) -> np.ndarray:
     D, Dw = np.asarray(D, np.float64).reshape(-1), walls[..., 3].reshape(-1)
     on = (walls[..., 5].reshape(-1) > 0) & (D > Dw)
     w = np.zeros_like(D)
-    w[on] = params.solid_mass * params.rest_density * params.dx ** 3 * pressure(D[on], params) / D[on] ** 2
+    w[on] = params.solid_cell_mass * pressure(D[on], params) / D[on] ** 2
     return w
 
 
@@ -63,8 +63,7 @@ def cell_density(walls, params, pairs) -> np.ndarray:
 def energy(D, walls, params) -> float:
     """The solid's pressure energy M sum_c u(D[c]) over the solid cells."""
     on = walls[..., 5].reshape(-1) > 0
-    return float(params.solid_mass * params.rest_density * params.dx ** 3
-                 * internal_energy(np.asarray(D).reshape(-1)[on], params).sum())
+    return float(params.solid_cell_mass * internal_energy(np.asarray(D).reshape(-1)[on], params).sum())
 
 
 def solid_force(D, walls, x, rho, params, exact=True, pairs=None):

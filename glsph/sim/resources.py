@@ -119,7 +119,7 @@ def estimate(params, count: int, has_emitter: bool = False, scheme="glsph") -> E
     if p.walls:
         est.gpu["wall field"] = _atlas(grid, 4, 4)[1] + _atlas(grid, 1, 4, pack)[1]
         est.host["wall field"] = _wall_field_bytes(p)
-    if p.walls and p.wall_force == "solid":
+    if p.solid_walls:
         # the solid pass's field, and one RGBA32F source texel per solid cell of the margin
         # (an obstacle's cells add a few more)
         est.textures["solid atlas"], est.gpu["solid atlas"] = _atlas(grid, 4, fb)
