@@ -6,7 +6,6 @@ import numpy as np
 
 import glsph
 from glsph import Params
-from glsph.model.params import FIELD_MARGIN
 
 
 def rel_err(got, want):
@@ -91,7 +90,7 @@ def stencil_ref(P, p):
     cubic = p.sampling == "cubic"
     lo, wts = [], []
     for a in range(3):
-        u = P[a] / p.dx - 0.5 + FIELD_MARGIN
+        u = P[a] / p.dx - 0.5 + p.field_margin
         i0 = math.floor(u)
         # the cubic stencil is kept on the grid as a whole, trilinear clamps per cell
         lo.append(min(max(i0 - 1, 0), p.field_grid[a] - 4) if cubic else i0)
@@ -111,13 +110,13 @@ def sample_ref(field, P, p):
 
 def corners_ref(P, p):
     """[(weight, centre of the clamped cell)] over the stencil of P."""
-    return [(w, (np.array(i) - FIELD_MARGIN + 0.5) * p.dx) for w, i in stencil_ref(P, p)]
+    return [(w, (np.array(i) - p.field_margin + 0.5) * p.dx) for w, i in stencil_ref(P, p)]
 
 
 def centres(p):
     nx, ny, nz = p.field_grid
     k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
-    return (np.stack([i, j, k], axis=-1) - FIELD_MARGIN + 0.5) * p.dx   # (nz, ny, nx, 3)
+    return (np.stack([i, j, k], axis=-1) - p.field_margin + 0.5) * p.dx   # (nz, ny, nx, 3)
 
 
 def rel(a, b):

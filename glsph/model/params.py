@@ -10,6 +10,7 @@ nx x ny x nz cubic cells of edge dx = Lx / nx (= Ly / ny = Lz / nz).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 from . import inputs
@@ -18,9 +19,10 @@ from .errors import ParameterError
 INTEGRATORS = ("symplectic_euler", "verlet")
 SAMPLINGS = ("cubic", "exact", "hardware")
 PRESSURE_KERNELS = ("spiky", "wendland", "poly6")
-# Cells of field grid beyond each face of the domain: a particle on a wall then
-# has its whole sampling stencil (four cells per axis for cubic) on cells that
-# really hold the splatted sums, instead of clamped copies half a cell inside.
+# Cells of field grid beyond each face of the domain, at least: a particle on a
+# wall then has its whole sampling stencil (four cells per axis for cubic) on
+# cells that really hold the splatted sums, instead of clamped copies half a cell
+# inside. Params.field_margin is more where the solid lies in the margin.
 FIELD_MARGIN = 2
 PRECISIONS = ("float32", "float16")
 WALL_FORCES = ("gradient", "mirror", "solid")
@@ -147,10 +149,19 @@ class Params:
         return self.domain[0] / self.grid[0]
 
     @property
+    def field_margin(self) -> int:
+        """Field cells beyond each face of the box: FIELD_MARGIN, and with solid walls
+        at least h, so that the frozen solid behind a face is as deep as a kernel
+        reaches into it (even, so that the field grid stays a multiple of 4)."""
+        if not self.solid_walls:
+            return FIELD_MARGIN
+        return max(FIELD_MARGIN, 2 * math.ceil(self.h / self.dx / 2 - 1e-9))
+
+    @property
     def field_grid(self) -> tuple:
-        """Cells of the splatted fields: the grid plus FIELD_MARGIN on every side.
-        Field cell (i, j, k) has its centre at ((i, j, k) - FIELD_MARGIN + 0.5) dx."""
-        return tuple(c + 2 * FIELD_MARGIN for c in self.grid)
+        """Cells of the splatted fields: the grid plus field_margin on every side.
+        Field cell (i, j, k) has its centre at ((i, j, k) - field_margin + 0.5) dx."""
+        return tuple(c + 2 * self.field_margin for c in self.grid)
 
     @property
     def solid_walls(self) -> bool:

@@ -38,10 +38,11 @@ wall, a_i = -sum_c M p(D[c]) / D[c]^2 grad W_poly6(x_i - x_c)
 (glsph/passes/solid.py). With the poly6 pressure gradient (`pressure_kernel =
 "poly6"`) the whole force then conserves KE + PE + (1/2) sum_i m u(rho_i) +
 sum_c M u(D[c]) to the pair form's second order (the GPU samples the solid's
-field, like every field). Only the margin's two cells are in the grid, so the
-solid behind a box face is 2 cells deep, not h: solid_mass is a strength, not
-a density, and a kernel much wider than 3 cells (the tank's 6.4) loses its
-floor layer onto the floor (docs/validation.md). An obstacle keeps its whole
+field, like every field). The field margin is then at least h deep
+(Params.field_margin), so the solid reaches as far as any kernel does, and
+solid_mass = 1 is frozen liquid at rest density; with the margin's two cells
+of before, a kernel 6.4 cells wide lost its floor layer onto the floor
+(docs/validation.md). An obstacle keeps its whole
 -(p_i / rho_i^2) G: its wall may be thinner than h with air behind, and cells
 inside it could not hold the density a thick solid's would (its half-space
 D_w is a model of the liquid's side only).
@@ -78,7 +79,6 @@ import math
 import numpy as np
 
 from .kernels import kernel_constants
-from .params import FIELD_MARGIN
 
 
 def half_space_profiles(params, samples=4001):
@@ -280,9 +280,10 @@ def _box_field(params, sub=None, floor_only=False):
     m, C = _cumulative_tables(params, sub)
     K = C.shape[1] - 1
     idx = []
+    margin = params.field_margin
     for n in params.field_grid:                     # lo and hi offsets of the box per cell
-        i = np.arange(n) - FIELD_MARGIN             # centre (i + 1/2) dx; faces at 0 and n_dom dx
-        n_dom = n - 2 * FIELD_MARGIN
+        i = np.arange(n) - margin                   # centre (i + 1/2) dx; faces at 0 and n_dom dx
+        n_dom = n - 2 * margin
         lo = np.clip(-i - 1 + m + 1, 0, K)          # offset -(i + 1/2) dx = e_j for j = m - i
         hi = np.clip(n_dom - i - 1 + m + 1, 0, K)   # offset (n_dom - i - 1/2) dx
         idx.append((lo, hi))
@@ -305,7 +306,7 @@ def cell_centres(params) -> np.ndarray:
     """(nz ny nx, 3) centres of the field grid's cells, in [k, j, i] order."""
     nx, ny, nz = params.field_grid
     k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
-    return (np.column_stack([i.ravel(), j.ravel(), k.ravel()]) - FIELD_MARGIN + 0.5) * params.dx
+    return (np.column_stack([i.ravel(), j.ravel(), k.ravel()]) - params.field_margin + 0.5) * params.dx
 
 
 def solid_cells(params, centres=None) -> np.ndarray:

@@ -19,7 +19,7 @@ from ..gpu.shaders import build_program, set_uniforms
 from ..model.errors import GlsphError
 from ..model.kernels import kernel_constants
 from ..model.obstacles import MAX_OBSTACLES
-from ..model.params import FIELD_MARGIN, scheme_name
+from ..model.params import scheme_name
 from .declare import SCHEMES, Scheme
 
 GL_CLIP_DISTANCE0 = 0x3000
@@ -148,7 +148,7 @@ class Pipeline:
         values = {
             "u_h": p.h, "u_h2": p.h * p.h, "u_inv_h": 1.0 / p.h, "u_poly6": k.poly6, "u_poly6_grad": k.poly6_grad,
             "u_poly6_lapl": k.poly6_lapl, "u_spiky_grad": k.spiky_grad, "u_visc_lapl": k.visc_lapl,
-            "u_wendland_grad": k.wendland_grad, "u_margin": FIELD_MARGIN,
+            "u_wendland_grad": k.wendland_grad, "u_margin": p.field_margin,
             "u_mass": p.mass, "u_rest_density": p.rest_density, "u_gas_constant": p.gas_constant,
             "u_viscosity": p.viscosity, "u_surface_tension": p.surface_tension,
             "u_surface_threshold": p.surface_threshold, "u_gravity": p.gravity,

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.params import FIELD_MARGIN
-
 # Elements per temporary array in the chunked loops: about 16-50 MB per float64
 # array, so that 10 000 particles fit in well under 2 GB.
 PAIR_BUDGET = 2_000_000
@@ -30,7 +28,7 @@ def grid_pairs(x, params):
     Per particle only a cube of K^3 cells around it is examined: K = ceil(2h/dx)
     is the most cell centres strictly inside an interval of length 2h; one more,
     starting one lower, so that rounding in floor() can never drop a cell."""
-    dx, h, m = params.dx, params.h, FIELD_MARGIN
+    dx, h, m = params.dx, params.h, params.field_margin
     n = np.array(params.field_grid)               # (nx, ny, nz) of the field
     nx, ny = n[0], n[1]
     k = int(np.ceil(2 * h / dx)) + 1

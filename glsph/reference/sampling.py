@@ -9,7 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.kernels import kernel_constants
-from ..model.params import FIELD_MARGIN
 
 
 def axis_weights(f, params):
@@ -40,7 +39,7 @@ def corners(points, params):
     'Sampling' (S = 2 trilinear, 4 Catmull-Rom); corner c has offsets
     (c % S, (c // S) % S, c // S^2) from the stencil's lowest cell."""
     n = np.array(params.field_grid)
-    u = points / params.dx - 0.5 + FIELD_MARGIN
+    u = points / params.dx - 0.5 + params.field_margin
     i0 = np.floor(u)
     f = u - i0
     wa = axis_weights(f, params)                  # (N, 3, S)
@@ -71,7 +70,7 @@ def sample_gradient(field, points, params):
     """grad S(P) of a scalar field (nz, ny, nx) at points (N, 3): the exact derivative of
     the sampling (so -grad S(D_w) is the force whose potential is S(D_w))."""
     idx, _ = corners(points, params)
-    f = points / params.dx - 0.5 + FIELD_MARGIN
+    f = points / params.dx - 0.5 + params.field_margin
     f = f - np.floor(f)
     wa, da = axis_weights(f, params), axis_derivatives(f, params) / params.dx
     offs = _offsets(wa.shape[-1])
@@ -90,5 +89,5 @@ def own_splat(points, params):
     constants, its stencil's cells and weights, and r_vec = x_c - P (flattened to
     (N*S^3, 3)) and r2 to those cells."""
     idx, w = corners(points, params)
-    rvec = ((idx - FIELD_MARGIN + 0.5) * params.dx - points[:, None, :]).reshape(-1, 3)
+    rvec = ((idx - params.field_margin + 0.5) * params.dx - points[:, None, :]).reshape(-1, 3)
     return kernel_constants(params.h), idx, w, rvec, np.einsum("ij,ij->i", rvec, rvec)

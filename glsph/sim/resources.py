@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 
 from ..gpu.atlas import ATTACHMENTS, TileLayout
 from ..model.errors import ParameterError, ResourceError
-from ..model.params import FIELD_MARGIN
 from ..passes.pipeline import scheme_of
 
 FIELD_BYTES = {"float32": 4, "float16": 2}

@@ -5,7 +5,7 @@ in the field's margin, and by the cup's floor and its annular wall, against the
 kernels summed by the midpoint rule over the solid within h of the cell: a cube
 of Q^3 points around it, the solid tested point by point. Nothing of
 glsph.model.walls is used but the field itself. Field cell (i, j, k) has its centre at
-((i, j, k) - FIELD_MARGIN + 0.5) dx.
+((i, j, k) - FIELD_MARGIN + 0.5) dx (walls without the solid: the least margin).
 """
 import numpy as np
 import pytest
@@ -123,3 +123,21 @@ def test_cup_floor_and_wall_match_the_quadrature():
     cells += [(M + int((cx + r45) / p.dx), j_base, M + int((cz + r45) / p.dx))]
     for cell in cells:
         check(p, W, cell, solid, scale)
+
+
+@pytest.mark.parametrize("h_cells, margin", [(2.0, 2), (3.2, 4), (4.0, 4), (6.4, 8)])
+def test_the_frozen_solid_is_as_deep_as_a_kernel_reaches(h_cells, margin):
+    """With wall_force = "solid" every cell within h of a point in the box that lies
+    beyond a face is a solid cell of the field grid: the margin is the smallest even
+    number of cells >= h / dx (2 at least); without the solid it stays FIELD_MARGIN."""
+    p = Params.create(grid=(16, 16, 16), domain=(1.0, 1.0, 1.0), h=h_cells / 16, walls=True,
+                      wall_force="solid")
+    assert p.field_margin == margin
+    assert p.replace(wall_force="gradient").field_margin == M
+    W = wall_field(p)
+    centres = (np.indices(p.field_grid[::-1]).reshape(3, -1)[::-1].T - margin + 0.5) * p.dx
+    outside = ((centres < 0) | (centres > 1.0)).any(axis=1)
+    assert np.array_equal(W[..., 5].reshape(-1) > 0, outside)
+    # the solid below the floor's middle reaches h down
+    depth = np.sum(W[8 + margin, :margin, 8 + margin, 5] > 0) * p.dx
+    assert depth >= p.h

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from glsph.reference import oracle
-from glsph.model.params import FIELD_MARGIN
 from glsph.gpu.atlas import TileLayout
 from tests.helpers import cloud, cloud_params, make_sim, rel_err
 
@@ -53,7 +52,7 @@ def test_one_particle(ctx):
     # the peak cell is the one nearest the particle and holds m W_poly6 of its distance
     D = got["density"]
     k, j, i = np.unravel_index(np.argmax(D), D.shape)
-    c = (np.array([i, j, k]) - FIELD_MARGIN + 0.5) * params.dx
+    c = (np.array([i, j, k]) - params.field_margin + 0.5) * params.dx
     r2 = ((c - x[0]) ** 2).sum()
     poly6 = 315 / (64 * np.pi * params.h ** 9)
     assert D[k, j, i] == pytest.approx(params.mass * poly6 * (params.h ** 2 - r2) ** 3, rel=1e-5)

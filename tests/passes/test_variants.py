@@ -17,7 +17,6 @@ glsph's 0.10: docs/bench.md). Each scheme also matches its own float64 twin
 import numpy as np
 import pytest
 
-from glsph.model.params import FIELD_MARGIN
 from glsph.passes import step
 from tests.helpers import cloud, cloud_params, make_sim, rel_err
 
@@ -75,7 +74,7 @@ def test_culling_really_skips_empty_groups(ctx, rng):
     sim.read_fields()
     hit = [q.samples > 0 for q in sim.pipeline.slab_queries()]
     per_draw = sim.pipeline.density_atlas.layout.slices_per_tile      # 16: packed density
-    z_groups = set((x[:, 2] / sim.params.dx + FIELD_MARGIN).astype(int) // per_draw)
+    z_groups = set((x[:, 2] / sim.params.dx + sim.params.field_margin).astype(int) // per_draw)
     assert sum(hit) < len(hit), "the sparse cloud should leave some groups empty"
     assert all(hit[g] for g in z_groups), "a group holding particles was marked empty"
 
@@ -105,7 +104,7 @@ def test_mask_shades_only_sampled_cells(ctx, rng, sampling):
     masked = sim.pipeline.force_atlas.read()
     n = sim.params.field_grid[0]
     width = 4 if sampling == "cubic" else 2
-    lo = np.floor(x / sim.params.dx - 0.5 + FIELD_MARGIN).astype(int) - (width // 2 - 1)
+    lo = np.floor(x / sim.params.dx - 0.5 + sim.params.field_margin).astype(int) - (width // 2 - 1)
     sampled = np.zeros((n, n, n), bool)
     for c in np.ndindex(width, width, width):
         idx = np.clip(lo + c, 0, n - 1)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from glsph.reference import oracle, pairs
-from glsph.model.params import FIELD_MARGIN, Params
+from glsph.model.params import Params
 from tests.helpers import (SAMPLING_KERNELS, W, centres, corners_ref, grad_pk, gradW, lapl_visc, laplW,
                            sample_ref)
 
@@ -241,7 +241,7 @@ def test_sampling_clamps_beyond_the_margin():
     coef = np.array([0.7, -1.3, 2.9])
     field = 0.25 + centres(p) @ coef
     dx, L = p.dx, np.array(p.domain)
-    first, last = (0.5 - FIELD_MARGIN) * dx, L + (FIELD_MARGIN - 0.5) * dx   # outermost field centres
+    first, last = (0.5 - p.field_margin) * dx, L + (p.field_margin - 0.5) * dx   # outermost field centres
     cases = [  # point, the point whose linear value the clamped sample must give
         ((-1.2 * dx, 0.3, 0.4), (-1.2 * dx, 0.3, 0.4)),      # inside the margin: not clamped
         ((-3.0 * dx, 0.3, 0.4), (first, 0.3, 0.4)),          # beyond it: the outermost cell

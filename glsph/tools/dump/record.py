@@ -6,7 +6,6 @@ import time
 
 import numpy as np
 
-from ...model.params import FIELD_MARGIN
 from .files import FORMAT, VERSION
 from .layout import COMPONENTS
 from .montage import channel_montages
@@ -154,7 +153,7 @@ def manifest(sim, cap, reason, atlas_info, checked) -> dict:
         "params": params.to_dict(),
         "grid": {"shape": "fields are [z, y, x] = [k, j, i] (a 4th axis: components)",
                  "cells": list(params.field_grid), "dx": params.dx, "domain": list(params.domain),
-                 "margin": FIELD_MARGIN,
+                 "margin": params.field_margin,
                  "cell_centre": "cell (i, j, k) has its centre at ((i - margin + 0.5) dx, (j - margin + 0.5) dx, "
                                 "(k - margin + 0.5) dx): the field grid reaches margin cells beyond every face"},
         "atlases": atlas_info,
