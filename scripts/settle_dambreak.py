@@ -1,13 +1,17 @@
 #!/usr/bin/env python3
 """Settle the dam break's column behind its gate and ship it as glsph/data/dambreak_settled.npz.
 
-    python3 scripts/settle_dambreak.py [--method gpu|direct] [--t-settle 0.5] [--tau 0.01]
+    python3 scripts/settle_dambreak.py [--method gpu|direct] [--t-settle 1.0] [--tau 0.03]
 
 The lattice of the `dambreak` scene in a box exactly a long (the gate a wall
 like the others, walls on), its velocities damped as exp(-t / tau) for
-t_settle (glsph.tools.validation.settle_dambreak); 0.5 s, the shipped state's,
-leaves 1-2e-3 g a of kinetic energy when it is released in its box, 0.2 s twice
-that. The scene then starts from these positions at rest, at the release.
+t_settle (glsph.tools.validation.settle_dambreak). The slowest mode, the
+column's sloshing across its width, has omega = sqrt(g k tanh(k 2a)) = 17.5
+rad/s (k = pi / a); tau = 1 / (2 omega) = 0.03 s damps it critically, while
+tau = 0.01 s overdamps it to a creep at omega^2 tau = 3 / s that 0.5 s of
+settling left at e^-1.5 (1-2e-3 g a of kinetic energy on release in its box,
+against 2e-4 after 1 s at tau = 0.03). The scene then starts from these
+positions at rest, at the release.
 """
 from __future__ import annotations
 
@@ -27,8 +31,8 @@ from glsph.tools.validation.dambreak import dambreak_spec, settle_dambreak  # no
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--method", default="gpu", choices=("gpu", "direct"))
-    ap.add_argument("--t-settle", type=float, default=0.5)
-    ap.add_argument("--tau", type=float, default=0.01)
+    ap.add_argument("--t-settle", type=float, default=1.0)
+    ap.add_argument("--tau", type=float, default=0.03)
     ap.add_argument("--out", default=str(ROOT / "glsph" / "data" / "dambreak_settled.npz"))
     args = ap.parse_args()
     spec = dambreak_spec()

@@ -83,12 +83,13 @@ def _dambreak_spec() -> dict:
         # deep in z; the flow runs along x), h = 2.4 spacings = 3.2 cells. gas_constant
         # 400 is a sound speed of 20 m/s, ten times sqrt(2 g 2a); viscosity 1e-3
         # (nu = 1e-3 m^2/s, Monaghan's alpha h c / 8 with alpha = 0.02) damps the
-        # grid's noise. Walls on, slip (no_slip = "floor" gives the floor friction).
+        # grid's noise. dt 1.5e-4 s is inside the acoustic bound (1.57e-4 s at
+        # h / c = 1e-3 s). Walls on, slip (no_slip = "floor" gives the floor friction).
         # The particles start where the column settled behind the gate, walls on,
         # not on the lattice (3.7% over rest density at the walls); the tank is
         # long enough for the data's last point (Z = 14 at T = 9.2).
         "params": {"grid": [240, 40, 12], "domain": [15 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
-                   "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.6e-4,
+                   "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.5e-4,
                    "restitution": 0.0, "clamp_pressure": True, **ENERGY_WALLS},
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12,
                    "settled": "dambreak_settled.npz"}],
