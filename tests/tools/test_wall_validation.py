@@ -11,7 +11,7 @@ from glsph import Params
 from glsph.reference import oracle
 from glsph.tools import validation as V
 from glsph.sim.scenes import build_scene, load_scene
-from glsph.tools.validation.rest import rest_column_spec, run_rest
+from glsph.tools.validation.rest import rest_column_spec, run_rest, stand_off
 from glsph.model.walls import wall_field
 
 
@@ -36,6 +36,27 @@ def test_the_settled_state_is_the_scene_start():
     assert np.median(moved) > 0.01 * s
     # settled: the column still stands about 2a high (it sinks to 1.4 a without walls)
     assert np.percentile(x[:, 1], 99.5) / a > 1.85
+
+
+def test_stand_off_reads_a_lattice_and_the_particles_on_a_face():
+    """A lattice whose first layer is half a spacing off every wall reads 0.5 from each;
+    particles moved onto a face (a side, the floor; the open top does not count) are
+    counted there and pull that wall's median down."""
+    p = Params(grid=(8, 20, 8), domain=(0.1, 0.25, 0.1), h=0.03)
+    s = 0.0125
+    g = (np.arange(8) + 0.5) * s
+    x = np.stack(np.meshgrid(g, (np.arange(10) + 0.5) * s, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    alive = np.ones(len(x), bool)
+    so = stand_off(x, alive, p, s)
+    assert so == {"x": pytest.approx(0.5), "z": pytest.approx(0.5), "floor": pytest.approx(0.5), "on_face": 0}
+    y = x.copy()
+    floor = np.nonzero(x[:, 1] < s)[0][:40]          # 40 of the 64 floor-layer particles
+    y[floor, 1] = 0.0
+    y[-1, 0] = 0.1                        # one onto the far x wall
+    so = stand_off(y, alive, p, s)
+    assert so["on_face"] == 41 and so["floor"] == 0.0 and so["x"] == pytest.approx(0.5)
+    alive[floor] = False                  # the dead are not counted
+    assert stand_off(y, alive, p, s)["on_face"] == 1
 
 
 def test_column_at_rest_stays_at_rest(ctx):

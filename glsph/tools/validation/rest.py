@@ -48,6 +48,25 @@ def near_wall(position, params, spacing):
     return side | (x[:, 1] < spacing)
 
 
+def stand_off(position, alive, params, spacing, layer=0.75):
+    """How far the liquid stands off the walls: per wall pair (x, z) and the floor, the
+    median distance from the face over the spacing of the particles within `layer`
+    spacings of it (about 0.5 for a lattice held by the wall's pressure), and the
+    particles on a face (within float32 rounding of it: held there by the collision)."""
+    x = np.asarray(position)[np.asarray(alive, bool), :3]
+    L = np.asarray(params.domain)
+    out = {}
+    for name, axis, faces in (("x", 0, (0, 1)), ("z", 2, (0, 1)), ("floor", 1, (0,))):
+        d = np.concatenate([x[:, axis] if f == 0 else L[axis] - x[:, axis] for f in faces])
+        near = d < layer * spacing
+        out[name] = float(np.median(d[near]) / spacing) if near.any() else float("nan")
+    tol = 4 * np.finfo(np.float32).eps * L
+    on = (x <= tol) | (x >= L - tol)
+    on[:, 1] = x[:, 1] <= tol[1]                    # the top is open
+    out["on_face"] = int(on.any(axis=1).sum())
+    return out
+
+
 def kinetic_energy(velocity, alive):
     """Kinetic energy per unit mass, 0.5 <|v|^2> over the alive particles."""
     v = np.asarray(velocity)[np.asarray(alive, bool), :3]
@@ -92,7 +111,8 @@ def run_rest(t_end=2.0, method="gpu", every=0.02, width=0.1, state=None, t_settl
         run.release()
     cols = np.array(rows).T
     out = dict(zip(("t", "kinetic", "rho_wall", "rho_wall_max", "rho_mean", "top"), cols))
-    return {**out, "a": a, "spacing": s, "final": final, **_info(run, sc)}
+    return {**out, "a": a, "spacing": s, "final": final, "stand_off": stand_off(final["position"], final["alive"], p, s),
+            **_info(run, sc)}
 
 
 def energy_growth(result, window=0.5):
