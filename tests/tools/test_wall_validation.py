@@ -60,18 +60,22 @@ def test_stand_off_reads_a_lattice_and_the_particles_on_a_face():
 
 
 def test_column_at_rest_stays_at_rest(ctx):
-    """The settled column in its closed box, walls on, 0.1 s on the GPU. Measured (2 s
-    runs, docs/validation.md): kinetic energy 0.9-1.7e-3 g a per unit mass up to 0.1 s,
-    falling to a few 1e-4 g a by 2 s; with the wall force of before (the whole
-    -(p_i/rho_i^2) grad D_w, Wendland's gradient, no solid pressure) the same start
-    reaches 0.07-0.44 g a within 0.1 s. The bound 6e-3 g a is 3.5 times the measurement
-    and fails if the walls feed the column again. Density next to the walls: the goal,
-    within 2% of rho_0 (measured 0.1-0.4%)."""
+    """The settled column in its closed box, walls on, 0.1 s on the GPU. Measured
+    (docs/validation.md): kinetic energy 0.8-3.4e-4 g a per unit mass up to 0.1 s, a
+    few 1e-4 g a to 2 s; with the wall force of before (the whole -(p_i/rho_i^2)
+    grad D_w, Wendland's gradient, no solid pressure) the same start reaches 0.2-0.9
+    g a within 0.1 s. The bound 2e-3 g a is 6 times the measurement and 100 times
+    under the walls before. Density next to the walls: the goal, within 2% of rho_0
+    (measured 0.4%). Stand-off: the side walls hold the first layer 0.41 (x) and 0.38
+    (z) spacings off, 33 particles on a face (before: 0.31, 0.26 and 99); the bounds,
+    0.33 spacings and 66 particles, fail for the walls before."""
     _, x = shipped()
     r = run_rest(0.1, "gpu", every=0.02, state=(np.clip(x, 0, [0.1, 0.25, 0.075]), np.zeros_like(x)))
-    assert r["kinetic"][-1] < 6e-3, r["kinetic"]
+    assert r["kinetic"][-1] < 2e-3, r["kinetic"]
     assert np.all(np.abs(r["rho_wall"] - 1.0) < 0.02), r["rho_wall"]
     assert r["top"][-1] > 1.85
+    so = r["stand_off"]
+    assert so["x"] > 0.33 and so["z"] > 0.33 and so["on_face"] < 66, so
 
 
 def test_no_slip_walls_drag_and_slip_walls_do_not():
