@@ -6,7 +6,7 @@ from __future__ import annotations
 
 # Box walls that keep the energy: half the wall-density force, the solid cells' own
 # pressure, and the density's kernel for the pressure gradient (glsph/model/walls.py);
-# for kernels up to about 3 cells wide, which the field margin's 2 cells of solid can hold
+# the field margin is then at least h, the frozen solid's depth (Params.field_margin)
 ENERGY_WALLS = {"walls": True, "wall_force": "solid", "pressure_kernel": "poly6"}
 
 
@@ -47,10 +47,9 @@ def _tank_spec() -> dict:
         "description": "a box of water at rest under gravity, 2400 particles, 32^3 grid",
         # at rest: the wall field holds the floor layer up; a numerical viscosity of
         # 0.05 h c damps the spurious currents of the large kernel
-        # The whole wall force and Wendland's gradient, as the cup: with h = 6.4 cells the
-        # field margin holds too little of the frozen solid (2 cells) to keep the floor
-        # layer off the floor, and with the energy-keeping walls the pool sank to 0.80 H
-        # by 2 s (0.85 H with these), its floor layer on the floor (glsph/model/walls.py)
+        # The whole wall force and Wendland's gradient, as the cup: with the energy-keeping
+        # walls the pool sank to 0.83 H by 1.5 s (0.86 H with these) even with the solid
+        # h = 6.4 cells deep, and 0.80 H by 2 s with the 2 cells before (docs/validation.md)
         "params": _container_params(0.05 ** 3, 0.2),
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 0.3, 1.0], "spacing": 0.05, "jitter": 0.0}],
         "camera": {"eye": [0.5, 1.0, 2.3], "target": [0.5, 0.2, 0.5], "fov": 40.0},
