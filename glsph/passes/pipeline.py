@@ -7,6 +7,7 @@ atlas, or one fragment per particle texel. Nothing is read back between passes.
 """
 from __future__ import annotations
 
+import math
 from contextlib import contextmanager
 
 import moderngl
@@ -20,6 +21,7 @@ from ..model.errors import GlsphError
 from ..model.kernels import kernel_constants
 from ..model.obstacles import MAX_OBSTACLES
 from ..model.params import scheme_name
+from ..model.walls import cell_centres
 from .declare import SCHEMES, Scheme
 
 GL_CLIP_DISTANCE0 = 0x3000
@@ -59,7 +61,7 @@ class Pipeline:
         self.masking = self.mask is not None   # read_fields() turns it off for whole fields
         self.walls = self.wall_atlas = self.density_base = None
         self.solid_atlas = self.solid_cells = None
-        self.solid_count = 0
+        self.solid_ranges = None     # per slice group: (first, count) of the solid cells it draws
         if params.walls:
             self._upload_walls()
         # rho_j per particle, written once per step by the particle density pass
@@ -114,7 +116,11 @@ class Pipeline:
         """The solid pass's sources: one texel per solid cell, (i, j, k, D_w) with D_w
         rounded as the density field stores it (solid.vert compares the two), and the
         field it writes."""
-        k, j, i = np.nonzero(self.walls[..., 5] > 0)
+        solid = self.walls[..., 5] > 0
+        # a cell more than h beyond the box is out of every particle's reach: never drawn
+        centres = cell_centres(self.params).reshape(solid.shape + (3,))
+        beyond = np.maximum(np.maximum(-centres, centres - np.asarray(self.params.domain)), 0.0)
+        k, j, i = np.nonzero(solid & (np.linalg.norm(beyond, axis=-1) < self.params.h))
         dw = self.walls[k, j, i, 3].astype(self.dtype).astype("f4")
         cells = np.column_stack([i, j, k, dw]).astype("f4")
         width = max(1, min(len(cells), 4096))     # a texture of at least one texel
@@ -123,8 +129,15 @@ class Pipeline:
         padded[:len(cells)] = cells
         self.solid_cells = self.ctx.texture((width, rows), 4, padded.tobytes(), dtype="f4")
         self.solid_cells.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        self.solid_count = len(cells)
         self.solid_atlas = self.atlas(4, "solid", masked=True)
+        # The cells are static and in k order (np.nonzero over [k, j, i]): each slice group
+        # draws only the run of cells within h of its slices, the others' sprites would be
+        # clipped whole; the same sprites in the same order, so the same sums.
+        layout, reach = self.solid_atlas.layout, math.ceil(self.params.h / self.params.dx)
+        lo = np.arange(layout.tiles) * layout.slices_per_tile - reach
+        first = np.searchsorted(k, lo, side="left")
+        end = np.searchsorted(k, lo + layout.slices_per_tile - 1 + 2 * reach, side="right")
+        self.solid_ranges = [(int(f), int(e - f)) for f, e in zip(first, end)]
 
     def viscosity_atlas(self):
         if self.visc_atlas is None:
@@ -268,9 +281,9 @@ class Pipeline:
             return None
         return "record" if record else "skip"
 
-    def splat(self, program, atlas, slabs: str | None = None, vertices: int | None = None):
-        """One draw of all particles (or of `vertices` other sources: the solid cells)
-        per slice group, additively into its slices.
+    def splat(self, program, atlas, slabs: str | None = None, ranges: list | None = None):
+        """One draw of all particles (or, per group, of the (first, count) of `ranges`:
+        the solid cells) per slice group, additively into its slices.
 
         slabs="record": each draw counts its fragments in an occlusion query;
         slabs="skip": a group is drawn only if the recorded draw that covered its
@@ -291,22 +304,22 @@ class Pipeline:
             ctx.enable(moderngl.DEPTH_TEST)
             ctx.depth_func = ">="    # fragments at depth 0.5 pass where the mask wrote 0
         vao = self.vao(program)
-        count = self.state.count if vertices is None else vertices
         program["u_slices_per_group"].value = layout.slices_per_tile
         for group in range(layout.tiles):
+            first, count = (0, self.state.count) if ranges is None else ranges[group]
             x0, y0 = layout.tile_origin(group)
             ctx.viewport = ctx.scissor = (x0, y0, layout.nx, layout.ny)   # wide points stay in the tile
             program["u_group"].value = group
             program["u_tile_origin"].value = (x0, y0)
             if slabs == "record":
                 with self.slab_queries()[group]:
-                    vao.render(moderngl.POINTS, vertices=count)
+                    vao.render(moderngl.POINTS, vertices=count, first=first)
             elif slabs == "skip":
                 covering = group * layout.slices_per_tile // self.density_atlas.layout.slices_per_tile
                 with self.slab_queries()[covering].crender:
-                    vao.render(moderngl.POINTS, vertices=count)
-            else:
-                vao.render(moderngl.POINTS, vertices=count)
+                    vao.render(moderngl.POINTS, vertices=count, first=first)
+            elif count:
+                vao.render(moderngl.POINTS, vertices=count, first=first)
         ctx.disable_direct(GL_CLIP_DISTANCE0)
         ctx.disable_direct(GL_CLIP_DISTANCE0 + 1)
         ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)

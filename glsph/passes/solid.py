@@ -10,7 +10,7 @@ def run(pipe):
     pipe.bind_density()
     pipe.solid_cells.use(location=units.SOLID_CELLS)
     program = pipe.program(PASS.vertex, PASS.fragment)
-    pipe.splat(program, pipe.solid_atlas, pipe.slabs(), vertices=pipe.solid_count)
+    pipe.splat(program, pipe.solid_atlas, pipe.slabs(), ranges=pipe.solid_ranges)
 
 
 PASS = Pass("solid", "solid.vert", "solid.frag", reads=("density",), writes=("solid",), run=run, twin="solid")
