@@ -32,7 +32,8 @@ from .health import HealthCheck, HealthError, HealthReport, describe_failure
 ADAPT_EVERY = 10   # steps between dt updates with adaptive_dt
 
 CHECKPOINT_VERSION = 2   # 2: the scheme is saved, and Params lost the retired speed-up switches
-FLOAT32_EPS = float(np.finfo(np.float32).eps)
+# a position within this fraction of L beyond an upper face is on it: float32(L) may round past L
+ON_FACE = 4 * float(np.finfo(np.float32).eps)
 
 
 def _rows(name, value, count=None):
@@ -65,7 +66,7 @@ class Simulation:
         domain = np.asarray(params.domain)
         # a particle the GPU left on an upper face holds float32(L), which may lie a rounding
         # beyond L: within a few float32 ulps it is on the face (and is put there)
-        outside = ((positions < 0) | (positions > domain * (1 + 4 * FLOAT32_EPS))).any(axis=1)
+        outside = ((positions < 0) | (positions > domain * (1 + ON_FACE))).any(axis=1)
         if outside.any():
             i = int(np.flatnonzero(outside)[0])
             raise ParameterError(f"particle {i} at {positions[i].tolist()} is outside the domain "

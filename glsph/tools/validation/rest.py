@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...sim.scenes import build_scene
+from ...sim.simulation import ON_FACE
 from .core import Run, _info, settle
 from .dambreak import dambreak_spec
 
@@ -60,7 +61,7 @@ def stand_off(position, alive, params, spacing, layer=0.75):
         d = np.concatenate([x[:, axis] if f == 0 else L[axis] - x[:, axis] for f in faces])
         near = d < layer * spacing
         out[name] = float(np.median(d[near]) / spacing) if near.any() else float("nan")
-    tol = 4 * np.finfo(np.float32).eps * L
+    tol = ON_FACE * L
     on = (x <= tol) | (x >= L - tol)
     on[:, 1] = x[:, 1] <= tol[1]                    # the top is open
     out["on_face"] = int(on.any(axis=1).sum())
