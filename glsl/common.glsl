@@ -3,6 +3,7 @@
 // uniforms computed once on the CPU (glsph/model/kernels.py, glsph/passes/pipeline.py).
 //
 // Macros: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND, PRESSURE_POLY6 (pressure_kernel)
+// Macros: DENSITY_WENDLAND (density_kernel)
 // Macros: CLAMP_PRESSURE (clamp_pressure); the stencil size is derived here, not injected
 
 uniform float u_h;             // kernel radius
@@ -12,6 +13,7 @@ uniform float u_poly6;         // 315 / (64 pi h^9)
 uniform float u_poly6_grad;    // -945 / (32 pi h^9)
 uniform float u_poly6_lapl;    // -945 / (32 pi h^9)
 uniform float u_spiky_grad;    // -45 / (pi h^6)
+uniform float u_wendland;      // 21 / (2 pi h^3)
 uniform float u_wendland_grad; // -210 / (pi h^5)
 uniform float u_visc_lapl;     // 45 / (pi h^6)
 uniform float u_mass;
@@ -51,6 +53,30 @@ vec3 grad_spiky(vec3 r, float len) {
 vec3 grad_wendland(vec3 r, float len) {
     float d = max(1.0 - len * u_inv_h, 0.0);
     return (u_wendland_grad * d * d * d) * r;
+}
+
+float w_wendland(float len) {
+    float q = min(len * u_inv_h, 1.0);
+    float d = 1.0 - q;
+    return u_wendland * d * d * d * d * (1.0 + 4.0 * q);
+}
+
+// W and grad W of the density (Params.density_kernel): the density splat, the
+// self correction and the solid's force, whose energy is the density's
+float w_density(float r2) {
+#if defined(DENSITY_WENDLAND)
+    return w_wendland(sqrt(r2));
+#else
+    return w_poly6(r2);
+#endif
+}
+
+vec3 grad_density(vec3 r, float r2) {
+#if defined(DENSITY_WENDLAND)
+    return grad_wendland(r, sqrt(r2));
+#else
+    return grad_poly6(r, r2);
+#endif
 }
 
 // grad W of the pressure force (Params.pressure_kernel)

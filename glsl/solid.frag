@@ -1,7 +1,7 @@
 #version 430 core
-// Solid pass: S(x_c) += w_s grad W_poly6(x_c - x_s) at the fragment's four slices
-// (glsph/reference/solid.py); a particle feels -S(P_i) per unit mass.
-// Macros: MASK_CELLS
+// Solid pass: S(x_c) += w_s grad W(x_c - x_s), W the density kernel, at the fragment's
+// four slices (glsph/reference/solid.py); a particle feels -S(P_i) per unit mass.
+// Macros: MASK_CELLS, DENSITY_WENDLAND
 #include "common.glsl"
 #include "splat_fragment.glsl"
 #if defined(MASK_CELLS)
@@ -17,7 +17,7 @@ layout(location = 3) out vec4 out_slice3;
 
 vec4 solid_term(SplatCells s, int a) {
     vec3 r = vec3(s.rxy, s.rz[a]);
-    return vec4(v_weight * grad_poly6(r, dot(r, r)), 0.0);
+    return vec4(v_weight * grad_density(r, dot(r, r)), 0.0);
 }
 
 void main() {

@@ -2,7 +2,8 @@
 
 Müller, Charypar & Gross's three (poly6 for density and colour, spiky for
 the pressure gradient, the viscosity kernel's Laplacian) and Wendland's C2,
-whose gradient replaces spiky's with `pressure_kernel = "wendland"`. The
+whose gradient replaces spiky's with `pressure_kernel = "wendland"` and which
+replaces poly6 as the density's with `density_kernel = "wendland"`. The
 shaders receive them as uniforms and the oracle uses the same numbers, so
 both sides evaluate the same formulas.
 """

@@ -19,6 +19,7 @@ from .errors import ParameterError
 INTEGRATORS = ("symplectic_euler", "verlet")
 SAMPLINGS = ("cubic", "exact", "hardware")
 PRESSURE_KERNELS = ("spiky", "wendland", "poly6")
+DENSITY_KERNELS = ("poly6", "wendland")
 # Cells of field grid beyond each face of the domain, at least: a particle on a
 # wall then has its whole sampling stencil (four cells per axis for cubic) on
 # cells that really hold the splatted sums, instead of clamped copies half a cell
@@ -62,9 +63,12 @@ class Params:
     integrator: str = "symplectic_euler"
     sampling: str = "cubic"             # cubic: Catmull-Rom over 4^3 cells; exact: trilinear
                                         # texelFetch of 8 cells; hardware: bilinear texture()
+    density_kernel: str = "poly6"       # W of the density (and the walls' and the solid's): Müller's
+                                        # poly6, or Wendland C2, whose gradient peaks at h / 4, inside
+                                        # the spacing, so its own pressure gradient does not pair particles
     pressure_kernel: str = "wendland"   # grad W of the pressure force: Müller's spiky,
                                         # Wendland C2 (smooth at r = 0, so the grid resolves it), or
-                                        # poly6, the density's own kernel (energy-consistent)
+                                        # poly6; the density kernel's own is energy-consistent
     self_correction: bool = True        # remove the particle's own interpolated splat (CONVENTIONS.md);
                                         # on the Pareto front at no measurable cost (docs/bench.md)
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
@@ -115,6 +119,7 @@ class Params:
                 f"h = {self.h:g} must be at most half the smallest domain side ({0.5 * min(self.domain):g})")
         for name, allowed in (("integrator", INTEGRATORS), ("sampling", SAMPLINGS),
                               ("precision", PRECISIONS), ("pressure_kernel", PRESSURE_KERNELS),
+                              ("density_kernel", DENSITY_KERNELS),
                               ("wall_force", WALL_FORCES), ("no_slip", NO_SLIP)):
             inputs.choice(name, getattr(self, name), allowed)
         for name in ("self_correction", "clamp_pressure", "walls", "adaptive_dt"):

@@ -6,9 +6,11 @@ scene's rest density 0.5 worked around it). With `walls` on, everything that
 is not liquid space (outside the domain box, inside obstacles) counts as
 liquid at rest density rho_0 that neither moves nor splats:
 
-    wall density   D_w(x) = rho_0 integral_solid W_poly6(|x - y|) dy
-    wall gradient  G(x)   = grad D_w = rho_0 integral_solid grad W_poly6(x - y) dy
+    wall density   D_w(x) = rho_0 integral_solid W(|x - y|) dy
+    wall gradient  G(x)   = grad D_w = rho_0 integral_solid grad W(x - y) dy
     wall viscosity L_w(x) = integral_solid lapl W_visc(|x - y|) dy
+
+with W the density kernel (W_poly6, or Wendland C2 with `density_kernel = "wendland"`).
 
 D_w is added to the density field (at every cell and at every particle), and
 each particle feels the wall's pressure as f_w = -(p_i / rho_i) G(x_i), i.e.
@@ -34,11 +36,15 @@ grad D_w (G holds the box's half), and the field margin's cells beyond the box
 (solid_cells) become frozen liquid of mass M = solid_mass rho_0 dx^3 each, with
 a pressure energy M u(D[c]) of their own, D[c] the density field at the cell
 (D_w and the liquid's splat); its exact gradient pushes the liquid off the
-wall, a_i = -sum_c M p(D[c]) / D[c]^2 grad W_poly6(x_i - x_c)
-(glsph/passes/solid.py). With the poly6 pressure gradient (`pressure_kernel =
-"poly6"`) the whole force then conserves KE + PE + (1/2) sum_i m u(rho_i) +
-sum_c M u(D[c]) to the pair form's second order (the GPU samples the solid's
-field, like every field). The field margin is then at least h deep
+wall, a_i = -sum_c M p(D[c]) / D[c]^2 grad W(x_i - x_c)
+(glsph/passes/solid.py). With the density kernel's own pressure gradient
+(`pressure_kernel` = `density_kernel`) the whole force then conserves KE + PE +
+(1/2) sum_i m u(rho_i) + sum_c M u(D[c]) to the pair form's second order (the GPU
+samples the solid's field, like every field). The dam break takes Wendland C2 for
+both: poly6's gradient peaks at h / sqrt(5), beyond its spacing of h / 2.4, so the
+poly6 pair force pulls particles that come closer than that onto each other (76-99%
+of them paired within 0.3 s, GPU and direct sums alike; docs/validation.md), while
+Wendland's peaks at h / 4. The field margin is then at least h deep
 (Params.field_margin), so the solid reaches as far as any kernel does, and
 solid_mass = 1 is frozen liquid at rest density; with the margin's two cells
 of before, a kernel 6.4 cells wide lost its floor layer onto the floor
@@ -86,8 +92,14 @@ def half_space_profiles(params, samples=4001):
     distance d, tabulated for 0 <= d <= h (1-D integrals, by the trapezoid rule)."""
     kc, h, rho0 = kernel_constants(params.h), params.h, params.rest_density
     d = np.linspace(0.0, h, samples)
-    # poly6 over the plane at distance z: (pi/4) poly6 (h^2 - z^2)^4
-    plane = np.pi / 4 * kc.poly6 * (h * h - d * d) ** 4
+    if params.density_kernel == "wendland":
+        # a radial kernel over the plane at distance z: 2 pi int_z^h W(r) r dr
+        wr = 2 * np.pi * _density_kernel(params, kc, d) * d
+        inner = np.concatenate([[0.0], np.cumsum(0.5 * (wr[1:] + wr[:-1]) * np.diff(d))])
+        plane = inner[-1] - inner
+    else:
+        # poly6 over the plane at distance z: (pi/4) poly6 (h^2 - z^2)^4
+        plane = np.pi / 4 * kc.poly6 * (h * h - d * d) ** 4
     cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (plane[1:] + plane[:-1]) * np.diff(d))])
     f = rho0 * (cumulative[-1] - cumulative)
     # lapl W_visc over the plane at distance z: 2 pi c (h^3/6 - h z^2/2 + z^3/3)
@@ -116,11 +128,22 @@ def _pressure_kernel(params, kc, r):
     return 15.0 / (np.pi * kc.h ** 6) * np.clip(kc.h - r, 0.0, None) ** 3
 
 
+def _density_kernel(params, kc, r):
+    """W(r) of the density (Params.density_kernel), 0 for r >= h."""
+    if params.density_kernel == "wendland":
+        q = np.clip(r / kc.h, 0.0, 1.0)
+        return kc.wendland * (1 - q) ** 4 * (1 + 4 * q)
+    return kc.poly6 * np.clip(kc.h * kc.h - r * r, 0.0, None) ** 3
+
+
 def _gradient_stencil(params, kc, r):
-    """grad W(r_vec) / r_vec component-wise factor of G's kernel (poly6 for the gradient
-    wall force, else the pressure kernel; 0 at r = 0 for spiky)."""
+    """grad W(r_vec) / r_vec component-wise factor of G's kernel (the density kernel's for
+    the gradient wall force, grad D_w, else the pressure kernel; 0 at r = 0 for spiky)."""
     h = params.h
     with np.errstate(invalid="ignore", divide="ignore"):
+        density_wendland = params.density_kernel == "wendland"
+        if params.wall_force != "mirror" and density_wendland:
+            return np.where(r < h, kc.wendland_grad * (1 - r / h) ** 3, 0.0)
         if params.wall_force != "mirror" or params.pressure_kernel == "poly6":
             return np.where(r < h, kc.poly6_grad * (h * h - r * r) ** 2, 0.0)
         if params.pressure_kernel == "wendland":
@@ -249,7 +272,7 @@ def _kernels(params, u):
     r = np.sqrt(np.sum(u * u, axis=-1))
     grad = _gradient_stencil(params, kc, r) * rho0
     return [-grad * u[..., 0], -grad * u[..., 1], -grad * u[..., 2],
-            np.where(r < h, kc.poly6 * (h * h - r * r) ** 3, 0.0) * rho0,
+            _density_kernel(params, kc, r) * rho0,
             np.where(r < h, kc.visc_lapl * (h - r), 0.0)]
 
 

@@ -1,4 +1,4 @@
-"""The density pass: D[c] = sum_j m W_poly6(|x_c - P_j|), started from the walls' density.
+"""The density pass: D[c] = sum_j m W_rho(|x_c - P_j|) (the density kernel), started from the walls' density.
 
 With the scheme's culling each draw records in an occlusion query whether it
 produced a fragment, so the later splats skip the slice groups it left empty.

@@ -150,6 +150,7 @@ class Pipeline:
         p = self.params
         flags = {"SAMPLING_HARDWARE": p.sampling == "hardware", "SAMPLING_CUBIC": p.sampling == "cubic",
                  "PRESSURE_WENDLAND": p.pressure_kernel == "wendland", "PRESSURE_POLY6": p.pressure_kernel == "poly6",
+                 "DENSITY_WENDLAND": p.density_kernel == "wendland",
                  "SELF_CORRECTION": p.self_correction, "CLAMP_PRESSURE": p.clamp_pressure,
                  "HAS_VISCOSITY": p.viscosity > 0.0, "HAS_WALLS": p.walls,
                  "WALL_NO_SLIP": p.walls and p.no_slip != "none", "WALL_SOLID": self.has_solid}
@@ -161,7 +162,7 @@ class Pipeline:
         values = {
             "u_h": p.h, "u_h2": p.h * p.h, "u_inv_h": 1.0 / p.h, "u_poly6": k.poly6, "u_poly6_grad": k.poly6_grad,
             "u_poly6_lapl": k.poly6_lapl, "u_spiky_grad": k.spiky_grad, "u_visc_lapl": k.visc_lapl,
-            "u_wendland_grad": k.wendland_grad, "u_margin": p.field_margin,
+            "u_wendland": k.wendland, "u_wendland_grad": k.wendland_grad, "u_margin": p.field_margin,
             "u_mass": p.mass, "u_rest_density": p.rest_density, "u_gas_constant": p.gas_constant,
             "u_viscosity": p.viscosity, "u_surface_tension": p.surface_tension,
             "u_surface_threshold": p.surface_threshold, "u_gravity": p.gravity,

@@ -1,5 +1,5 @@
 """The solid pass (wall_force = "solid"): S[c] = sum over the solid cells s the liquid
-reaches of w_s grad W_poly6(x_c - x_s), w_s = M p(D[s]) / D[s]^2, one sprite per solid
+reaches of w_s grad W_rho(x_c - x_s) (the density kernel), w_s = M p(D[s]) / D[s]^2, one sprite per solid
 cell as the particles' splats are (glsph/model/walls.py says why; the twin is
 glsph.reference.solid)."""
 from ..gpu import units

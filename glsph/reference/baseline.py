@@ -35,7 +35,7 @@ from ..model.kernels import kernel_constants
 from .motion import integrate
 from .sampling import sample
 from .solid import solid_force
-from .sph import (alive_mask, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure, surface,
+from .sph import (alive_mask, density_kernel, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure, surface,
                   w_poly6, wall_forces, xyz)
 
 CANDIDATE_BUDGET = 4_000_000     # candidate pairs expanded at once (~200 MB of temporaries)
@@ -122,9 +122,10 @@ def evaluate(positions, velocities, params, alive=None, walls=None):
     vs = [np.ascontiguousarray(v[cells.order, a]) for a in range(3)]
     kept = [] if cells.total <= KEEP_BUDGET else None
 
-    rho = np.full(n, m * w_poly6(kc, 0.0))                  # the self term
+    w_rho = density_kernel(params)[0]
+    rho = np.full(n, m * w_rho(kc, 0.0))                    # the self term
     for i, j, d, r2 in cells.chunks():
-        w = m * w_poly6(kc, r2)
+        w = m * w_rho(kc, r2)
         rho += _both(i, j, w, w, n)
         if kept is not None:
             kept.append((i, j, d, r2))

@@ -8,7 +8,7 @@ from ..model.kernels import kernel_constants
 from .pairs import accumulate, direct_pairs
 from .sampling import sample
 from .solid import solid_force
-from .sph import (alive_mask, along, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure,
+from .sph import (alive_mask, density_kernel, along, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure,
                   surface, w_poly6, wall_forces, xyz)
 
 
@@ -24,9 +24,9 @@ def evaluate(positions, velocities, params, alive=None, walls=None):
     x, v = xyz(positions)[alive], xyz(velocities)[alive]
     kc, m, n = kernel_constants(params.h), params.mass, len(x)
 
-    rho = np.zeros(n)
+    rho, w_rho = np.zeros(n), density_kernel(params)[0]
     for i, j, _, r2 in direct_pairs(x, params.h):
-        rho += np.bincount(i, weights=m * w_poly6(kc, r2), minlength=n)
+        rho += np.bincount(i, weights=m * w_rho(kc, r2), minlength=n)
     if walls is not None:
         rho += sample(walls[..., 3], x, params)
     p = pressure(rho, params)

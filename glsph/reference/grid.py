@@ -20,7 +20,7 @@ from ..model.params import scheme_name
 from .pairs import accumulate, grid_pairs
 from .sampling import gather, own_splat, sample
 from .solid import solid_force
-from .sph import (alive_mask, along, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure,
+from .sph import (alive_mask, density_kernel, along, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure,
                   surface, w_poly6, wall_forces, xyz)
 
 def _split(scheme):
@@ -34,24 +34,26 @@ def _shape(params):
 
 
 def density(positions, alive, params):
-    """Density pass: D[c] = sum over alive j of m W_poly6(|x_c - P_j|), shape (nz, ny, nx)."""
+    """Density pass: D[c] = sum over alive j of m W(|x_c - P_j|), W the density kernel
+    (W_poly6 unless Params.density_kernel says otherwise), shape (nz, ny, nx)."""
     x = xyz(positions)[alive_mask(alive, positions)]
-    kc, shape = kernel_constants(params.h), _shape(params)
+    kc, shape, w_rho = kernel_constants(params.h), _shape(params), density_kernel(params)[0]
     out = np.zeros((int(np.prod(shape)), 1))
     for _, flat, _, r2 in grid_pairs(x, params):
-        accumulate(flat, (params.mass * w_poly6(kc, r2))[:, None], len(out), out)
+        accumulate(flat, (params.mass * w_rho(kc, r2))[:, None], len(out), out)
     return out.reshape(shape)
 
 
 def particle_density(D, positions, params):
-    """rho_j = S_D(P_j), plus with self_correction m W_poly6(0) minus the particle's
+    """rho_j = S_D(P_j), plus with self_correction m W(0) minus the particle's
     own splat as the sampling interpolates it (its stencil, its own position)."""
     x = xyz(positions)
     rho = sample(D, x, params)
     if params.self_correction:
         kc, _, w, _, r2 = own_splat(x, params)
-        own = (w * w_poly6(kc, r2).reshape(w.shape)).sum(axis=1)
-        rho = rho + params.mass * (kc.poly6 * params.h ** 6 - own)
+        w_rho = density_kernel(params)[0]
+        own = (w * w_rho(kc, r2).reshape(w.shape)).sum(axis=1)
+        rho = rho + params.mass * (w_rho(kc, 0.0) - own)
     return rho
 
 

@@ -3,7 +3,8 @@ their own (wall_force = "solid", glsph/model/walls.py).
 
 A solid cell c (the wall field's channel 5) of mass M = solid_mass rho_0 dx^3 holds
 the energy M u(D[c]), D the density field there (the walls' D_w and the liquid's
-splat). Its exact gradient pushes particle i with a_i = -sum_c w_c grad W_poly6(x_i - x_c),
+splat). Its exact gradient pushes particle i with a_i = -sum_c w_c grad W(x_i - x_c), W the
+density kernel,
 w_c = M p(D[c]) / D[c]^2. Only cells the liquid reaches (D[c] > D_w[c]) with a
 pressure carry a weight: the GPU draws no other.
 
@@ -18,7 +19,7 @@ from ..model.kernels import kernel_constants
 from ..model.walls import cell_centres
 from .pairs import accumulate, grid_pairs
 from .sampling import sample
-from .sph import grad_poly6, internal_energy, pressure, w_poly6
+from .sph import density_kernel, internal_energy, pressure
 
 
 def weights(D, walls, params) -> np.ndarray:
@@ -32,14 +33,14 @@ def weights(D, walls, params) -> np.ndarray:
 
 
 def solid(D, walls, params):
-    """The solid pass's field, (nz, ny, nx, 4): xyz = sum_c w_c grad W_poly6(x - x_c) at the
-    cell centres x, w = 0; a particle feels -S(P_i) per unit mass."""
+    """The solid pass's field, (nz, ny, nx, 4): xyz = sum_c w_c grad W(x - x_c) at the
+    cell centres x (W the density kernel), w = 0; a particle feels -S(P_i) per unit mass."""
     w = weights(D, walls, params)
     on = np.nonzero(w)[0]
-    kc = kernel_constants(params.h)
+    kc, grad_w = kernel_constants(params.h), density_kernel(params)[1]
     out = np.zeros((len(w), 4))
     for s, flat, rvec, r2 in grid_pairs(cell_centres(params)[on], params):   # rvec = x - x_c
-        accumulate(flat, (w[on][s] * grad_poly6(kc, r2))[:, None] * rvec, len(w), out[:, :3])
+        accumulate(flat, (w[on][s] * grad_w(kc, r2))[:, None] * rvec, len(w), out[:, :3])
     return out.reshape(walls.shape[:3] + (4,))
 
 
@@ -53,10 +54,10 @@ def solid_pairs(x, walls, params) -> list:
 def cell_density(walls, params, pairs) -> np.ndarray:
     """D over the field grid, flat: D_w plus the liquid's splat at the solid cells (the exact
     sums at their centres; elsewhere D_w alone)."""
-    kc = kernel_constants(params.h)
+    kc, w_rho = kernel_constants(params.h), density_kernel(params)[0]
     D = walls[..., 3].reshape(-1).copy()
     for _, f, _, r2 in pairs:
-        D += np.bincount(f, params.mass * w_poly6(kc, r2), len(D))
+        D += np.bincount(f, params.mass * w_rho(kc, r2), len(D))
     return D
 
 
@@ -75,8 +76,8 @@ def solid_force(D, walls, x, rho, params, exact=True, pairs=None):
         return -np.asarray(rho)[:, None] * sample(solid(D, walls, params), x, params)[:, :3]
     pairs = solid_pairs(x, walls, params) if pairs is None else pairs
     w = weights(cell_density(walls, params, pairs) if D is None else D, walls, params)
-    kc = kernel_constants(params.h)
+    kc, grad_w = kernel_constants(params.h), density_kernel(params)[1]
     acc = np.zeros((len(x), 3))
     for i, f, rv, r2 in pairs:
-        accumulate(i, (w[f] * grad_poly6(kc, r2))[:, None] * rv, len(x), acc)
+        accumulate(i, (w[f] * grad_w(kc, r2))[:, None] * rv, len(x), acc)
     return np.asarray(rho)[:, None] * acc

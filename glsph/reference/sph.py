@@ -81,6 +81,25 @@ def grad_wendland(kc, r):
     return kc.wendland_grad * np.clip(1.0 - r / kc.h, 0.0, None) ** 3
 
 
+def w_wendland(kc, r2):
+    """W_wendland(r) = 21/(2 pi h^3) (1 - r/h)^4 (1 + 4 r/h), as a function of r^2 like W_poly6."""
+    q = np.clip(np.sqrt(r2) / kc.h, 0.0, 1.0)
+    return kc.wendland * (1.0 - q) ** 4 * (1.0 + 4.0 * q)
+
+
+def grad_wendland_r2(kc, r2):
+    """grad_wendland as a function of r^2, as the density kernel's gradient is called."""
+    return grad_wendland(kc, np.sqrt(r2))
+
+
+def density_kernel(params):
+    """W and the radial factor of grad W of the density (Params.density_kernel), both
+    functions of (kc, r^2): the walls' density, the solid's and its force use them too."""
+    if params.density_kernel == "wendland":
+        return w_wendland, grad_wendland_r2
+    return w_poly6, grad_poly6
+
+
 def grad_poly6_r(kc, r):
     """grad_poly6 as a function of r, as the pressure force's kernels are called."""
     return grad_poly6(kc, r * r)

@@ -20,16 +20,20 @@ Q = 128          # quadrature points per axis across 2h
 
 
 def kernels(p, u):
-    """grad W(x - y) of G's kernel (times rho_0), rho_0 W_poly6 and lapl W_visc at u = y - x."""
+    """grad W(x - y) of G's kernel (times rho_0), rho_0 W and lapl W_visc at u = y - x, W the
+    density kernel (poly6, or Wendland C2: 21/(2 pi h^3) (1 - q)^4 (1 + 4q), q = r/h)."""
     kc, h = kernel_constants(p.h), p.h
     r = np.sqrt(np.sum(u * u, axis=-1))
     inside = r < h
-    if p.wall_force == "gradient":
+    q = r / h
+    wendland = 21 / (2 * np.pi * h ** 3) * (1 - q) ** 4 * (1 + 4 * q)
+    if p.wall_force == "gradient" and p.density_kernel == "poly6":
         factor = kc.poly6_grad * (h * h - r * r) ** 2
-    else:
-        factor = kc.wendland_grad * (1 - r / h) ** 3
+    else:       # Wendland's gradient, dW/dr / r = 21/(2 pi h^3) (-20 q (1 - q)^3 / h) / r
+        factor = -210 / (np.pi * h ** 5) * (1 - q) ** 3
     grad = -np.where(inside, factor, 0.0)[..., None] * u * p.rest_density
-    density = np.where(inside, kc.poly6 * (h * h - r * r) ** 3, 0.0) * p.rest_density
+    poly6 = kc.poly6 * (h * h - r * r) ** 3
+    density = np.where(inside, wendland if p.density_kernel == "wendland" else poly6, 0.0) * p.rest_density
     lapl = np.where(inside, kc.visc_lapl * (h - r), 0.0)
     return grad, density, lapl
 
@@ -76,9 +80,9 @@ def wall_scale(p):
     return W[c, M, c, 3], abs(W[c, M, c, 1]), W[c, M, c, 4]
 
 
-@pytest.mark.parametrize("force", ["gradient", "mirror"])
-def test_box_floor_edge_corner_and_margin_match_the_quadrature(force):
-    p = Params.create(n=32, h=0.2, walls=True, wall_force=force)
+@pytest.mark.parametrize("force, density", [("gradient", "poly6"), ("mirror", "poly6"), ("gradient", "wendland")])
+def test_box_floor_edge_corner_and_margin_match_the_quadrature(force, density):
+    p = Params.create(n=32, h=0.2, walls=True, wall_force=force, density_kernel=density, pressure_kernel="wendland")
     W = wall_field(p)
     scale = wall_scale(p)
     solid = outside_box(p)
@@ -92,12 +96,13 @@ def test_box_floor_edge_corner_and_margin_match_the_quadrature(force):
     assert np.abs(W[c, c, c]).max() < 1e-9, "no wall within h of the centre"
 
 
-def test_cup_floor_and_wall_match_the_quadrature():
+@pytest.mark.parametrize("density", ["poly6", "wendland"])
+def test_cup_floor_and_wall_match_the_quadrature(density):
     """The cup (wall 0.06 thick, h = 0.2): a wall thinner than h counts as solid all the
     way behind its face (a liquid inside the cup sees no air through it), so the
     solid for a cell inside is the box's outside, the base and everything beyond
     the inner face up to the rim."""
-    p = Params.create(n=32, h=0.2, walls=True)
+    p = Params.create(n=32, h=0.2, walls=True, density_kernel=density)
     wall, base = cup()
     W = wall_field(p, (wall, base))
     scale = wall_scale(p)

@@ -42,6 +42,7 @@ def test_evaluate_matches_grid_and_direct_oracle(ctx, rng, n):
 
 @pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"self_correction": True, "viscosity": 0.0},
                                 {"sampling": "cubic"}, {"pressure_kernel": "wendland"},
+                                {"density_kernel": "wendland", "pressure_kernel": "wendland"},
                                 {"sampling": "cubic", "pressure_kernel": "wendland", "self_correction": False},
                                 {"clamp_pressure": True, "surface_tension": 0.0},
                                 {"scheme": "paper"}, {"scheme": "paper", "self_correction": False}])
@@ -139,6 +140,7 @@ def test_step_collisions_and_emission_match_oracle(ctx, rng):
                                 {"scheme": "paper"}, {"sampling": "cubic", "pressure_kernel": "wendland"},
                                 {"no_slip": "all"}, {"wall_force": "mirror"},
                                 {"wall_force": "solid", "pressure_kernel": "poly6"},
+                                {"wall_force": "solid", "density_kernel": "wendland", "pressure_kernel": "wendland"},
                                 {"wall_force": "solid", "scheme": "paper"}])
 def test_walls_match_the_grid_oracle(ctx, rng, kw):
     """With walls the GPU adds the static wall density, -(p_i / rho_i) G (half of it with
