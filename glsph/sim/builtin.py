@@ -5,9 +5,10 @@ from __future__ import annotations
 
 
 # Box walls that keep the energy: half the wall-density force, the solid cells' own
-# pressure, and the density's kernel for the pressure gradient (glsph/model/walls.py);
+# pressure, and the density's kernel for the pressure gradient (glsph/model/walls.py),
+# Wendland C2 for both: poly6's own gradient pairs particles at h = 2.4 spacings;
 # the field margin is then at least h, the frozen solid's depth (Params.field_margin)
-ENERGY_WALLS = {"walls": True, "wall_force": "solid", "pressure_kernel": "poly6"}
+ENERGY_WALLS = {"walls": True, "wall_force": "solid", "density_kernel": "wendland", "pressure_kernel": "wendland"}
 
 
 def _container_params(mass, viscosity, **more) -> dict:

@@ -3,7 +3,7 @@
 
 The column a / 2 wide (648 particles, from the lattice), inviscid, 500 steps by direct sums,
 three ways. With the energy-consistent forces (Müller's form with the poly6 gradient, half
-the wall force), with or without the solid's own pressure energy (the model now), the
+the wall force), with or without the solid's own pressure energy (the solid walls with poly6), the
 conserved energy moves only by what the collisions take and Müller's second-order
 deviation; with the wall force of before the wall force's non-potential half does work
 that grows. In all the change of the energy equals the sum of the works it records, so

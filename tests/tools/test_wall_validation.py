@@ -11,7 +11,7 @@ from glsph import Params
 from glsph.reference import oracle
 from glsph.tools import validation as V
 from glsph.sim.scenes import build_scene, load_scene
-from glsph.tools.validation.rest import rest_column_spec, run_rest, stand_off
+from glsph.tools.validation.rest import paired, rest_column_spec, run_rest, stand_off
 from glsph.model.walls import wall_field
 
 
@@ -36,6 +36,24 @@ def test_the_settled_state_is_the_scene_start():
     assert np.median(moved) > 0.01 * s
     # settled: the column still stands about 2a high (it sinks to 1.4 a without walls)
     assert np.percentile(x[:, 1], 99.5) / a > 1.85
+    # and not paired: with poly6 for the density and its gradient 89% of the particles
+    # settled within half a spacing of another (76-99% of the interior, GPU and direct
+    # sums alike); with Wendland C2 for both, 1.7%
+    assert paired(x, np.ones(len(x), bool), s) < 0.05
+
+
+def test_paired_counts_particles_closer_than_half_a_spacing():
+    s = 0.01
+    g = (np.arange(6) + 0.5) * s
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    alive = np.ones(len(x), bool)
+    assert paired(x, alive, s) == 0.0
+    y = x.copy()
+    y[1] = y[0] + [0.0, 0.0, 0.4 * s]          # one pair 0.4 spacings apart: both count
+    y[10] = y[20] + [0.3 * s, 0.0, 0.0]
+    assert paired(y, alive, s) == pytest.approx(4 / len(x))
+    alive[20] = False                           # a dead partner pairs nobody
+    assert paired(y, alive, s) == pytest.approx(2 / (len(x) - 1))
 
 
 def test_stand_off_reads_a_lattice_and_the_particles_on_a_face():
@@ -61,21 +79,22 @@ def test_stand_off_reads_a_lattice_and_the_particles_on_a_face():
 
 def test_column_at_rest_stays_at_rest(ctx):
     """The settled column in its closed box, walls on, 0.1 s on the GPU. Measured
-    (docs/validation.md): kinetic energy 0.8-3.4e-4 g a per unit mass up to 0.1 s, a
-    few 1e-4 g a to 2 s; with the wall force of before (the whole -(p_i/rho_i^2)
-    grad D_w, Wendland's gradient, no solid pressure) the same start reaches 0.2-0.9
-    g a within 0.1 s. The bound 2e-3 g a is 6 times the measurement and 100 times
-    under the walls before. Density next to the walls: the goal, within 2% of rho_0
-    (measured 0.4%). Stand-off: the side walls hold the first layer 0.41 (x) and 0.38
-    (z) spacings off, 33 particles on a face (before: 0.31, 0.26 and 99); the bounds,
-    0.33 spacings and 66 particles, fail for the walls before."""
+    (docs/validation.md): kinetic energy 2.7e-5 to 7.2e-5 g a per unit mass up to
+    0.1 s. Wendland's pressure gradient on poly6's density (kernels that do not
+    match) reaches 1.0e-3 by 0.08 s from a state settled the same way, Müller's spiky 5.7e-3,
+    and the wall force of before 0.2-0.9 g a: the bound 5e-4 g a is 7 times the
+    measurement and fails for each of them. Density next to the walls: the goal,
+    within 2% of rho_0 (measured 0.8%). No particle ends on a face (the walls before:
+    98); the first layer stands 0.22 spacings off the side walls (x and z), the bound
+    0.15 guards that. Under 2% of the particles are paired."""
     _, x = shipped()
     r = run_rest(0.1, "gpu", every=0.02, state=(np.clip(x, 0, [0.1, 0.25, 0.075]), np.zeros_like(x)))
-    assert r["kinetic"][-1] < 2e-3, r["kinetic"]
+    assert r["kinetic"][-1] < 5e-4, r["kinetic"]
     assert np.all(np.abs(r["rho_wall"] - 1.0) < 0.02), r["rho_wall"]
     assert r["top"][-1] > 1.85
     so = r["stand_off"]
-    assert so["x"] > 0.33 and so["z"] > 0.33 and so["on_face"] < 66, so
+    assert so["x"] > 0.15 and so["z"] > 0.15 and so["on_face"] < 10, so
+    assert r["paired"] < 0.05, r["paired"]
 
 
 def test_no_slip_walls_drag_and_slip_walls_do_not():

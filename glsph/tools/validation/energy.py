@@ -60,8 +60,9 @@ class EnergyLab:
         if form not in FORMS or kernel not in KERNELS or wallgrad not in ("field", "exact"):
             raise ValueError(f"form {form!r}, kernel {kernel!r}, wallgrad {wallgrad!r}: "
                              f"one of {FORMS}, {KERNELS}, ('field', 'exact')")
-        # the whole wall field's G: wallscale and solid choose the wall force here
-        sc = build_scene(rest_column_spec(width), **{"wall_force": "gradient", **overrides})
+        # the whole wall field's G: wallscale and solid choose the wall force here; the lab's
+        # density is poly6's, so the walls' D_w must be too
+        sc = build_scene(rest_column_spec(width), **{"wall_force": "gradient", "density_kernel": "poly6", **overrides})
         self.p = p = sc.params
         self.x = np.array(sc.position[:, :3], np.float64)
         self.v = np.array(sc.velocity[:, :3], np.float64)
@@ -236,7 +237,7 @@ CASES = {
            dict(form="consistent", kernel="poly6", wallgrad="exact", viscosity=0.0)),
     "Hsp6": ("Müller, poly6, half wall (energy-consistent), visc 0", 0.125, 0.0, 0.025,
              dict(kernel="poly6", wallscale=0.5, wallgrad="exact", viscosity=0.0)),
-    "HS1_s": ("Hsp6 + solid pressure energy beta = 1 (the model now), visc 0.001, settled", 0.35, 0.2, 0.05,
+    "HS1_s": ("Hsp6 + solid pressure energy beta = 1 (the solid walls with poly6), visc 0.001, settled", 0.35, 0.2, 0.05,
               dict(kernel="poly6", wallscale=0.5, wallgrad="exact", solid=1.0)),
 }
 CASE_COLORS = {"A": (214, 96, 20), "A_s": (240, 170, 120), "Cs": (150, 150, 150), "Hsp6": (30, 110, 200),

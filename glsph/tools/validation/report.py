@@ -201,13 +201,14 @@ def walls_tables(rest, db):
     """The markdown tables of the column at rest (rest_runs) and the settled dam break
     (walls_dambreak_runs), and the dam break's GPU runs against its direct sums."""
     out = ["| run | t (s) | 0.5 <v^2> / (g a) at the end | growth over the last half | rho next to walls (mean, end) "
-           "| max | stand-off x, z, floor (spacings, end) | on a face (end) | ms / step |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "| max | stand-off x, z, floor (spacings, end) | on a face (end) | paired (end) | ms / step |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
     for k, r in rest.items():
         so = r["stand_off"]
         out.append(f"| {WALL_LABELS[k]} | {r['t'][-1]:.2f} | {r['kinetic'][-1]:.1e} | "
                    f"{energy_growth(r, r['t'][-1] / 2):.2f} | {r['rho_wall'][-1]:.4f} | {r['rho_wall_max'][-1]:.3f} | "
-                   f"{so['x']:.2f}, {so['z']:.2f}, {so['floor']:.2f} | {so['on_face']} | {r['ms_per_step']:.0f} |")
+                   f"{so['x']:.2f}, {so['z']:.2f}, {so['floor']:.2f} | {so['on_face']} | {r['paired']:.1%} | "
+                   f"{r['ms_per_step']:.0f} |")
     out += ["", "| run | up to T | points | rms error (a) | mean (a) | max (a) | rms to T = 5 (a) | ms / step |",
             "|---|---|---|---|---|---|---|---|"]
     for k, r in db.items():

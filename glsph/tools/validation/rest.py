@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...reference.baseline import neighbour_counts
 from ...sim.scenes import build_scene
 from ...sim.simulation import ON_FACE
 from .core import Run, _info, settle
@@ -68,6 +69,17 @@ def stand_off(position, alive, params, spacing, layer=0.75):
     return out
 
 
+def paired(position, alive, spacing, within=0.5):
+    """The fraction of the alive particles with another closer than `within` spacings:
+    0 for a lattice, a liquid's pressure keeps it near 0; particles that pair up (the
+    tensile instability of a pressure gradient that vanishes at short range) stack
+    there, each pair one particle's worth of resolution lost."""
+    alive = np.asarray(alive, bool)
+    if not alive.any():
+        return 0.0
+    return float(np.mean(neighbour_counts(np.asarray(position)[:, :3], within * spacing, alive) > 0))
+
+
 def kinetic_energy(velocity, alive):
     """Kinetic energy per unit mass, 0.5 <|v|^2> over the alive particles."""
     v = np.asarray(velocity)[np.asarray(alive, bool), :3]
@@ -113,6 +125,7 @@ def run_rest(t_end=2.0, method="gpu", every=0.02, width=0.1, state=None, t_settl
     cols = np.array(rows).T
     out = dict(zip(("t", "kinetic", "rho_wall", "rho_wall_max", "rho_mean", "top"), cols))
     return {**out, "a": a, "spacing": s, "final": final, "stand_off": stand_off(final["position"], final["alive"], p, s),
+            "paired": paired(final["position"], final["alive"], s),
             **_info(run, sc)}
 
 

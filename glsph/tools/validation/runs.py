@@ -77,10 +77,13 @@ def drop_runs(quick, log):
 
 WALL_LABELS = {"gpu": "glsph, walls on, slip", "gpu_noslip": "glsph, walls on, no-slip floor",
                "direct": "direct sums, walls on, slip",
-               "gpu_gradient": "glsph, full wall force, Wendland (before)",
+               "gpu_gradient": "glsph, full wall force, Wendland gradient (before)",
+               "gpu_poly6": "glsph, solid walls, poly6 density and gradient (before)",
                "direct_small": "direct sums, column a/2 wide", "gpu_visc": "glsph, viscosity 0.01 (10x)"}
-# the model before the solid's own pressure: the whole -(p_i/rho_i^2) grad D_w, Wendland's gradient
-PREVIOUS_WALLS = {"wall_force": "gradient", "pressure_kernel": "wendland"}
+# the model before the solid's own pressure: the whole -(p_i/rho_i^2) grad D_w, poly6 density, Wendland's gradient
+PREVIOUS_WALLS = {"wall_force": "gradient", "density_kernel": "poly6", "pressure_kernel": "wendland"}
+# the solid walls with poly6 for the density and its gradient: energy-consistent, but it pairs particles
+POLY6_WALLS = {"density_kernel": "poly6", "pressure_kernel": "poly6"}
 
 
 def shipped_state():
@@ -92,14 +95,15 @@ def shipped_state():
 
 def rest_runs(quick, log):
     """The settled column at rest: the GPU as shipped for the goal's 2 s, the wall force before
-    the solid's own pressure and ten times the viscosity, and the direct sums on a column half
-    as wide (settled first)."""
+    the solid's own pressure, ten times the viscosity, poly6 for the density and its gradient,
+    and the direct sums on a column half as wide (settled first)."""
     t = 0.2 if quick else 2.0
     return {"gpu": timed(log, "rest: gpu", run_rest, t, "gpu", state=shipped_state()),
             "gpu_gradient": timed(log, "rest: gpu, wall force before", run_rest, 0.25 * t, "gpu",
                                   state=shipped_state(), **PREVIOUS_WALLS),
             "gpu_visc": timed(log, "rest: gpu, viscosity 0.01", run_rest, 0.25 * t, "gpu", state=shipped_state(),
                               viscosity=0.01),
+            "gpu_poly6": timed(log, "rest: gpu, poly6", run_rest, 0.25 * t, "gpu", state=shipped_state(), **POLY6_WALLS),
             "direct_small": timed(log, "rest: direct sums", run_rest, 0.2 * t, "direct", width=0.05,
                                   t_settle=0.15)}
 
