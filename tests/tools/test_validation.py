@@ -58,8 +58,9 @@ def test_direct_reference_is_the_oracle():
 
 
 # The model's own error against the data at this resolution, without any grid:
-# Müller's direct sums on the dambreak scene, 0.27 a rms (docs/validation.md, section 1).
-MODEL_FRONT_ERROR = 0.27
+# Müller's direct sums on the dambreak scene, 0.39 a rms up to T = 5.55 (docs/validation.md,
+# section 4; 0.27 a with poly6's paired column before)
+MODEL_FRONT_ERROR = 0.39
 
 
 def test_dambreak_front_follows_martin_moyce(ctx):
@@ -86,9 +87,9 @@ def test_dambreak_front_follows_martin_moyce(ctx):
     # and near the experiment's own scatter (its two column sizes differ by about 0.2 a)
     # plus the goal for the GPU's distance from the direct sums of the same model (0.15 a):
     # 0.35 a. The goal of 0.25 a rms to T = 5 is not met (docs/validation.md); measured
-    # +0.21, +0.31, +0.34 a at these three points (from the state settled 0.5 s at
-    # tau = 0.01 s: +0.20, +0.28, +0.32; the walls before the solid's own pressure:
-    # +0.12, +0.18, +0.21 a, with a column at rest that gained energy)
+    # +0.17, +0.28, +0.33 a at these three points (with poly6's paired column before:
+    # +0.21, +0.31, +0.34; the walls before the solid's own pressure: +0.12, +0.18,
+    # +0.21 a, with a column at rest that gained energy)
     assert np.all(np.abs(e["err"]) < 0.35), e["err"]
     h, a, s = r["h"], r["a"], r["spacing"]
     budget = MODEL_FRONT_ERROR + (h + s / 2) / a
