@@ -10,8 +10,9 @@ column's sloshing across its width, has omega = sqrt(g k tanh(k 2a)) = 17.5
 rad/s (k = pi / a); tau = 1 / (2 omega) = 0.03 s damps it critically, while
 tau = 0.01 s overdamps it to a creep at omega^2 tau = 3 / s that 0.5 s of
 settling left at e^-1.5 (1-2e-3 g a of kinetic energy on release in its box,
-against 2e-4 after 1 s at tau = 0.03). The scene then starts from these
-positions at rest, at the release.
+with poly6 then; the shipped state, Wendland C2 for the density and its
+gradient, 1 s at tau = 0.03, leaves 2.7e-5 g a). The scene then starts from
+these positions at rest, at the release.
 """
 from __future__ import annotations
 
