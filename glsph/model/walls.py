@@ -94,7 +94,7 @@ def half_space_profiles(params, samples=4001):
     d = np.linspace(0.0, h, samples)
     if params.density_kernel == "wendland":
         # a radial kernel over the plane at distance z: 2 pi int_z^h W(r) r dr
-        wr = 2 * np.pi * _density_kernel(params, kc, d) * d
+        wr = 2 * np.pi * _kernel(params.density_kernel, kc, d) * d
         inner = np.concatenate([[0.0], np.cumsum(0.5 * (wr[1:] + wr[:-1]) * np.diff(d))])
         plane = inner[-1] - inner
     else:
@@ -114,39 +114,29 @@ def half_space_profiles(params, samples=4001):
     for i, di in enumerate(d):
         rho = np.linspace(0.0, np.sqrt(max(h * h - di * di, 0.0)), 401)
         r = np.sqrt(rho ** 2 + di * di)
-        g[i] = -rho0 * np.trapezoid(2.0 * np.pi * _pressure_kernel(params, kc, r) * rho, rho)
+        g[i] = -rho0 * np.trapezoid(2.0 * np.pi * _kernel(params.pressure_kernel, kc, r) * rho, rho)
     return d, f, g, lw
 
 
-def _pressure_kernel(params, kc, r):
-    """W_p(r) itself, whose gradient is the pressure force's (Params.pressure_kernel)."""
-    if params.pressure_kernel == "wendland":
+def _kernel(name, kc, r):
+    """W(r) of the kernel `name` ("poly6", "wendland" or "spiky"), 0 for r >= h."""
+    if name == "wendland":
         q = np.clip(r / kc.h, 0.0, 1.0)
         return kc.wendland * (1 - q) ** 4 * (1 + 4 * q)
-    if params.pressure_kernel == "poly6":
+    if name == "poly6":
         return kc.poly6 * np.clip(kc.h * kc.h - r * r, 0.0, None) ** 3
     return 15.0 / (np.pi * kc.h ** 6) * np.clip(kc.h - r, 0.0, None) ** 3
-
-
-def _density_kernel(params, kc, r):
-    """W(r) of the density (Params.density_kernel), 0 for r >= h."""
-    if params.density_kernel == "wendland":
-        q = np.clip(r / kc.h, 0.0, 1.0)
-        return kc.wendland * (1 - q) ** 4 * (1 + 4 * q)
-    return kc.poly6 * np.clip(kc.h * kc.h - r * r, 0.0, None) ** 3
 
 
 def _gradient_stencil(params, kc, r):
     """grad W(r_vec) / r_vec component-wise factor of G's kernel (the density kernel's for
     the gradient wall force, grad D_w, else the pressure kernel; 0 at r = 0 for spiky)."""
     h = params.h
+    name = params.pressure_kernel if params.wall_force == "mirror" else params.density_kernel
     with np.errstate(invalid="ignore", divide="ignore"):
-        density_wendland = params.density_kernel == "wendland"
-        if params.wall_force != "mirror" and density_wendland:
-            return np.where(r < h, kc.wendland_grad * (1 - r / h) ** 3, 0.0)
-        if params.wall_force != "mirror" or params.pressure_kernel == "poly6":
+        if name == "poly6":
             return np.where(r < h, kc.poly6_grad * (h * h - r * r) ** 2, 0.0)
-        if params.pressure_kernel == "wendland":
+        if name == "wendland":
             return np.where(r < h, kc.wendland_grad * (1 - r / h) ** 3, 0.0)
         return np.where((r < h) & (r > 0), kc.spiky_grad * (h - r) ** 2 / r, 0.0)
 
@@ -272,7 +262,7 @@ def _kernels(params, u):
     r = np.sqrt(np.sum(u * u, axis=-1))
     grad = _gradient_stencil(params, kc, r) * rho0
     return [-grad * u[..., 0], -grad * u[..., 1], -grad * u[..., 2],
-            _density_kernel(params, kc, r) * rho0,
+            _kernel(params.density_kernel, kc, r) * rho0,
             np.where(r < h, kc.visc_lapl * (h - r), 0.0)]
 
 
