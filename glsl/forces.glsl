@@ -2,7 +2,7 @@
 // out the particle's own interpolated splat if asked, add the parts that are
 // not separable (viscosity's -mu v_i F.w, the surface force's normalisation).
 //
-// Macros: SPLIT_PRESSURE, FORCE_SPLIT, HAS_SURFACE_TENSION, SELF_CORRECTION, HAS_WALLS, WALL_NO_SLIP, HAS_VISCOSITY, WALL_SOLID
+// Macros: SPLIT_PRESSURE, FORCE_SPLIT, HAS_SURFACE_TENSION, SELF_CORRECTION, HAS_WALLS, WALL_NO_SLIP, WALL_SKIN_FRICTION, HAS_VISCOSITY, WALL_SOLID
 #include "density_field.glsl"
 
 uniform sampler2D u_force0;
@@ -39,6 +39,9 @@ uniform sampler2D u_solid2;
 uniform sampler2D u_solid3;
 #endif
 uniform vec3 u_gravity;
+#if defined(WALL_SKIN_FRICTION)
+uniform float u_skin_friction;
+#endif
 
 struct Forces {
     float density;
@@ -112,15 +115,20 @@ vec3 wall_pressure(vec3 p, float rho, float pressure_i, vec3 G) {
     return f;
 }
 
-// -mu v_i (F.w [+ L_w with no-slip walls]) plus, in evaluate()'s split, the
+// -mu v_i (F.w [+ L_w with no-slip walls]), or with a skin friction the walls'
+// -rho_i c_f A_w |v_i| v_i in L_w's place, plus, in evaluate()'s split, the
 // viscosity part of F sampled from its own field.
-vec3 viscosity_force(vec3 p, vec3 v, float weights, float wall_weights) {
+vec3 viscosity_force(vec3 p, vec3 v, float rho, float weights, float wall_weights) {
     vec3 f = vec3(0.0);
 #if defined(HAS_VISCOSITY)
-#if defined(WALL_NO_SLIP)
+#if defined(WALL_NO_SLIP) && !defined(WALL_SKIN_FRICTION)
     weights += wall_weights;     // no-slip walls: liquid at rest, -mu v_i L_w
 #endif
     f = -u_viscosity * v * weights;
+#endif
+#if defined(WALL_SKIN_FRICTION)
+    // wall_weights = A_w; the cubic sampling's overshoot below 0 is no push
+    f -= (u_skin_friction * rho * max(wall_weights, 0.0) * length(v)) * v;
 #endif
 #if defined(FORCE_SPLIT)
     f += sample_field(u_visc0, u_visc1, u_visc2, u_visc3, p).xyz;
@@ -149,7 +157,7 @@ Forces particle_forces(vec3 p, vec3 v, float rho) {
 #endif
     vec4 wall = sampled_wall(p);
     f.pressure = F.xyz + wall_pressure(p, rho, pressure_i, wall.xyz);
-    f.viscosity = viscosity_force(p, v, F.w, wall.w);
+    f.viscosity = viscosity_force(p, v, rho, F.w, wall.w);
     f.surface = surface_force(C);
     f.acceleration = (f.pressure + f.viscosity + f.surface) / rho + u_gravity;
     return f;

@@ -77,6 +77,8 @@ class Params:
                                         # of grad D_w plus the solid's own pressure (glsph/model/walls.py)
     solid_mass: float = 1.0             # wall_force = "solid": a solid cell's mass, in rho_0 dx^3
     no_slip: str = "none"               # walls with friction (-mu v_i L_w): none, floor (y = 0) or all
+    skin_friction: float = 0.0          # c_f > 0: the no-slip walls' friction is the stress rho c_f |v| v
+                                        # of a boundary layer thinner than h (glsph/model/walls.py)
     precision: str = "float32"          # attachment format of the fields
 
     def __post_init__(self):
@@ -97,13 +99,15 @@ class Params:
                 "domain[a] / grid[a] must be equal on all three axes")
         set_("gravity", _vec3("gravity", self.gravity))
         for name in ("h", "mass", "rest_density", "gas_constant", "viscosity",
-                     "surface_tension", "surface_threshold", "dt", "restitution", "solid_mass"):
+                     "surface_tension", "surface_threshold", "dt", "restitution", "solid_mass",
+                     "skin_friction"):
             set_(name, inputs.number(name, getattr(self, name)))
         positive = ("h", "mass", "rest_density", "dt")
         for name in positive:
             if getattr(self, name) <= 0:
                 raise ParameterError(f"{name} = {getattr(self, name)} must be > 0")
-        for name in ("gas_constant", "viscosity", "surface_tension", "surface_threshold", "solid_mass"):
+        for name in ("gas_constant", "viscosity", "surface_tension", "surface_threshold", "solid_mass",
+                     "skin_friction"):
             if getattr(self, name) < 0:
                 raise ParameterError(f"{name} = {getattr(self, name)} must be >= 0")
         if not 0.0 <= self.restitution <= 1.0:
@@ -124,6 +128,10 @@ class Params:
             inputs.choice(name, getattr(self, name), allowed)
         for name in ("self_correction", "clamp_pressure", "walls", "adaptive_dt"):
             inputs.boolean(name, getattr(self, name))
+        if self.skin_friction > 0 and self.no_slip == "none":
+            raise ParameterError(
+                f"skin_friction = {self.skin_friction:g} is the no-slip walls' friction: "
+                "set no_slip = 'floor' or 'all' with it (or skin_friction = 0)")
 
     @classmethod
     def create(cls, n=None, **fields):

@@ -25,6 +25,13 @@ liquid at rest for the viscosity too: f_v += -mu v_i L_w(x_i) (Müller's
 viscosity term with v_w = 0 and m_w / rho_w = dy); with `no_slip = "floor"`
 L_w is the floor's alone (y < 0), so that a thin slice of a wide tank has
 friction on its floor but not on the side walls that only bound the slice.
+With `skin_friction` c_f > 0 the channel of L_w holds instead the no-slip walls'
+area per unit volume as the kernel spreads it, A_w = 2 (|G_x| + |G_y| + |G_z|) /
+rho_0 (over a plane |G_n| / rho_0 is the kernel's integral over the plane, whose
+integral through the depth is 1/2), and each particle feels -rho_i c_f A_w |v_i| v_i:
+summed over the liquid, the stress rho c_f |v| v per unit of wall, the friction
+of a boundary layer much thinner than h, which the viscous term cannot resolve
+at a scene's spacing and viscosity.
 
 The wall force above is the derivative of the whole of sum_i m u(rho_i) through
 D_w, but Müller's pair force conserves only half of it (to second order it is
@@ -315,6 +322,15 @@ def _box_field(params, sub=None, floor_only=False):
     return full[:, None, None, None] - box
 
 
+def _wall_area(params, field):
+    """A_w = 2 (|G_x| + |G_y| + |G_z|) / rho_0: the area of the walls per unit volume as
+    the kernel spreads it, for the skin friction. Over a plane face |G_n| = rho_0 integral
+    of W over the plane, which integrates to 1/2 through the liquid's depth, so A_w
+    integrates to 1 and sum_i (m / rho_i) A_w(x_i) is the wall's area. Each face of the
+    box adds to one component; the faces of an edge or a corner add up."""
+    return 2.0 * np.abs(field[..., 0:3]).sum(axis=-1) / params.rest_density
+
+
 def cell_centres(params) -> np.ndarray:
     """(nz ny nx, 3) centres of the field grid's cells, in [k, j, i] order."""
     nx, ny, nz = params.field_grid
@@ -337,15 +353,20 @@ def wall_field(params, obstacles=()) -> np.ndarray:
     box = np.moveaxis(_box_field(params), 0, -1)                       # [z, y, x, channel]
     out = np.zeros(box.shape[:3] + (6,))
     out[..., :5] = box
+    if params.no_slip == "floor":
+        out[..., 4] = np.moveaxis(_box_field(params, floor_only=True), 0, -1)[..., 4]
+    if params.skin_friction > 0:
+        out[..., 4] = _wall_area(params, np.moveaxis(_box_field(params, floor_only=True), 0, -1)
+                                 if params.no_slip == "floor" else box)
     if params.wall_force == "solid":
         out[..., 0:3] *= 0.5                        # the box's energy-consistent half
-    if params.no_slip == "floor":
-        out[..., 4] = _box_field(params, floor_only=True)[4]
     centres = cell_centres(params)
     if obstacles:
         extra = obstacle_field(params, obstacles, centres).reshape(box.shape)
         if params.no_slip == "floor":
             extra[..., 4] = 0.0                     # friction on the box's floor alone
+        elif params.skin_friction > 0:
+            extra[..., 4] = _wall_area(params, extra)
         out[..., :5] += extra
     out[..., 5] = solid_cells(params, centres)
     if obstacles:

@@ -153,7 +153,8 @@ class Pipeline:
                  "DENSITY_WENDLAND": p.density_kernel == "wendland",
                  "SELF_CORRECTION": p.self_correction, "CLAMP_PRESSURE": p.clamp_pressure,
                  "HAS_VISCOSITY": p.viscosity > 0.0, "HAS_WALLS": p.walls,
-                 "WALL_NO_SLIP": p.walls and p.no_slip != "none", "WALL_SOLID": self.has_solid}
+                 "WALL_NO_SLIP": p.walls and p.no_slip != "none", "WALL_SKIN_FRICTION": p.skin_friction > 0,
+                 "WALL_SOLID": self.has_solid}
         return {"MAX_OBSTACLES": MAX_OBSTACLES, **self.scheme.defines(),
                 **{k: True for k, on in flags.items() if on}}
 
@@ -164,7 +165,7 @@ class Pipeline:
             "u_poly6_lapl": k.poly6_lapl, "u_spiky_grad": k.spiky_grad, "u_visc_lapl": k.visc_lapl,
             "u_wendland": k.wendland, "u_wendland_grad": k.wendland_grad, "u_margin": p.field_margin,
             "u_mass": p.mass, "u_rest_density": p.rest_density, "u_gas_constant": p.gas_constant,
-            "u_viscosity": p.viscosity, "u_surface_tension": p.surface_tension,
+            "u_viscosity": p.viscosity, "u_skin_friction": p.skin_friction, "u_surface_tension": p.surface_tension,
             "u_surface_threshold": p.surface_threshold, "u_gravity": p.gravity,
             "u_dx": p.dx, "u_grid": p.field_grid, "u_tile_cols": self.layout.cols,
             "u_atlas_size": tuple(float(s) for s in self.layout.size),

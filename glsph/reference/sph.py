@@ -134,13 +134,18 @@ def surface(n_vec, lapl, params):
 
 def wall_forces(walls, x, v, rho, params):
     """The walls' pressure and viscosity forces at particles x (N, 3) of density rho:
-    -(p_i / rho_i) G(x_i), and with no-slip walls -mu v_i L_w(x_i) (else 0); G and L_w
-    are sampled from the static wall field (glsph.model.walls) like every field. The
+    -(p_i / rho_i) G(x_i), and with no-slip walls -mu v_i L_w(x_i) or, with a skin
+    friction, -rho_i c_f A_w(x_i) |v_i| v_i (else 0); G, L_w and A_w are sampled from the
+    static wall field (glsph.model.walls) like every field. The
     solid's own pressure (wall_force = "solid") is glsph.reference.solid's."""
     s = sample(walls, x, params)
     fp = -(pressure(rho, params) / rho)[:, None] * s[:, 0:3]
     fv = np.zeros_like(fp)
-    if params.no_slip != "none":
+    if params.skin_friction > 0:
+        vel = xyz(v)
+        area = np.maximum(s[:, 4], 0.0)             # the cubic sampling's overshoot is no push
+        fv = -(params.skin_friction * rho * area)[:, None] * np.linalg.norm(vel, axis=1)[:, None] * vel
+    elif params.no_slip != "none":
         fv = -params.viscosity * xyz(v) * s[:, 4:5]
     return fp, fv
 

@@ -7,7 +7,7 @@ tests/tools/test_validation.py's (one run of the scene serves both checks).
 import numpy as np
 import pytest
 
-from glsph import Params
+from glsph import ParameterError, Params
 from glsph.reference import oracle
 from glsph.tools import validation as V
 from glsph.sim.scenes import build_scene, load_scene
@@ -116,6 +116,47 @@ def test_no_slip_walls_drag_and_slip_walls_do_not():
     assert near.sum() > 50
     assert np.all(noslip[near, 0] < 0) and np.abs(noslip[inner & ~near]).max() < 1e-9
     np.testing.assert_allclose(noslip[:, 1:], 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("density_kernel", ["poly6", "wendland"])
+def test_skin_friction_is_the_stress_rho_cf_v2_on_the_floor(density_kernel):
+    """A layer sliding along the floor at uniform speed U with a skin friction c_f: the
+    particles' friction forces times their volumes add up, per floor area, to the stress
+    -rho c_f U^2 (A_w integrates to one through the depth), found from the forces alone;
+    the side walls (no_slip = "floor") and the liquid above h feel none."""
+    cf, U, s = 0.004, 2.0, 0.05
+    p = Params.create(n=16, h=0.2, mass=s ** 3, viscosity=0.1, walls=True, no_slip="floor",
+                      skin_friction=cf, density_kernel=density_kernel)
+    W = wall_field(p)
+    g = (np.arange(20) + 0.5) * s
+    x = np.stack(np.meshgrid(g, g[:8], g, indexing="ij"), -1).reshape(-1, 3)    # 0.4 deep = 2 h
+    v = np.tile([U, 0.0, 0.0], (len(x), 1))
+    out = oracle.evaluate(x, v, p, walls=W)
+    slip = oracle.evaluate(x, v, p.replace(no_slip="none", skin_friction=0.0), walls=W)
+    friction = out["viscosity_force"] - slip["viscosity_force"]
+    volume = p.mass / out["density"]
+    reach = p.h + 2 * p.dx
+    inner = (np.minimum(x[:, [0, 2]], 1.0 - x[:, [0, 2]]) > reach).all(axis=1)
+    columns = len(np.unique(x[inner][:, [0, 2]], axis=0))
+    stress = np.sum(volume[inner] * friction[inner, 0]) / (columns * s * s)
+    rho = np.mean(out["density"][inner & (x[:, 1] < p.h)])
+    assert stress == pytest.approx(-rho * cf * U * U, rel=0.03)
+    np.testing.assert_allclose(friction[:, 1:], 0.0, atol=1e-12)
+    above = inner & (x[:, 1] > reach)
+    assert np.abs(friction[above]).max() < 1e-9 and above.sum() > 20
+    # the side walls give none: a column next to x = 0 feels the same as an inner one
+    row = np.isclose(x[:, 2], g[9])
+    edge, middle = row & np.isclose(x[:, 0], g[0]), row & np.isclose(x[:, 0], g[9])
+    np.testing.assert_allclose(friction[edge, 0] / out["density"][edge],
+                               friction[middle, 0] / out["density"][middle], rtol=1e-6, atol=1e-12)
+    assert friction[edge, 0].min() < -0.1
+
+
+def test_skin_friction_needs_no_slip_walls():
+    with pytest.raises(ParameterError, match="skin_friction = 0.004 is the no-slip walls' friction"):
+        Params(skin_friction=0.004)
+    with pytest.raises(ParameterError, match=r"skin_friction = -1(\.0)? must be >= 0"):
+        Params(skin_friction=-1.0, no_slip="floor")
 
 
 def test_rest_column_box_is_the_column():
