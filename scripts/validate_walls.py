@@ -3,11 +3,12 @@
 
     python3 scripts/validate_walls.py            # about 15 min on llvmpipe, 2 shared cores
     python3 scripts/validate_walls.py --quick    # shorter runs, a look only
+    python3 scripts/validate_walls.py --only dambreak   # one part: rest or dambreak
 
 Writes docs/images/validation_walls_rest.png (kinetic energy and density next
 to the walls of the dam break's column at rest, walls on), validation_walls_
 dambreak.png (the settled dam break on the GPU, slip and no-slip, and by the
-direct sums, against Martin & Moyce 1952) and prints the tables of
+direct sums, against Martin & Moyce 1952; the floor with skin friction too) and prints the tables of
 docs/validation.md's sections 1 and 4 (markdown) to stdout, the progress to
 stderr. The runs, plots and tables are glsph.tools.validation.report's.
 """
@@ -26,9 +27,11 @@ from glsph.tools.validation.report import write_walls  # noqa: E402
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="short runs, images to /tmp/glsph-validate")
+    ap.add_argument("--only", choices=("rest", "dambreak"), help="run one part: the column at rest or the dam break")
     args = ap.parse_args(argv)
     images = Path("/tmp/glsph-validate") if args.quick else ROOT / "docs" / "images"
-    print(write_walls(images, args.quick, log=lambda m: print(m, file=sys.stderr, flush=True)))
+    parts = (args.only,) if args.only else ("rest", "dambreak")
+    print(write_walls(images, args.quick, log=lambda m: print(m, file=sys.stderr, flush=True), parts=parts))
 
 
 if __name__ == "__main__":

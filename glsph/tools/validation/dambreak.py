@@ -146,6 +146,22 @@ def front_difference(a, b, T_max=None):
             "mean": float(d.mean())}
 
 
+def release_delay(result, T_max=5.0, delays=np.arange(0.0, 0.6001, 0.01)):
+    """The delay dT of the simulated release that fits the data best up to T_max: the rms
+    of Z_sim(T - dT) - Z_data over the data's points with T - dT >= 0, for each dT, and
+    the best. A front that is right but released early has a best dT > 0 and a small rms
+    there; a front that is too fast or too slow fits no delay."""
+    T_data, Z_data = martin_moyce()
+    keep = (T_data <= T_max + 1e-9) & (T_data <= front_error(result)["T_wall"])
+    rms = []
+    for dT in delays:
+        use = keep & (T_data - dT >= result["T"][0])
+        err = np.interp(T_data[use] - dT, result["T"], result["Z"]) - Z_data[use]
+        rms.append(float(np.sqrt(np.mean(err ** 2))))
+    best = int(np.argmin(rms))
+    return {"delay": float(delays[best]), "rms": rms[best], "delays": np.asarray(delays), "rms_of": np.array(rms)}
+
+
 def oracle_check(steps=20, **overrides):
     """The "direct" reference against glsph.reference.oracle.step(direct=True) itself: both
     run `steps` steps of the dambreak scene from its start. Returns the largest

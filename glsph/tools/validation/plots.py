@@ -7,13 +7,14 @@ import numpy as np
 
 from ..plot import INK, Axes, limits
 from .core import martin_moyce
-from .dambreak import front_error
+from .dambreak import front_error, release_delay
 from .runs import WALL_LABELS, db_label, grid_name, ms, tank_label
 
 COLORS = {"data": (20, 20, 20), "coarse": (214, 96, 20), "fine": (30, 110, 200), "direct": (40, 150, 60),
           "direct_fine": (130, 60, 170),
           "nowalls": (214, 96, 20), "line": (20, 20, 20), "weight": (150, 150, 150), "raw": (160, 190, 230)}
 WALL_COLORS = {"gpu": (30, 110, 200), "gpu_noslip": (214, 96, 20), "direct": (40, 150, 60),
+               "gpu_friction": (170, 60, 160),
                "gpu_gradient": (150, 150, 150), "direct_small": (130, 60, 170), "gpu_visc": (214, 96, 20),
                "gpu_poly6": (200, 40, 40),
                "data": (20, 20, 20)}
@@ -92,9 +93,22 @@ def plot_dambreak(db, path):
     img.save(path)
 
 
+def _delay_panel(img, runs, colors):
+    """The third panel: the rms error up to T = 5 if the release came dT later (release_delay)."""
+    fits = {k: release_delay(r) for k, r in runs.items()}
+    top = max(max(f["rms_of"]) for f in fits.values())
+    ax = Axes(img, (1160, 60, 1470, 510), (0, fits["gpu"]["delays"][-1]), (0, 1.1 * top), xlog=False, ylog=False,
+              title="rms to T = 5, release delayed by dT", xlabel="dT", ylabel="rms (a)")
+    for key, f in fits.items():
+        ax.line(list(zip(f["delays"], f["rms_of"])), colors[key], 2)
+        ax.marker(f["delay"], f["rms"], colors[key], "o", r=4)
+    return ax
+
+
 def plot_walls_dambreak(runs, path):
-    """The settled dam break (walls_dambreak_runs) against Martin & Moyce, and the errors."""
-    img = image(1100, 580)
+    """The settled dam break (walls_dambreak_runs) against Martin & Moyce, the errors, and
+    the rms error against a delay of the release."""
+    img = image(1500, 580)
     Td, Zd = martin_moyce()
     T_hi = max(r["T"][-1] for r in runs.values()) + 0.2
     L = runs["gpu"]["L"] / runs["gpu"]["a"]
@@ -102,10 +116,12 @@ def plot_walls_dambreak(runs, path):
     for key, r in runs.items():
         ax.line(list(zip(r["T"], r["Z"])), WALL_COLORS[key], 2)
     for t, z in zip(Td, Zd):
-        ax.marker(t, z, WALL_COLORS["data"], "o", filled=False, r=5)
+        if t <= T_hi:                               # a short run's axes end before the data do
+            ax.marker(t, z, WALL_COLORS["data"], "o", filled=False, r=5)
     legend(ax, 100, 80, [(WALL_LABELS[k], WALL_COLORS[k], "line") for k in runs]
-           + [("Martin & Moyce (1952), rings", WALL_COLORS["data"], "line")])
+           + [("Martin & Moyce (1952)", WALL_COLORS["data"], "ring")])
     _error_panel(img, {k: front_error(r) for k, r in runs.items()}, WALL_COLORS, T_hi, False)
+    _delay_panel(img, runs, WALL_COLORS)
     img.save(path)
 
 

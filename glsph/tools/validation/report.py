@@ -14,7 +14,7 @@ from ...model.files import write_atomic
 
 from . import plots
 from .core import martin_moyce
-from .dambreak import front_difference, front_error
+from .dambreak import front_difference, front_error, release_delay
 from .discussion import dambreak_discussion, drop_discussion, tank_discussion
 from .rest import energy_growth
 from .runs import (DEEP, WALL_LABELS, dambreak_runs, db_label, drop_runs, grid_name, ms, num, pct, rest_runs,
@@ -197,9 +197,8 @@ def up_to(result, T_max):
     return front_error(result, (T_data[keep], Z_data[keep]))
 
 
-def walls_tables(rest, db):
-    """The markdown tables of the column at rest (rest_runs) and the settled dam break
-    (walls_dambreak_runs), and the dam break's GPU runs against its direct sums."""
+def rest_table(rest):
+    """The markdown table of the column at rest (rest_runs)."""
     out = ["| run | t (s) | 0.5 <v^2> / (g a) at the end | growth over the last half | rho next to walls (mean, end) "
            "| max | stand-off x, z, floor (spacings, end) | on a face (end) | paired (end) | ms / step |",
            "|---|---|---|---|---|---|---|---|---|---|"]
@@ -209,25 +208,43 @@ def walls_tables(rest, db):
                    f"{energy_growth(r, r['t'][-1] / 2):.2f} | {r['rho_wall'][-1]:.4f} | {r['rho_wall_max'][-1]:.3f} | "
                    f"{so['x']:.2f}, {so['z']:.2f}, {so['floor']:.2f} | {so['on_face']} | {r['paired']:.1%} | "
                    f"{r['ms_per_step']:.0f} |")
-    out += ["", "| run | up to T | points | rms error (a) | mean (a) | max (a) | rms to T = 5 (a) | ms / step |",
-            "|---|---|---|---|---|---|---|---|"]
+    return "\n".join(out)
+
+
+def walls_dambreak_table(db):
+    """The settled dam break's table (walls_dambreak_runs): the front against the data, the
+    release delay that fits it best up to T = 5, and the GPU's runs against the direct sums."""
+    out = ["| run | up to T | points | rms error (a) | mean (a) | max (a) | rms to T = 5 (a) "
+           "| best release delay to T = 5: dT (ms), rms (a) | ms / step |", "|---|---|---|---|---|---|---|---|---|"]
     for k, r in db.items():
-        e, e5 = front_error(r), up_to(r, 5.0)
+        e, e5, d = front_error(r), up_to(r, 5.0), release_delay(r)
         out.append(f"| {WALL_LABELS[k]} | {e['T_wall']:.2f} | {e['points']} | {e['rms']:.2f} | {e['mean']:+.2f} | "
-                   f"{e['max_abs']:.2f} | {e5['rms']:.2f} | {r['ms_per_step']:.0f} |")
-    for k in ("gpu", "gpu_noslip"):
+                   f"{e['max_abs']:.2f} | {e5['rms']:.2f} | {d['delay']:.2f} ({1e3 * d['delay'] / t_scale(r):.0f}), "
+                   f"{d['rms']:.2f} | {r['ms_per_step']:.0f} |")
+    for k in [k for k in db if k.startswith("gpu")]:
         d = front_difference(db[k], db["direct"], T_max=5.0)
-        out.append(f"\n{WALL_LABELS[k]} against the direct sums up to T = {d['T_max']:.2f}: rms {d['rms']:.2f} a, "
+        out.append(f"\n{WALL_LABELS[k]} against the {WALL_LABELS['direct']} up to T = {d['T_max']:.2f}: rms {d['rms']:.2f} a, "
                    f"max {d['max_abs']:.2f} a, mean {d['mean']:+.2f} a.")
     return "\n".join(out)
 
 
-def write_walls(images, quick=False, log=print):
-    """Run the walls' cases, draw IMAGES/validation_walls_{rest,dambreak}.png; returns walls_tables."""
+def t_scale(r):
+    """T per second of the dam break run r: sqrt(2 g / a)."""
+    return math.sqrt(2 * r["g"] / r["a"])
+
+
+def write_walls(images, quick=False, log=print, parts=("rest", "dambreak")):
+    """Run the walls' cases (`parts`: the column at rest, the dam break), draw IMAGES/
+    validation_walls_{rest,dambreak}.png; returns their tables."""
     images = Path(images)
     images.mkdir(parents=True, exist_ok=True)
-    rest = rest_runs(quick, log)
-    plots.plot_rest(rest, images / "validation_walls_rest.png")
-    db = walls_dambreak_runs(quick, log)
-    plots.plot_walls_dambreak(db, images / "validation_walls_dambreak.png")
-    return walls_tables(rest, db)
+    out = []
+    if "rest" in parts:
+        rest = rest_runs(quick, log)
+        plots.plot_rest(rest, images / "validation_walls_rest.png")
+        out.append(rest_table(rest))
+    if "dambreak" in parts:
+        db = walls_dambreak_runs(quick, log)
+        plots.plot_walls_dambreak(db, images / "validation_walls_dambreak.png")
+        out.append(walls_dambreak_table(db))
+    return "\n\n".join(out)

@@ -76,6 +76,7 @@ def drop_runs(quick, log):
 # ---------------------------------------------------------------- the walls (sections 1 and 4)
 
 WALL_LABELS = {"gpu": "glsph, walls on, slip", "gpu_noslip": "glsph, walls on, no-slip floor",
+               "gpu_friction": "glsph, walls on, floor skin friction c_f = 0.004",
                "direct": "direct sums, walls on, slip",
                "gpu_gradient": "glsph, full wall force, Wendland gradient (before)",
                "gpu_poly6": "glsph, solid walls, poly6 density and gradient (before)",
@@ -108,11 +109,17 @@ def rest_runs(quick, log):
                                   t_settle=0.15)}
 
 
+# a turbulent boundary layer's skin friction on a smooth floor, c_f = 0.0592 Re_x^(-1/5) at Re_x = U x / nu
+# of 1e5 to 1e6 (the surge's 1-2 m/s over 0.1-0.5 m of water), is 0.003 to 0.006
+FLOOR_FRICTION = {"no_slip": "floor", "skin_friction": 0.004}
+
+
 def walls_dambreak_runs(quick, log):
-    """The settled dam break on the GPU, slip and no-slip floor, and by the direct sums."""
+    """The settled dam break on the GPU, slip, no-slip and skin-friction floor, and by the direct sums."""
     T_gpu, T_direct = (2.6, 2.6) if quick else (9.3, 5.5)
     return {"gpu": timed(log, "dam break: gpu", D.run_dambreak, T_gpu),
             "gpu_noslip": timed(log, "dam break: gpu no-slip", D.run_dambreak, T_gpu, no_slip="floor"),
+            "gpu_friction": timed(log, "dam break: gpu skin friction", D.run_dambreak, T_gpu, **FLOOR_FRICTION),
             "direct": timed(log, "dam break: direct sums", D.run_dambreak, T_direct, method="direct")}
 
 
