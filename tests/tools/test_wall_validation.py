@@ -11,7 +11,7 @@ from glsph import ParameterError, Params
 from glsph.reference import oracle
 from glsph.tools import validation as V
 from glsph.sim.scenes import build_scene, load_scene
-from glsph.tools.validation.rest import paired, rest_column_spec, run_rest, stand_off
+from glsph.tools.validation.rest import cup_stand_off, paired, rest_column_spec, run_rest, stand_off
 from glsph.model.walls import wall_field
 
 
@@ -75,6 +75,32 @@ def test_stand_off_reads_a_lattice_and_the_particles_on_a_face():
     assert so["on_face"] == 41 and so["floor"] == 0.0 and so["x"] == pytest.approx(0.5)
     alive[floor] = False                  # the dead are not counted
     assert stand_off(y, alive, p, s)["on_face"] == 1
+
+
+def test_cup_stand_off_reads_rings_and_the_particles_on_the_wall():
+    """Rings of particles half a spacing inside the cup's wall and above its base read 0.5;
+    rings moved onto the wall are counted there, with their own density."""
+    from glsph.model.obstacles import cup
+    wall, base = cup()
+    s = 0.02
+    rings = []
+    for k in range(3):                                  # radii r_in - (k + 1/2) s
+        r = wall.r_in - (k + 0.5) * s
+        phi = np.linspace(0, 2 * np.pi, int(2 * np.pi * r / s), endpoint=False)
+        for y in base.y1 + (np.arange(4) + 0.5) * s:
+            rings.append(np.c_[0.5 + r * np.cos(phi), np.full_like(phi, y), 0.5 + r * np.sin(phi)])
+    x = np.concatenate(rings)
+    alive, rho = np.ones(len(x), bool), np.full(len(x), 1.02)
+    so = cup_stand_off(x, alive, rho, 1.0, wall, base, s)
+    assert so["wall"] == pytest.approx(0.5) and so["base"] == pytest.approx(0.5) and so["on_wall"] == 0
+    r = np.hypot(x[:, 0] - 0.5, x[:, 2] - 0.5)
+    first = np.abs(r - (wall.r_in - 0.5 * s)) < 1e-9
+    x[first, 0] = 0.5 + (x[first, 0] - 0.5) * wall.r_in / r[first]
+    x[first, 2] = 0.5 + (x[first, 2] - 0.5) * wall.r_in / r[first]
+    rho[first] = 1.01
+    so = cup_stand_off(x, alive, rho, 1.0, wall, base, s)
+    assert so["on_wall"] == first.sum() and so["wall"] == 0.0
+    assert so["rho_at_wall"] == pytest.approx(1.01) and so["rho_inner"] == pytest.approx(1.02)
 
 
 def test_column_at_rest_stays_at_rest(ctx):

@@ -69,6 +69,27 @@ def stand_off(position, alive, params, spacing, layer=0.75):
     return out
 
 
+def cup_stand_off(position, alive, density, rest_density, wall, base, spacing, layer=0.75):
+    """How the liquid inside a cup (obstacles.cup's `wall` and `base` annuli) stands off
+    them: the median distance over the spacing of the particles within `layer` spacings
+    of the inner wall and of the base, the particles on the wall (within float32
+    rounding of it), and rho_i / rho_0 on the wall (within 0.05 spacings) against 1-3
+    spacings in, over the same heights."""
+    alive = np.asarray(alive, bool)
+    x, rho = np.asarray(position)[alive, :3], np.asarray(density)[alive] / rest_density
+    r = np.hypot(x[:, 0] - wall.center[0], x[:, 2] - wall.center[1])
+    inside = (r <= wall.r_in * (1 + ON_FACE)) & (x[:, 1] > base.y1) & (x[:, 1] < wall.y1)
+    d = np.maximum(wall.r_in - r[inside], 0.0) / spacing    # the collision rounds onto the face
+    up = (x[inside, 1] - base.y1) / spacing
+    on = d * spacing <= ON_FACE * wall.r_in
+    at, inner = d < 0.05, (d >= 1) & (d < 3)
+    return {"wall": float(np.median(d[d < layer])) if (d < layer).any() else float("nan"),
+            "base": float(np.median(up[up < layer])) if (up < layer).any() else float("nan"),
+            "on_wall": int(on.sum()),
+            "rho_at_wall": float(rho[inside][at].mean()) if at.any() else float("nan"),
+            "rho_inner": float(rho[inside][inner].mean()) if inner.any() else float("nan")}
+
+
 def paired(position, alive, spacing, within=0.5):
     """The fraction of the alive particles with another closer than `within` spacings:
     0 for a lattice, a liquid's pressure keeps it near 0; particles that pair up (the
