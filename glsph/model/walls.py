@@ -353,11 +353,8 @@ def wall_field(params, obstacles=()) -> np.ndarray:
     box = np.moveaxis(_box_field(params), 0, -1)                       # [z, y, x, channel]
     out = np.zeros(box.shape[:3] + (6,))
     out[..., :5] = box
-    if params.no_slip == "floor":
-        out[..., 4] = np.moveaxis(_box_field(params, floor_only=True), 0, -1)[..., 4]
-    if params.skin_friction > 0:
-        out[..., 4] = _wall_area(params, np.moveaxis(_box_field(params, floor_only=True), 0, -1)
-                                 if params.no_slip == "floor" else box)
+    no_slip = np.moveaxis(_box_field(params, floor_only=True), 0, -1) if params.no_slip == "floor" else box
+    out[..., 4] = _wall_area(params, no_slip) if params.skin_friction > 0 else no_slip[..., 4]
     if params.wall_force == "solid":
         out[..., 0:3] *= 0.5                        # the box's energy-consistent half
     centres = cell_centres(params)

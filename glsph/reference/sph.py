@@ -136,8 +136,8 @@ def wall_forces(walls, x, v, rho, params):
     """The walls' pressure and viscosity forces at particles x (N, 3) of density rho:
     -(p_i / rho_i) G(x_i), and with no-slip walls -mu v_i L_w(x_i) or, with a skin
     friction, -rho_i c_f A_w(x_i) |v_i| v_i (else 0); G, L_w and A_w are sampled from the
-    static wall field (glsph.model.walls) like every field. The
-    solid's own pressure (wall_force = "solid") is glsph.reference.solid's."""
+    static wall field (glsph.model.walls) like every field. The solid's own pressure
+    (wall_force = "solid") is glsph.reference.solid's."""
     s = sample(walls, x, params)
     fp = -(pressure(rho, params) / rho)[:, None] * s[:, 0:3]
     fv = np.zeros_like(fp)
