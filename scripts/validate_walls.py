@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """The walls' validation: a column at rest, the settled dam break, the wall field.
 
-    python3 scripts/validate_walls.py            # about 15 min on llvmpipe, 2 shared cores
+    python3 scripts/validate_walls.py            # about 35 min on llvmpipe, 2 shared cores
     python3 scripts/validate_walls.py --quick    # shorter runs, a look only
-    python3 scripts/validate_walls.py --only dambreak   # one part: rest or dambreak
+    python3 scripts/validate_walls.py --only dambreak   # one part, rest or dambreak (15 min)
 
 Writes docs/images/validation_walls_rest.png (kinetic energy and density next
 to the walls of the dam break's column at rest, walls on), validation_walls_

@@ -84,7 +84,7 @@ def _dambreak_spec() -> dict:
         # 400 is a sound speed of 20 m/s, ten times sqrt(2 g 2a); viscosity 1e-3
         # (nu = 1e-3 m^2/s, Monaghan's alpha h c / 8 with alpha = 0.02) damps the
         # grid's noise. dt 1.5e-4 s is inside the acoustic bound (1.57e-4 s at
-        # h / c = 1e-3 s). Walls on, slip (no_slip = "floor" gives the floor friction).
+        # h / c = 1e-3 s). Walls on, slip (no_slip = "floor" gives the floor friction, skin_friction its law).
         # The particles start where the column settled behind the gate, walls on,
         # not on the lattice (3.7% over rest density at the walls); the tank is
         # long enough for the data's last point (Z = 14 at T = 9.2).
