@@ -68,12 +68,13 @@ def surface_mesh_of(sim, settings: MeshSettings | None = None, **options):
     """The free surface of sim's current state as a closed triangle mesh: float32 vertices
     (V, 3), int32 faces (F, 3) wound counter-clockwise seen from outside, float32 unit
     normals (V, 3). Options: MeshSettings' fields. The field pass is kept for the
-    simulation; its GL objects go when the simulation is collected."""
+    simulation; its GL objects go with sim.release(), or when the simulation is collected."""
     field_pass = _FIELD_PASSES.get(sim)
     if field_pass is None:
         field_pass = _FIELD_PASSES[sim] = SurfaceField(sim.ctx)
-        # not at interpreter exit: the context may be gone by then
-        weakref.finalize(sim, field_pass.release).atexit = False
+        release = weakref.finalize(sim, field_pass.release)    # runs once, whichever comes first
+        release.atexit = False                  # not at interpreter exit: the context may be gone
+        sim.on_release(release)
     return surface_mesh(sim, field_pass, settings, **options)
 
 

@@ -108,6 +108,7 @@ class Simulation:
         self.max_density_ratio = max_density_ratio
         self.last_health = None
         self._health = None
+        self._release_hooks = []
         # hook(sim, message), run before a failing health check raises: the tools' way in
         # (glsph render with GLSPH_DEBUG adds the dump's glsph.tools.dump.failure_hook)
         self.failure_hooks = []
@@ -320,8 +321,16 @@ class Simulation:
         sim.pipeline.set_dt(sim.dt)
         return sim
 
+    def on_release(self, hook):
+        """Call hook() when release() frees this simulation's GPU objects: the GL objects a
+        tool made for it (the surface mesh's field pass) go with them."""
+        self._release_hooks.append(hook)
+
     def release(self):
         """Free the GPU objects now instead of at garbage collection."""
+        for hook in self._release_hooks:
+            hook()
+        self._release_hooks.clear()
         if self._health is not None:
             self._health.release()
         self.pipeline.release()

@@ -12,6 +12,7 @@ from glsph.model.errors import ParameterError
 from glsph.mesh import (MeshSettings, SurfaceField, closed_and_oriented, enclosed_volume, extract, extractor,
                         library, mean_curvature_radius, surface_field, surface_mesh_of,
                         write_mesh_ply)
+from glsph.mesh import _FIELD_PASSES
 from glsph.mesh.measure import area
 from glsph.sim.scenes import load_scene
 
@@ -149,7 +150,10 @@ def test_the_mesh_pass_leaves_the_simulation_as_it_was(ctx, rng):
         sim.step(2)
     assert np.array_equal(plain.read_particles()["position"], meshed.read_particles()["position"])
     plain.release()
-    meshed.release()
+    field_pass = _FIELD_PASSES[meshed]
+    assert field_pass._cache and field_pass._vaos
+    meshed.release()                    # the mesh's field pass goes with the simulation's objects
+    assert not field_pass._cache and not field_pass._vaos
 
 
 def test_the_field_integrates_to_the_particles_volume(ctx, rng):
