@@ -223,8 +223,8 @@ def walls_dambreak_table(db):
                    f"{d['rms']:.2f} | {r['ms_per_step']:.0f} |")
     for k in [k for k in db if k.startswith("gpu")]:
         d = front_difference(db[k], db["direct"], T_max=5.0)
-        out.append(f"\n{WALL_LABELS[k]} against the {WALL_LABELS['direct']} up to T = {d['T_max']:.2f}: rms {d['rms']:.2f} a, "
-                   f"max {d['max_abs']:.2f} a, mean {d['mean']:+.2f} a.")
+        out.append(f"\n{WALL_LABELS[k]} against the {WALL_LABELS['direct']} up to T = {d['T_max']:.2f}: "
+                   f"rms {d['rms']:.2f} a, max {d['max_abs']:.2f} a, mean {d['mean']:+.2f} a.")
     return "\n".join(out)
 
 
