@@ -15,6 +15,7 @@ layout(location = 3) out vec4 out_slice3;
 vec4 four_slices(SplatCells s, int first) {
     vec4 dz = vec4(slice_dz(first), slice_dz(first + 1), slice_dz(first + 2), slice_dz(first + 3));
 #if defined(DENSITY_WENDLAND)
+    // w_wendland (common.glsl) for four slices at once, as poly6's below
     vec4 q = min(sqrt(vec4(s.r2xy) + dz * dz) * u_inv_h, 1.0);
     vec4 d = 1.0 - q;
     return (u_mass * u_wendland) * d * d * d * d * (1.0 + 4.0 * q);

@@ -5,12 +5,18 @@ the pressure gradient, the viscosity kernel's Laplacian) and Wendland's C2,
 whose gradient replaces spiky's with `pressure_kernel = "wendland"` and which
 replaces poly6 as the density's with `density_kernel = "wendland"`. The
 shaders receive them as uniforms and the oracle uses the same numbers, so
-both sides evaluate the same formulas.
+both sides evaluate the same formulas. The formulas themselves, in float64 as
+functions of the distance (r2 = |r_vec|^2 for the polynomials in r^2, r for the
+others; a gradient is its radial factor times r_vec), are here once for the
+reference (glsph.reference.sph) and the wall field (glsph.model.walls); each is
+zero for r >= h.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -36,3 +42,50 @@ def kernel_constants(h: float) -> KernelConstants:
         wendland=21.0 / (2.0 * math.pi * h ** 3),
         wendland_grad=-210.0 / (math.pi * h ** 5),
     )
+
+
+def w_poly6(kc, r2):
+    """W_poly6(r) = 315/(64 pi h^9) (h^2 - r^2)^3."""
+    return kc.poly6 * np.clip(kc.h ** 2 - r2, 0.0, None) ** 3
+
+
+def grad_poly6(kc, r2):
+    """grad W_poly6 = grad_poly6(r2) r_vec."""
+    return kc.poly6_grad * np.clip(kc.h ** 2 - r2, 0.0, None) ** 2
+
+
+def lapl_poly6(kc, r2):
+    h2 = kc.h ** 2
+    return np.where(r2 < h2, kc.poly6_lapl * (h2 - r2) * (3 * h2 - 7 * r2), 0.0)
+
+
+def grad_spiky(kc, r):
+    """grad W_spiky = grad_spiky(r) r_vec, with grad W_spiky(0) = 0: the direction
+    is undefined there (CONVENTIONS.md)."""
+    return np.divide(kc.spiky_grad * np.clip(kc.h - r, 0.0, None) ** 2, r,
+                     out=np.zeros_like(r), where=r > 0)
+
+
+def grad_wendland(kc, r):
+    """grad W_wendland = grad_wendland(r) r_vec."""
+    return kc.wendland_grad * np.clip(1.0 - r / kc.h, 0.0, None) ** 3
+
+
+def w_wendland(kc, r2):
+    """W_wendland(r) = 21/(2 pi h^3) (1 - r/h)^4 (1 + 4 r/h), as a function of r^2 like W_poly6."""
+    q = np.clip(np.sqrt(r2) / kc.h, 0.0, 1.0)
+    return kc.wendland * (1.0 - q) ** 4 * (1.0 + 4.0 * q)
+
+
+def grad_wendland_r2(kc, r2):
+    """grad_wendland as a function of r^2, as the density kernel's gradient is called."""
+    return grad_wendland(kc, np.sqrt(r2))
+
+
+def lapl_visc(kc, r):
+    return kc.visc_lapl * np.clip(kc.h - r, 0.0, None)
+
+
+def w_spiky(kc, r):
+    """W_spiky(r) = 15/(pi h^6) (h - r)^3 (its gradient is spiky_grad's)."""
+    return 15.0 / (math.pi * kc.h ** 6) * np.clip(kc.h - r, 0.0, None) ** 3

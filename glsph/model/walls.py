@@ -91,7 +91,8 @@ import math
 
 import numpy as np
 
-from .kernels import kernel_constants
+from .kernels import (grad_poly6, grad_spiky, grad_wendland, kernel_constants, lapl_visc, w_poly6, w_spiky,
+                      w_wendland)
 
 
 def half_space_profiles(params, samples=4001):
@@ -128,24 +129,21 @@ def half_space_profiles(params, samples=4001):
 def _kernel(name, kc, r):
     """W(r) of the kernel `name` ("poly6", "wendland" or "spiky"), 0 for r >= h."""
     if name == "wendland":
-        q = np.clip(r / kc.h, 0.0, 1.0)
-        return kc.wendland * (1 - q) ** 4 * (1 + 4 * q)
+        return w_wendland(kc, r * r)
     if name == "poly6":
-        return kc.poly6 * np.clip(kc.h * kc.h - r * r, 0.0, None) ** 3
-    return 15.0 / (np.pi * kc.h ** 6) * np.clip(kc.h - r, 0.0, None) ** 3
+        return w_poly6(kc, r * r)
+    return w_spiky(kc, r)
 
 
 def _gradient_stencil(params, kc, r):
     """grad W(r_vec) / r_vec component-wise factor of G's kernel (the density kernel's for
     the gradient wall force, grad D_w, else the pressure kernel; 0 at r = 0 for spiky)."""
-    h = params.h
     name = params.pressure_kernel if params.wall_force == "mirror" else params.density_kernel
-    with np.errstate(invalid="ignore", divide="ignore"):
-        if name == "poly6":
-            return np.where(r < h, kc.poly6_grad * (h * h - r * r) ** 2, 0.0)
-        if name == "wendland":
-            return np.where(r < h, kc.wendland_grad * (1 - r / h) ** 3, 0.0)
-        return np.where((r < h) & (r > 0), kc.spiky_grad * (h - r) ** 2 / r, 0.0)
+    if name == "poly6":
+        return grad_poly6(kc, r * r)
+    if name == "wendland":
+        return grad_wendland(kc, r)
+    return grad_spiky(kc, r)
 
 
 def cylinder_profiles(params, R, concave, samples=65, Q=64):
@@ -263,14 +261,14 @@ def _corners(obstacles):
 
 def _kernels(params, u):
     """The five kernels of the field's channels at offsets u = y - x (..., 3) from the
-    point x to a solid point y: G's grad W(x - y) (xyz, times rho_0), rho_0 W_poly6 and
-    lapl W_visc."""
-    kc, h, rho0 = kernel_constants(params.h), params.h, params.rest_density
+    point x to a solid point y: G's grad W(x - y) (xyz, times rho_0), rho_0 W (the density
+    kernel) and lapl W_visc."""
+    kc, rho0 = kernel_constants(params.h), params.rest_density
     r = np.sqrt(np.sum(u * u, axis=-1))
     grad = _gradient_stencil(params, kc, r) * rho0
     return [-grad * u[..., 0], -grad * u[..., 1], -grad * u[..., 2],
             _kernel(params.density_kernel, kc, r) * rho0,
-            np.where(r < h, kc.visc_lapl * (h - r), 0.0)]
+            lapl_visc(kc, r)]
 
 
 def _cumulative_tables(params, sub):

@@ -35,8 +35,8 @@ from ..model.kernels import kernel_constants
 from .motion import integrate
 from .sampling import sample
 from .solid import solid_force
-from .sph import (alive_mask, density_kernel, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure, surface,
-                  w_poly6, wall_forces, xyz)
+from .sph import (alive_mask, density_kernel, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure,
+                  surface, wall_forces, xyz)
 
 CANDIDATE_BUDGET = 4_000_000     # candidate pairs expanded at once (~200 MB of temporaries)
 KEEP_BUDGET = 30_000_000         # pairs kept between the density and the force sweep (~1.4 GB)

@@ -8,8 +8,8 @@ from ..model.kernels import kernel_constants
 from .pairs import accumulate, direct_pairs
 from .sampling import sample
 from .solid import solid_force
-from .sph import (alive_mask, density_kernel, along, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure,
-                  surface, w_poly6, wall_forces, xyz)
+from .sph import (alive_mask, along, density_kernel, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack,
+                  pressure, surface, wall_forces, xyz)
 
 
 def evaluate(positions, velocities, params, alive=None, walls=None):

@@ -20,8 +20,8 @@ from ..model.params import scheme_name
 from .pairs import accumulate, grid_pairs
 from .sampling import gather, own_splat, sample
 from .solid import solid_force
-from .sph import (alive_mask, density_kernel, along, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure,
-                  surface, w_poly6, wall_forces, xyz)
+from .sph import (alive_mask, along, density_kernel, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack,
+                  pressure, surface, wall_forces, xyz)
 
 def _split(scheme):
     """True for the split form (p_i at the particle, through A)."""

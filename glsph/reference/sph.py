@@ -2,7 +2,8 @@
 
 The kernels of CONVENTIONS.md as functions of the distance (r2 = |r_vec|^2 for
 W_poly6's polynomials in r^2, r for the others; a gradient is its radial factor
-times r_vec, see `along`), the pressure law, the alive mask, the surface force
+times r_vec, see `along`; W and grad W are glsph.model.kernels', which the wall
+field shares), the pressure law, the alive mask, the surface force
 and the packing of per-particle results. The grid twin, the direct sums and the
 cell-list baseline all call these, so a kernel is written once.
 
@@ -13,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model.kernels import (grad_poly6, grad_spiky, grad_wendland, grad_wendland_r2,  # noqa: F401
+                              lapl_poly6, lapl_visc, w_poly6, w_wendland)
 from .sampling import sample
 
 
@@ -54,44 +57,6 @@ def internal_energy(rho, params):
     return np.where(rho > r0, u, 0.0) if params.clamp_pressure else u
 
 
-def w_poly6(kc, r2):
-    """W_poly6(r) = 315/(64 pi h^9) (h^2 - r^2)^3."""
-    return kc.poly6 * np.clip(kc.h ** 2 - r2, 0.0, None) ** 3
-
-
-def grad_poly6(kc, r2):
-    """grad W_poly6 = grad_poly6(r2) r_vec."""
-    return kc.poly6_grad * np.clip(kc.h ** 2 - r2, 0.0, None) ** 2
-
-
-def lapl_poly6(kc, r2):
-    h2 = kc.h ** 2
-    return np.where(r2 < h2, kc.poly6_lapl * (h2 - r2) * (3 * h2 - 7 * r2), 0.0)
-
-
-def grad_spiky(kc, r):
-    """grad W_spiky = grad_spiky(r) r_vec, with grad W_spiky(0) = 0: the direction
-    is undefined there (CONVENTIONS.md)."""
-    return np.divide(kc.spiky_grad * np.clip(kc.h - r, 0.0, None) ** 2, r,
-                     out=np.zeros_like(r), where=r > 0)
-
-
-def grad_wendland(kc, r):
-    """grad W_wendland = grad_wendland(r) r_vec."""
-    return kc.wendland_grad * np.clip(1.0 - r / kc.h, 0.0, None) ** 3
-
-
-def w_wendland(kc, r2):
-    """W_wendland(r) = 21/(2 pi h^3) (1 - r/h)^4 (1 + 4 r/h), as a function of r^2 like W_poly6."""
-    q = np.clip(np.sqrt(r2) / kc.h, 0.0, 1.0)
-    return kc.wendland * (1.0 - q) ** 4 * (1.0 + 4.0 * q)
-
-
-def grad_wendland_r2(kc, r2):
-    """grad_wendland as a function of r^2, as the density kernel's gradient is called."""
-    return grad_wendland(kc, np.sqrt(r2))
-
-
 def density_kernel(params):
     """W and the radial factor of grad W of the density (Params.density_kernel), both
     functions of (kc, r^2): the walls' density, the solid's and its force use them too."""
@@ -108,10 +73,6 @@ def grad_poly6_r(kc, r):
 def grad_pressure(params):
     """The radial factor of the pressure force's grad W, as Params.pressure_kernel chooses."""
     return {"wendland": grad_wendland, "poly6": grad_poly6_r}.get(params.pressure_kernel, grad_spiky)
-
-
-def lapl_visc(kc, r):
-    return kc.visc_lapl * np.clip(kc.h - r, 0.0, None)
 
 
 def along(radial, rvec):
