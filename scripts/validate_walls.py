@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
 """The walls' validation: a column at rest, the settled dam break, the wall field.
 
-    python3 scripts/validate_walls.py            # about 35 min on llvmpipe, 2 shared cores
+    python3 scripts/validate_walls.py            # about 40 min on llvmpipe, 2 shared cores
     python3 scripts/validate_walls.py --quick    # shorter runs, a look only
-    python3 scripts/validate_walls.py --only dambreak   # one part, rest or dambreak (15 min)
+    python3 scripts/validate_walls.py --only dambreak   # one part, rest or dambreak (20 min)
 
 Writes docs/images/validation_walls_rest.png (kinetic energy and density next
 to the walls of the dam break's column at rest, walls on), validation_walls_
-dambreak.png (the settled dam break on the GPU, slip and no-slip, and by the
-direct sums, against Martin & Moyce 1952; the floor with skin friction too) and prints the tables of
+dambreak.png (the settled dam break on the GPU, its floor's skin friction, slip
+and the viscous no-slip floor, and by the direct sums, the scene and slip,
+against Martin & Moyce 1952 and Koshizuka & Oka's MPS front) and prints the tables of
 docs/validation.md's sections 1 and 4 (markdown) to stdout, the progress to
 stderr. The runs, plots and tables are glsph.tools.validation.report's.
 """

@@ -9,6 +9,11 @@ from __future__ import annotations
 # Wendland C2 for both: poly6's own gradient pairs particles at h = 2.4 spacings;
 # the field margin is then at least h, the frozen solid's depth (Params.field_margin)
 ENERGY_WALLS = {"walls": True, "wall_force": "solid", "density_kernel": "wendland", "pressure_kernel": "wendland"}
+# The dam break's floor: a turbulent boundary layer's skin friction on a smooth floor,
+# c_f = 0.0592 Re_x^(-1/5) at Re_x = U x / nu of 1e5 to 1e6 (the surge's 1-2 m/s over
+# 0.1-0.5 m of water), is 0.003 to 0.006; that layer is far thinner than the kernel
+# (h = 20 mm), so the floor takes the law, not the viscosity, and the side walls slip.
+FLOOR_FRICTION = {"no_slip": "floor", "skin_friction": 0.004}
 
 
 def _container_params(mass, viscosity, **more) -> dict:
@@ -72,8 +77,8 @@ def _spray_spec() -> dict:
 def _dambreak_spec() -> dict:
     """Martin & Moyce's (1952) collapsing column, n^2 = 2: water a = 0.1 m wide and
     2a high against the back wall (x = 0) of a tank 15a long, settled behind a gate
-    at x = a and released at t = 0. glsph.tools.validation compares its surge front with
-    their data."""
+    at x = a and released at t = 0, its floor a smooth one's skin friction.
+    glsph.tools.validation compares its surge front with their data."""
     a = 0.1
     return {
         "name": "dambreak",
@@ -84,13 +89,13 @@ def _dambreak_spec() -> dict:
         # 400 is a sound speed of 20 m/s, ten times sqrt(2 g 2a); viscosity 1e-3
         # (nu = 1e-3 m^2/s, Monaghan's alpha h c / 8 with alpha = 0.02) damps the
         # grid's noise. dt 1.5e-4 s is inside the acoustic bound (1.57e-4 s at
-        # h / c = 1e-3 s). Walls on, slip (no_slip = "floor" gives the floor friction, skin_friction its law).
+        # h / c = 1e-3 s). Walls on; the floor pulls by a skin friction (FLOOR_FRICTION).
         # The particles start where the column settled behind the gate, walls on,
         # not on the lattice (3.7% over rest density at the walls); the tank is
         # long enough for the data's last point (Z = 14 at T = 9.2).
         "params": {"grid": [240, 40, 12], "domain": [15 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
                    "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.5e-4,
-                   "restitution": 0.0, "clamp_pressure": True, **ENERGY_WALLS},
+                   "restitution": 0.0, "clamp_pressure": True, **ENERGY_WALLS, **FLOOR_FRICTION},
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12,
                    "settled": "dambreak_settled.npz"}],
         "camera": {"eye": [0.75, 0.3, 1.9], "target": [0.75, 0.06, 0.0375], "fov": 40.0},

@@ -58,9 +58,9 @@ def test_direct_reference_is_the_oracle():
 
 
 # The model's own error against the data at this resolution, without any grid:
-# Müller's direct sums on the dambreak scene, 0.39 a rms up to T = 5.55 (docs/validation.md,
-# section 4; 0.27 a with poly6's paired column before)
-MODEL_FRONT_ERROR = 0.39
+# Müller's direct sums on the dambreak scene (its floor's skin friction), 0.27 a rms up
+# to T = 5.55 (docs/validation.md, section 4; 0.39 a with a slip floor)
+MODEL_FRONT_ERROR = 0.27
 
 
 def test_dambreak_front_follows_martin_moyce(ctx):
@@ -76,10 +76,11 @@ def test_dambreak_front_follows_martin_moyce(ctx):
       Müller's force) + U^2 / 2c^2 (stagnation at Ritter's front speed U =
       2 sqrt(g 2a)) + 2.33 x 3.3% (the 99th percentile of the grid's density
       error, rms 3.3% at h = 3.2 dx in the README): 1.097.
-    Mutation caught: gravity four times over in the shaders (u_gravity x 4 in
-    the pipeline's constants) runs the front 1.0 a past the data at T = 1.22.
-    (The pressure force quartered, u_wendland_grad / 4, is not caught: the
-    column then compresses less than the density budget allows.)"""
+    Mutations caught: gravity four times over in the shaders (u_gravity x 4 in
+    the pipeline's constants) runs the front 1.0 a past the data at T = 1.22;
+    the pressure force quartered (u_wendland_grad / 4) runs it 0.47 a past the
+    data at T = 2 and compresses the column to rho_99% = 1.19 rho_0 (the MPS
+    check alone would not catch it: that front stays within 0.15 a of MPS's)."""
     r = V.run_dambreak(T_end=2.0)
     assert r["start"] == "shipped"      # the column settled behind the gate, walls on
     e = V.front_error(r)
@@ -87,9 +88,9 @@ def test_dambreak_front_follows_martin_moyce(ctx):
     # and near the experiment's own scatter (its two column sizes differ by about 0.2 a)
     # plus the goal for the GPU's distance from the direct sums of the same model (0.15 a):
     # 0.35 a. The goal of 0.25 a rms to T = 5 is not met (docs/validation.md); measured
-    # +0.17, +0.28, +0.33 a at these three points (with poly6's paired column before:
-    # +0.21, +0.31, +0.34; the walls before the solid's own pressure: +0.12, +0.18,
-    # +0.21 a, with a column at rest that gained energy)
+    # +0.17, +0.27, +0.31 a at these three points (slip floor: +0.17, +0.28, +0.33; with
+    # poly6's paired column before: +0.21, +0.31, +0.34; the walls before the solid's own
+    # pressure: +0.12, +0.18, +0.21 a, with a column at rest that gained energy)
     assert np.all(np.abs(e["err"]) < 0.35), e["err"]
     h, a, s = r["h"], r["a"], r["spacing"]
     budget = MODEL_FRONT_ERROR + (h + s / 2) / a
@@ -101,6 +102,11 @@ def test_dambreak_front_follows_martin_moyce(ctx):
     assert np.nanmax(r["rho_p99"]) < 1 + 2 * g * 2 * a / c2 + U * U / (2 * c2) + 2.33 * 0.033
     T_data, Z_data = V.martin_moyce()
     assert r["Z"][-1] > np.interp(r["T"][-1], T_data, Z_data) - budget
+    # Koshizuka & Oka's MPS front, another particle model of the same collapse, leads the
+    # data as this one does; within 0.15 a (the goal for the GPU against the direct sums
+    # of its own model) at each of its points up to T = 2. Measured: at most 0.04 a.
+    mps = V.front_error(r, V.koshizuka_oka_mps())
+    assert mps["points"] >= 12 and mps["max_abs"] < 0.15, mps["err"]
 
 
 def test_hydrostatic_tank(ctx):

@@ -8,7 +8,8 @@ sets of them (`runs`), draws (`plots`) and tabulates them for docs/validation.md
 runs short versions.
 
 1. Dam break (`dambreak`): the surge front z/a of a collapsing column against
-   T = t sqrt(2 g / a), compared with Martin & Moyce (1952), n^2 = 2.
+   T = t sqrt(2 g / a), compared with Martin & Moyce (1952), n^2 = 2, and with
+   another particle method's front (Koshizuka & Oka's MPS, 1996).
 2. Hydrostatic tank (`tank`, and a deeper variant `tank_spec(depth=...)`):
    pressure and density against height after settling, compared with
    rho_0 g (H - y) and with the weight of the liquid above each height.
@@ -26,7 +27,7 @@ Units are those of the scenes: metres, seconds, density in 1000 kg/m^3 (so a
 pressure of 1 is 1 kPa and a surface tension of 1e-3 is 1 N/m).
 """
 
-from .core import MARTIN_MOYCE, METHODS, Run, martin_moyce  # noqa: F401
+from .core import KOSHIZUKA_OKA_MPS, MARTIN_MOYCE, METHODS, Run, koshizuka_oka_mps, martin_moyce  # noqa: F401
 from .dambreak import (DAMBREAK_FINE_GRID, column_at_rest, dambreak_front, dambreak_geometry,  # noqa: F401
                        dambreak_spec, front_difference, front_error, initial_density, oracle_check,
                        release_delay, run_dambreak)

@@ -17,6 +17,16 @@ MARTIN_MOYCE = np.array([
     (4.034, 4.944), (4.418, 5.881), (5.091, 6.980), (5.685, 7.945), (6.306, 8.966),
     (6.822, 9.986), (7.439, 10.963), (8.031, 11.977), (8.633, 13.005), (9.237, 13.970)])
 
+# Another particle method on the same collapse: Koshizuka & Oka (1996), Nucl. Sci. Eng.
+# 123, 421-434, their MPS (moving particle semi-implicit, incompressible) surge front, as
+# tabulated in PySPH (pysph/examples/db_exp_data.py), in the same T and Z. A model's
+# front, not a measurement: where glsph follows it and both lead the data, the lead is
+# the particle models', not glsph's.
+KOSHIZUKA_OKA_MPS = np.array([
+    (0.000, 1.002), (0.227, 1.019), (0.416, 1.091), (0.591, 1.205), (0.778, 1.351), (0.958, 1.512),
+    (1.095, 1.637), (1.226, 1.771), (1.381, 1.931), (1.536, 2.100), (1.684, 2.268), (1.858, 2.480),
+    (2.043, 2.707), (2.278, 3.004), (2.451, 3.251), (2.604, 3.481), (2.752, 3.700), (2.943, 3.997)])
+
 METHODS = ("gpu", "direct", "oracle")
 
 
@@ -30,6 +40,11 @@ def martin_moyce(path=None):
                 if line.strip() and not line.startswith("#")]
         data = np.array([[float(c) for c in row[:2]] for row in rows[1:]])
     return data[:, 0].copy(), data[:, 1].copy()
+
+
+def koshizuka_oka_mps():
+    """(T, Z) of Koshizuka & Oka's MPS surge front (the table above)."""
+    return KOSHIZUKA_OKA_MPS[:, 0].copy(), KOSHIZUKA_OKA_MPS[:, 1].copy()
 
 
 # ---------------------------------------------------------------- running

@@ -5,16 +5,16 @@ import math
 
 import numpy as np
 
-from ..plot import INK, Axes, limits
-from .core import martin_moyce
+from ..plot import INK, Axes, limits, shape_marker
+from .core import koshizuka_oka_mps, martin_moyce
 from .dambreak import front_error, release_delay
 from .runs import WALL_LABELS, db_label, grid_name, ms, tank_label
 
 COLORS = {"data": (20, 20, 20), "coarse": (214, 96, 20), "fine": (30, 110, 200), "direct": (40, 150, 60),
           "direct_fine": (130, 60, 170),
           "nowalls": (214, 96, 20), "line": (20, 20, 20), "weight": (150, 150, 150), "raw": (160, 190, 230)}
-WALL_COLORS = {"gpu": (30, 110, 200), "gpu_noslip": (214, 96, 20), "direct": (40, 150, 60),
-               "gpu_friction": (170, 60, 160),
+WALL_COLORS = {"gpu": (170, 60, 160), "gpu_noslip": (214, 96, 20), "direct": (40, 150, 60),
+               "gpu_slip": (30, 110, 200), "direct_slip": (120, 190, 120),
                "gpu_gradient": (150, 150, 150), "direct_small": (130, 60, 170), "gpu_visc": (214, 96, 20),
                "gpu_poly6": (200, 40, 40),
                "data": (20, 20, 20)}
@@ -27,11 +27,13 @@ def image(w, h):
 
 
 def legend(ax, x, y, entries):
-    """entries: (label, color, 'line' | 'o' | 'ring')."""
+    """entries: (label, color, 'line' | 'o' | 'ring' | 'square')."""
     for i, (label, color, kind) in enumerate(entries):
         yy = y + 18 * i
         if kind == "line":
             ax.draw.line((x, yy, x + 22, yy), fill=color, width=3)
+        elif kind == "square":
+            shape_marker(ax.draw, x + 11, yy, "s", color, True, 2)
         else:
             r = 4
             ax.draw.ellipse((x + 11 - r, yy - r, x + 11 + r, yy + r), outline=color, width=2,
@@ -118,8 +120,12 @@ def plot_walls_dambreak(runs, path):
     for t, z in zip(Td, Zd):
         if t <= T_hi:                               # a short run's axes end before the data do
             ax.marker(t, z, WALL_COLORS["data"], "o", filled=False, r=5)
+    for t, z in zip(*koshizuka_oka_mps()):
+        if t <= T_hi:
+            ax.marker(t, z, WALL_COLORS["data"], "s", r=2)
     legend(ax, 100, 80, [(WALL_LABELS[k], WALL_COLORS[k], "line") for k in runs]
-           + [("Martin & Moyce (1952)", WALL_COLORS["data"], "ring")])
+           + [("Martin & Moyce (1952)", WALL_COLORS["data"], "ring"),
+              ("MPS front, Koshizuka & Oka (1996)", WALL_COLORS["data"], "square")])
     _error_panel(img, {k: front_error(r) for k, r in runs.items()}, WALL_COLORS, T_hi, False)
     _delay_panel(img, runs, WALL_COLORS)
     img.save(path)

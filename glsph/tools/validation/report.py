@@ -13,11 +13,11 @@ import numpy as np
 from ...model.files import write_atomic
 
 from . import plots
-from .core import martin_moyce
+from .core import koshizuka_oka_mps, martin_moyce
 from .dambreak import front_difference, front_error, release_delay
 from .discussion import dambreak_discussion, drop_discussion, tank_discussion
 from .rest import energy_growth
-from .runs import (DEEP, WALL_LABELS, dambreak_runs, db_label, drop_runs, grid_name, ms, num, pct, rest_runs,
+from .runs import (DEEP, SAME_MODEL, WALL_LABELS, dambreak_runs, db_label, drop_runs, grid_name, ms, num, pct, rest_runs,
                    stamped, tank_label, tank_runs, walls_dambreak_runs)
 
 
@@ -213,18 +213,21 @@ def rest_table(rest):
 
 def walls_dambreak_table(db):
     """The settled dam break's table (walls_dambreak_runs): the front against the data, the
-    release delay that fits it best up to T = 5, and the GPU's runs against the direct sums."""
+    release delay that fits it best up to T = 5, against Koshizuka & Oka's MPS front (to
+    its last point, T = 2.94), and the GPU's runs against the direct sums."""
     out = ["| run | up to T | points | rms error (a) | mean (a) | max (a) | rms to T = 5 (a) "
-           "| best release delay to T = 5: dT (ms), rms (a) | ms / step |", "|---|---|---|---|---|---|---|---|---|"]
+           "| best release delay to T = 5: dT (ms), rms (a) | MPS front: rms, mean (a) | ms / step |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
     for k, r in db.items():
-        e, e5, d = front_error(r), up_to(r, 5.0), release_delay(r)
+        e, e5, d, m = front_error(r), up_to(r, 5.0), release_delay(r), front_error(r, koshizuka_oka_mps())
         out.append(f"| {WALL_LABELS[k]} | {e['T_wall']:.2f} | {e['points']} | {e['rms']:.2f} | {e['mean']:+.2f} | "
                    f"{e['max_abs']:.2f} | {e5['rms']:.2f} | {d['delay']:.2f} ({1e3 * d['delay'] / t_scale(r):.0f}), "
-                   f"{d['rms']:.2f} | {r['ms_per_step']:.0f} |")
-    for k in [k for k in db if k.startswith("gpu")]:
-        d = front_difference(db[k], db["direct"], T_max=5.0)
-        out.append(f"\n{WALL_LABELS[k]} against the {WALL_LABELS['direct']} up to T = {d['T_max']:.2f}: "
-                   f"rms {d['rms']:.2f} a, max {d['max_abs']:.2f} a, mean {d['mean']:+.2f} a.")
+                   f"{d['rms']:.2f} | {m['rms']:.2f}, {m['mean']:+.2f} | {r['ms_per_step']:.0f} |")
+    for k, ref in SAME_MODEL.items():
+        if k in db and ref in db:
+            d = front_difference(db[k], db[ref], T_max=5.0)
+            out.append(f"\n{WALL_LABELS[k]} against the {WALL_LABELS[ref]} up to T = {d['T_max']:.2f}: "
+                       f"rms {d['rms']:.2f} a, max {d['max_abs']:.2f} a, mean {d['mean']:+.2f} a.")
     return "\n".join(out)
 
 

@@ -75,9 +75,9 @@ def drop_runs(quick, log):
 
 # ---------------------------------------------------------------- the walls (sections 1 and 4)
 
-WALL_LABELS = {"gpu": "glsph, walls on, slip", "gpu_noslip": "glsph, walls on, no-slip floor",
-               "gpu_friction": "glsph, walls on, floor skin friction c_f = 0.004",
-               "direct": "direct sums, walls on, slip",
+WALL_LABELS = {"gpu": "glsph, the scene (floor skin friction c_f = 0.004)", "gpu_slip": "glsph, slip floor",
+               "gpu_noslip": "glsph, viscous no-slip floor",
+               "direct": "direct sums, the scene", "direct_slip": "direct sums, slip floor",
                "gpu_gradient": "glsph, full wall force, Wendland gradient (before)",
                "gpu_poly6": "glsph, solid walls, poly6 density and gradient (before)",
                "direct_small": "direct sums, column a/2 wide", "gpu_visc": "glsph, viscosity 0.01 (10x)"}
@@ -109,18 +109,23 @@ def rest_runs(quick, log):
                                   t_settle=0.15)}
 
 
-# a turbulent boundary layer's skin friction on a smooth floor, c_f = 0.0592 Re_x^(-1/5) at Re_x = U x / nu
-# of 1e5 to 1e6 (the surge's 1-2 m/s over 0.1-0.5 m of water), is 0.003 to 0.006
-FLOOR_FRICTION = {"no_slip": "floor", "skin_friction": 0.004}
+# the dam break's other floors: slip, and the viscous no-slip floor without the skin-friction law
+SLIP_FLOOR = {"no_slip": "none", "skin_friction": 0.0}
+VISCOUS_FLOOR = {"no_slip": "floor", "skin_friction": 0.0}
 
 
 def walls_dambreak_runs(quick, log):
-    """The settled dam break on the GPU, slip, no-slip and skin-friction floor, and by the direct sums."""
+    """The settled dam break on the GPU: the scene (its floor's skin friction), slip and the
+    viscous no-slip floor; by the direct sums, the scene and slip."""
     T_gpu, T_direct = (2.6, 2.6) if quick else (9.3, 5.5)
     return {"gpu": timed(log, "dam break: gpu", D.run_dambreak, T_gpu),
-            "gpu_noslip": timed(log, "dam break: gpu no-slip", D.run_dambreak, T_gpu, no_slip="floor"),
-            "gpu_friction": timed(log, "dam break: gpu skin friction", D.run_dambreak, T_gpu, **FLOOR_FRICTION),
-            "direct": timed(log, "dam break: direct sums", D.run_dambreak, T_direct, method="direct")}
+            "gpu_slip": timed(log, "dam break: gpu slip", D.run_dambreak, T_gpu, **SLIP_FLOOR),
+            "gpu_noslip": timed(log, "dam break: gpu viscous no-slip", D.run_dambreak, T_gpu, **VISCOUS_FLOOR),
+            "direct": timed(log, "dam break: direct sums", D.run_dambreak, T_direct, method="direct"),
+            "direct_slip": timed(log, "dam break: direct sums slip", D.run_dambreak, T_direct, method="direct",
+                                 **SLIP_FLOOR)}
+# each GPU run of walls_dambreak_runs and the direct-sum run of the same model, where there is one
+SAME_MODEL = {"gpu": "direct", "gpu_slip": "direct_slip"}
 
 
 # ---------------------------------------------------------------- names and numbers as the reports write them
