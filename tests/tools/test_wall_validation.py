@@ -11,7 +11,8 @@ from glsph import ParameterError, Params
 from glsph.reference import oracle
 from glsph.tools import validation as V
 from glsph.sim.scenes import build_scene, load_scene
-from glsph.tools.validation.rest import cup_stand_off, paired, rest_column_spec, run_rest, stand_off
+from glsph.tools.validation.rest import (cup_stand_off, direct_density, paired, rest_column_spec, run_rest,
+                                        stand_off)
 from glsph.model.walls import wall_field
 
 
@@ -110,17 +111,32 @@ def test_column_at_rest_stays_at_rest(ctx):
     match) reaches 1.0e-3 by 0.08 s from a state settled the same way, Müller's spiky 5.7e-3,
     and the wall force of before 0.2-0.9 g a: the bound 5e-4 g a is 7 times the
     measurement and fails for each of them. Density next to the walls: the goal,
-    within 2% of rho_0 (measured 0.8%). No particle ends on a face (the walls before:
+    within 2% of rho_0, as the grid reads it (measured 0.8% over) and as the direct
+    sums read the end state (1.8% under: the grid's h of 3.2 cells reads this liquid
+    3% denser than the sums). No particle ends on a face (the walls before:
     98); the first layer stands 0.22 spacings off the side walls (x and z), the bound
     0.15 guards that. Under 2% of the particles are paired."""
     _, x = shipped()
     r = run_rest(0.1, "gpu", every=0.02, state=(np.clip(x, 0, [0.1, 0.25, 0.075]), np.zeros_like(x)))
     assert r["kinetic"][-1] < 5e-4, r["kinetic"]
     assert np.all(np.abs(r["rho_wall"] - 1.0) < 0.02), r["rho_wall"]
+    assert abs(r["rho_wall_direct"] - 1.0) < 0.02, r["rho_wall_direct"]
     assert r["top"][-1] > 1.85
     so = r["stand_off"]
     assert so["x"] > 0.15 and so["z"] > 0.15 and so["on_face"] < 10, so
     assert r["paired"] < 0.05, r["paired"]
+
+
+def test_the_direct_reading_of_a_rest_run_is_the_direct_sums_density():
+    """run_rest's rho_wall_direct is the direct sums' density of the end state: on a
+    direct-sum run it is the run's own last reading, one step of motion apart
+    (measured 4e-4); and direct_density reads the positions it is given (the state
+    squeezed 3% in y reads denser by more than 2%)."""
+    r = run_rest(0.005, "direct", every=0.005, width=0.05)
+    assert abs(r["rho_wall_direct"] - r["rho_wall"][-1]) < 2e-3
+    assert abs(r["rho_mean_direct"] - r["rho_mean"][-1]) < 2e-3
+    x = r["final"]["position"][:, :3] * [1.0, 0.97, 1.0]
+    assert direct_density(rest_column_spec(0.05), x).mean() > r["rho_mean_direct"] + 0.02
 
 
 def test_no_slip_walls_drag_and_slip_walls_do_not():

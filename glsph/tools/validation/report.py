@@ -200,12 +200,14 @@ def up_to(result, T_max):
 def rest_table(rest):
     """The markdown table of the column at rest (rest_runs)."""
     out = ["| run | t (s) | 0.5 <v^2> / (g a) at the end | growth over the last half | rho next to walls (mean, end) "
-           "| max | stand-off x, z, floor (spacings, end) | on a face (end) | paired (end) | ms / step |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+           "| max | the end state by the direct sums: rho next to walls, all | stand-off x, z, floor (spacings, end) "
+           "| on a face (end) | paired (end) | ms / step |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for k, r in rest.items():
         so = r["stand_off"]
         out.append(f"| {WALL_LABELS[k]} | {r['t'][-1]:.2f} | {r['kinetic'][-1]:.1e} | "
                    f"{energy_growth(r, r['t'][-1] / 2):.2f} | {r['rho_wall'][-1]:.4f} | {r['rho_wall_max'][-1]:.3f} | "
+                   f"{r['rho_wall_direct']:.4f}, {r['rho_mean_direct']:.4f} | "
                    f"{so['x']:.2f}, {so['z']:.2f}, {so['floor']:.2f} | {so['on_face']} | {r['paired']:.1%} | "
                    f"{r['ms_per_step']:.0f} |")
     return "\n".join(out)

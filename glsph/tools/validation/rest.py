@@ -113,7 +113,8 @@ def run_rest(t_end=2.0, method="gpu", every=0.02, width=0.1, state=None, t_settl
     velocity) replaces the scene's lattice; t_settle > 0 first settles the lattice
     (`settle`) and starts from there at t = 0 with zero velocity. Returns t, kinetic
     (0.5 <v^2> / (g a)), rho_wall and rho_wall_max (mean and maximum rho_i / rho_0 next
-    to a wall), rho_mean, top (the 99.5th percentile of y over a), and the run's info."""
+    to a wall), rho_mean, top (the 99.5th percentile of y over a), the end state's
+    rho next to the walls and mean by the direct sums, and the run's info."""
     sc = build_scene(rest_column_spec(width), **overrides)
     if state is not None:
         # float32 states may lie a rounding beyond a face
@@ -145,9 +146,28 @@ def run_rest(t_end=2.0, method="gpu", every=0.02, width=0.1, state=None, t_settl
         run.release()
     cols = np.array(rows).T
     out = dict(zip(("t", "kinetic", "rho_wall", "rho_wall_max", "rho_mean", "top"), cols))
+    # the end state as the direct sums read it: the grid's own reading is biased where h
+    # spans few cells, and the walls' goal is the model's density, not the grid's
+    rho = direct_density(rest_column_spec(width), final["position"], overrides)
+    wall = near_wall(final["position"][final["alive"]], p, s)
     return {**out, "a": a, "spacing": s, "final": final, "stand_off": stand_off(final["position"], final["alive"], p, s),
             "paired": paired(final["position"], final["alive"], s),
+            "rho_wall_direct": float(rho[wall].mean()), "rho_mean_direct": float(rho.mean()),
             **_info(run, sc)}
+
+
+def direct_density(spec, position, overrides=None):
+    """rho_i / rho_0 of the alive particles at `position` (in scene `spec`, Params
+    `overrides`) by the direct sums, walls included: the density of their first step."""
+    sc = build_scene(spec, **(overrides or {}))
+    sc.position[:, :3] = np.clip(np.asarray(position)[:, :3], 0.0, np.asarray(sc.params.domain))
+    run = Run(sc, "direct")
+    try:
+        run.advance(1)
+        st = run.state()
+    finally:
+        run.release()
+    return st["density"][st["alive"]] / sc.params.rest_density
 
 
 def energy_growth(result, window=0.5):
