@@ -76,6 +76,8 @@ class Params:
     wall_force: str = "gradient"        # -(p_i/rho_i) grad D_w; mirror: -(p_i/rho_i) G_p; solid: the box's half
                                         # of grad D_w plus the solid's own pressure (glsph/model/walls.py)
     solid_mass: float = 1.0             # wall_force = "solid": a solid cell's mass, in rho_0 dx^3
+    wall_layers: bool = False           # the box's solid as layers of the particles' spacing, not a
+                                        # continuum: a lattice reads at a face what it reads inside
     no_slip: str = "none"               # walls with friction (-mu v_i L_w): none, floor (y = 0) or all
     skin_friction: float = 0.0          # c_f > 0: the no-slip walls' friction is the stress rho c_f |v| v
                                         # of a boundary layer thinner than h (glsph/model/walls.py)
@@ -126,8 +128,12 @@ class Params:
                               ("density_kernel", DENSITY_KERNELS),
                               ("wall_force", WALL_FORCES), ("no_slip", NO_SLIP)):
             inputs.choice(name, getattr(self, name), allowed)
-        for name in ("self_correction", "clamp_pressure", "walls", "adaptive_dt"):
+        for name in ("self_correction", "clamp_pressure", "walls", "adaptive_dt", "wall_layers"):
             inputs.boolean(name, getattr(self, name))
+        if self.wall_layers and (not self.walls or self.wall_force == "mirror"):
+            raise ParameterError(
+                f"wall_layers = True corrects the wall field's density: it needs walls = True and wall_force "
+                f"'gradient' or 'solid' (walls = {self.walls}, wall_force = {self.wall_force!r})")
         if self.skin_friction > 0 and self.no_slip == "none":
             raise ParameterError(
                 f"skin_friction = {self.skin_friction:g} is the no-slip walls' friction: "

@@ -1,0 +1,69 @@
+"""`wall_layers`: the box's solid as layers of the particles' spacing.
+
+A lattice standing half a spacing off the faces, walls on, read by the direct
+sums (no grid): with the continuum wall the layer next to a face reads 3.2% over
+the interior (the solid's integral is exact, the liquid's own sum through the
+depth is a midpoint rule); with the layers it reads what the interior reads,
+to the in-plane lattice's error (measured +0.7% and -0.7% for the first two
+layers). The correction is the layers' density less the continuum's along each
+face's normal, G takes its gradient (half of it with the solid walls, as the
+box's G), and it vanishes a kernel radius from every face.
+"""
+import numpy as np
+import pytest
+
+from glsph import ParameterError, Params
+from glsph.model.walls import cell_centres, layer_profile, wall_field
+from glsph.reference import baseline
+
+S = 0.1 / 12                      # 12 particles across a box 0.1 wide, h = 2.4 spacings = 3.2 cells
+
+
+def params(**more):
+    return Params(grid=(16, 16, 16), domain=(0.1, 0.1, 0.1), h=2.4 * S, mass=S ** 3, rest_density=1.0,
+                  walls=True, wall_force="solid", density_kernel="wendland", pressure_kernel="wendland", **more)
+
+
+def lattice_layers(p):
+    """rho_i by the direct sums on the 12^3 lattice: the mean over the particles one face
+    away (index 0 along x, 4-7 along y and z), the second layer, and the interior (4-7)."""
+    i = np.arange(12)
+    x = np.stack(np.meshgrid(i, i, i, indexing="ij"), -1).reshape(-1, 3)
+    rho = baseline.evaluate((x + 0.5) * S, np.zeros((len(x), 3)), p, walls=wall_field(p))["density"]
+    mid = lambda a: (x[:, a] >= 4) & (x[:, a] <= 7)                  # noqa: E731
+    inner = mid(0) & mid(1) & mid(2)
+    return [rho[(x[:, 0] == k) & mid(1) & mid(2)].mean() for k in (0, 1)] + [rho[inner].mean()]
+
+
+def test_the_layers_make_a_lattice_read_at_a_face_what_it_reads_inside():
+    first, second, inner = lattice_layers(params())
+    assert first / inner - 1 > 0.02                  # the continuum: 3.3% over
+    first, second, inner = lattice_layers(params(wall_layers=True))
+    assert abs(first / inner - 1) < 0.01 and abs(second / inner - 1) < 0.01
+
+
+def test_the_correction_is_the_layers_less_the_continuum_and_g_its_gradient():
+    p, q = params(), params(wall_layers=True)
+    d = wall_field(q) - wall_field(p)
+    c = cell_centres(p).reshape(d.shape[:3] + (3,))
+    L = np.asarray(p.domain)
+    far = (np.minimum(c, L - c) > p.h).all(axis=-1)
+    assert far.any() and np.abs(d[far][:, :4]).max() < 1e-12
+    # a row along x through the middle of the box: only the x faces are within h
+    row = d[d.shape[0] // 2, d.shape[1] // 2]
+    xs = c[d.shape[0] // 2, d.shape[1] // 2, :, 0]
+    near = xs < p.h
+    expect = layer_profile(p, xs[near]) + layer_profile(p, L[0] - xs[near])
+    np.testing.assert_allclose(row[near, 3], expect, atol=1e-5 * p.rest_density)   # tabulated, interpolated
+    eps = 1e-6
+    slope = (layer_profile(p, xs[near] + eps) - layer_profile(p, xs[near] - eps)) / (2 * eps)
+    np.testing.assert_allclose(row[near, 0], 0.5 * slope, rtol=0.02, atol=1e-3 * np.abs(slope).max())
+    assert np.abs(row[:, 4:]).max() == 0.0           # the viscosity's and the solid's channels are not touched
+    assert layer_profile(p, np.array([0.5 * S]))[0] < 0   # the continuum overcounts the first layer
+
+
+def test_wall_layers_need_the_walls_it_corrects():
+    with pytest.raises(ParameterError, match="wall_layers"):
+        Params(wall_layers=True)
+    with pytest.raises(ParameterError, match="wall_force"):
+        Params(walls=True, wall_force="mirror", wall_layers=True)
