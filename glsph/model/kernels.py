@@ -89,3 +89,24 @@ def lapl_visc(kc, r):
 def w_spiky(kc, r):
     """W_spiky(r) = 15/(pi h^6) (h - r)^3 (its gradient is spiky_grad's)."""
     return 15.0 / (math.pi * kc.h ** 6) * np.clip(kc.h - r, 0.0, None) ** 3
+
+
+def w_of(name, kc, r):
+    """W(r) of the kernel `name` ("poly6", "wendland" or "spiky"), 0 for r >= h."""
+    if name == "wendland":
+        return w_wendland(kc, r * r)
+    if name == "poly6":
+        return w_poly6(kc, r * r)
+    return w_spiky(kc, r)
+
+
+def plane_integral(name, kc, h, d):
+    """The kernel `name`'s integral over a plane at distance d, on samples 0 = d[0] < ... <= h
+    (the wall field's 1-D profiles)."""
+    if name == "poly6":
+        # poly6 over the plane at distance z: (pi/4) poly6 (h^2 - z^2)^4
+        return np.pi / 4 * kc.poly6 * (h * h - d * d) ** 4
+    # a radial kernel over the plane at distance z: 2 pi int_z^h W(r) r dr
+    wr = 2 * np.pi * w_of(name, kc, d) * d
+    inner = np.concatenate([[0.0], np.cumsum(0.5 * (wr[1:] + wr[:-1]) * np.diff(d))])
+    return inner[-1] - inner

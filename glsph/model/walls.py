@@ -91,8 +91,8 @@ import math
 
 import numpy as np
 
-from .kernels import (grad_poly6, grad_spiky, grad_wendland, kernel_constants, lapl_visc, w_poly6, w_spiky,
-                      w_wendland)
+from .kernels import grad_poly6, grad_spiky, grad_wendland, kernel_constants, lapl_visc, plane_integral, w_of
+from .wall_layers import layer_correction
 
 
 def half_space_profiles(params, samples=4001):
@@ -100,7 +100,7 @@ def half_space_profiles(params, samples=4001):
     distance d, tabulated for 0 <= d <= h (1-D integrals, by the trapezoid rule)."""
     kc, h, rho0 = kernel_constants(params.h), params.h, params.rest_density
     d = np.linspace(0.0, h, samples)
-    plane = _plane(params, kc, d)
+    plane = plane_integral(params.density_kernel, kc, h, d)
     cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (plane[1:] + plane[:-1]) * np.diff(d))])
     f = rho0 * (cumulative[-1] - cumulative)
     # lapl W_visc over the plane at distance z: 2 pi c (h^3/6 - h z^2/2 + z^3/3)
@@ -115,64 +115,8 @@ def half_space_profiles(params, samples=4001):
     for i, di in enumerate(d):
         rho = np.linspace(0.0, np.sqrt(max(h * h - di * di, 0.0)), 401)
         r = np.sqrt(rho ** 2 + di * di)
-        g[i] = -rho0 * np.trapezoid(2.0 * np.pi * _kernel(params.pressure_kernel, kc, r) * rho, rho)
+        g[i] = -rho0 * np.trapezoid(2.0 * np.pi * w_of(params.pressure_kernel, kc, r) * rho, rho)
     return d, f, g, lw
-
-
-def _plane(params, kc, d):
-    """The density kernel's integral over a plane at distance 0 <= d <= h (samples d from 0)."""
-    h = params.h
-    if params.density_kernel == "wendland":
-        # a radial kernel over the plane at distance z: 2 pi int_z^h W(r) r dr
-        wr = 2 * np.pi * _kernel(params.density_kernel, kc, d) * d
-        inner = np.concatenate([[0.0], np.cumsum(0.5 * (wr[1:] + wr[:-1]) * np.diff(d))])
-        return inner[-1] - inner
-    # poly6 over the plane at distance z: (pi/4) poly6 (h^2 - z^2)^4
-    return np.pi / 4 * kc.poly6 * (h * h - d * d) ** 4
-
-
-def layer_profile(params, d, samples=20001):
-    """Delta D(d) of `wall_layers`: the solid beyond a box face as the liquid's own lattice
-    layers, planes at -(k + 1/2) s (s = (m / rho_0)^(1/3), each smeared evenly over its
-    area), less the solid's continuum integral, at signed distances d from the face (d > 0
-    in the liquid). A lattice standing half a spacing off the face then reads next to it
-    what it reads inside: the layers are the midpoint rule of the continuum's integral
-    through the depth, as the liquid's own layers are."""
-    kc, h, rho0 = kernel_constants(params.h), params.h, params.rest_density
-    s = (params.mass / rho0) ** (1.0 / 3.0)
-    u = np.linspace(0.0, h, samples)
-    plane = _plane(params, kc, u)
-    w1 = lambda z: np.interp(np.abs(z), u, plane, right=0.0)          # noqa: E731
-    d = np.asarray(d, dtype=float)
-    layers = rho0 * s * sum(w1(d + (k + 0.5) * s) for k in range(int(np.ceil((h - d.min()) / s)) + 1))
-    # the continuum: rho_0 int_d^inf w1(|z|) dz, which is f(d) for d >= 0 and rho_0 - f(-d) below
-    tail = rho0 * np.concatenate([[0.0], np.cumsum(0.5 * (plane[1:] + plane[:-1]) * np.diff(u))])
-    f = lambda z: tail[-1] - np.interp(z, u, tail)                   # noqa: E731
-    continuum = np.where(d >= 0, f(np.clip(d, 0, h)), rho0 - f(np.clip(-d, 0, h)))
-    return layers - continuum
-
-
-def _layer_correction(params, out, centres):
-    """Add layer_profile's Delta D to D_w and its gradient to G at every cell, for each of the
-    box's six faces along its normal (an edge or a corner gets the sum of its faces')."""
-    reach = params.h + (params.field_margin + 1) * params.dx
-    dd = np.linspace(-reach, params.h, 2001)
-    prof = layer_profile(params, dd)
-    slope = np.gradient(prof, dd)
-    shape = out.shape[:3]
-    for axis, L in enumerate(params.domain):
-        for d, sign in ((centres[:, axis], 1.0), (L - centres[:, axis], -1.0)):
-            out[..., 3] += np.interp(d, dd, prof, right=0.0).reshape(shape)
-            out[..., axis] += sign * np.interp(d, dd, slope, right=0.0).reshape(shape)
-
-
-def _kernel(name, kc, r):
-    """W(r) of the kernel `name` ("poly6", "wendland" or "spiky"), 0 for r >= h."""
-    if name == "wendland":
-        return w_wendland(kc, r * r)
-    if name == "poly6":
-        return w_poly6(kc, r * r)
-    return w_spiky(kc, r)
 
 
 def _gradient_stencil(params, kc, r):
@@ -307,7 +251,7 @@ def _kernels(params, u):
     r = np.sqrt(np.sum(u * u, axis=-1))
     grad = _gradient_stencil(params, kc, r) * rho0
     return [-grad * u[..., 0], -grad * u[..., 1], -grad * u[..., 2],
-            _kernel(params.density_kernel, kc, r) * rho0,
+            w_of(params.density_kernel, kc, r) * rho0,
             lapl_visc(kc, r)]
 
 
@@ -395,7 +339,7 @@ def wall_field(params, obstacles=()) -> np.ndarray:
     out[..., 4] = _wall_area(params, no_slip) if params.skin_friction > 0 else no_slip[..., 4]
     centres = cell_centres(params)
     if params.wall_layers:
-        _layer_correction(params, out, centres)
+        layer_correction(params, out, centres)
     if params.wall_force == "solid":
         out[..., 0:3] *= 0.5                        # the box's energy-consistent half
     if obstacles:

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from glsph import ParameterError, Params
-from glsph.model.walls import cell_centres, layer_profile, wall_field
+from glsph.model.wall_layers import layer_profile
+from glsph.model.walls import cell_centres, wall_field
 from glsph.reference import baseline
 
 S = 0.1 / 12                      # 12 particles across a box 0.1 wide, h = 2.4 spacings = 3.2 cells
