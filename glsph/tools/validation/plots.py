@@ -15,7 +15,7 @@ COLORS = {"data": (20, 20, 20), "coarse": (214, 96, 20), "fine": (30, 110, 200),
           "nowalls": (214, 96, 20), "line": (20, 20, 20), "weight": (150, 150, 150), "raw": (160, 190, 230)}
 WALL_COLORS = {"gpu": (170, 60, 160), "gpu_noslip": (214, 96, 20), "direct": (40, 150, 60),
                "gpu_slip": (30, 110, 200), "direct_slip": (120, 190, 120),
-               "gpu_gradient": (150, 150, 150), "direct_small": (130, 60, 170), "gpu_visc": (214, 96, 20),
+               "gpu_gradient": (150, 150, 150), "direct_small": (40, 150, 60), "gpu_visc": (214, 96, 20),
                "gpu_poly6": (200, 40, 40),
                "data": (20, 20, 20)}
 DB_ORDER = ("coarse", "fine", "direct", "direct_fine")
