@@ -17,8 +17,8 @@ from .core import koshizuka_oka_mps, martin_moyce
 from .dambreak import front_difference, front_error, release_delay
 from .discussion import dambreak_discussion, drop_discussion, tank_discussion
 from .rest import energy_growth
-from .runs import (DEEP, SAME_MODEL, WALL_LABELS, dambreak_runs, db_label, drop_runs, grid_name, ms, num, pct, rest_runs,
-                   stamped, tank_label, tank_runs, walls_dambreak_runs)
+from .runs import (DEEP, SAME_MODEL, WALL_LABELS, dambreak_runs, db_label, drop_runs, grid_name, ms, num, pct,
+                   rest_runs, stamped, tank_label, tank_runs, walls_dambreak_runs)
 
 
 def table(headers, rows):
