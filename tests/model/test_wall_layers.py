@@ -38,7 +38,7 @@ def lattice_layers(p):
 
 def test_the_layers_make_a_lattice_read_at_a_face_what_it_reads_inside():
     first, second, inner = lattice_layers(params())
-    assert first / inner - 1 > 0.02                  # the continuum: 3.3% over
+    assert first / inner - 1 > 0.02                  # the continuum: 3.2% over
     first, second, inner = lattice_layers(params(wall_layers=True))
     assert abs(first / inner - 1) < 0.01 and abs(second / inner - 1) < 0.01
 
