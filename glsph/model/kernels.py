@@ -107,6 +107,10 @@ def plane_integral(name, kc, h, d):
         # poly6 over the plane at distance z: (pi/4) poly6 (h^2 - z^2)^4
         return np.pi / 4 * kc.poly6 * (h * h - d * d) ** 4
     # a radial kernel over the plane at distance z: 2 pi int_z^h W(r) r dr
-    wr = 2 * np.pi * w_of(name, kc, d) * d
-    inner = np.concatenate([[0.0], np.cumsum(0.5 * (wr[1:] + wr[:-1]) * np.diff(d))])
+    inner = cumulative_trapezoid(2 * np.pi * w_of(name, kc, d) * d, d)
     return inner[-1] - inner
+
+
+def cumulative_trapezoid(y, x):
+    """int_x[0]^x[i] y dx by the trapezoid rule, for every i (0 at i = 0)."""
+    return np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(x))])

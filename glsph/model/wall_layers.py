@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import kernel_constants, plane_integral
+from .kernels import cumulative_trapezoid, kernel_constants, plane_integral
 
 
 def layer_profile(params, d, samples=20001):
@@ -28,7 +28,7 @@ def layer_profile(params, d, samples=20001):
     d = np.asarray(d, dtype=float)
     layers = rho0 * s * sum(w1(d + (k + 0.5) * s) for k in range(int(np.ceil((h - d.min()) / s)) + 1))
     # the continuum: rho_0 int_d^inf w1(|z|) dz, which is f(d) for d >= 0 and rho_0 - f(-d) below
-    tail = rho0 * np.concatenate([[0.0], np.cumsum(0.5 * (plane[1:] + plane[:-1]) * np.diff(u))])
+    tail = rho0 * cumulative_trapezoid(plane, u)
     f = lambda z: tail[-1] - np.interp(z, u, tail)                   # noqa: E731
     continuum = np.where(d >= 0, f(np.clip(d, 0, h)), rho0 - f(np.clip(-d, 0, h)))
     return layers - continuum

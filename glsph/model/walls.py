@@ -91,7 +91,8 @@ import math
 
 import numpy as np
 
-from .kernels import grad_poly6, grad_spiky, grad_wendland, kernel_constants, lapl_visc, plane_integral, w_of
+from .kernels import (cumulative_trapezoid, grad_poly6, grad_spiky, grad_wendland, kernel_constants, lapl_visc,
+                      plane_integral, w_of)
 from .wall_layers import layer_correction
 
 
@@ -101,11 +102,11 @@ def half_space_profiles(params, samples=4001):
     kc, h, rho0 = kernel_constants(params.h), params.h, params.rest_density
     d = np.linspace(0.0, h, samples)
     plane = plane_integral(params.density_kernel, kc, h, d)
-    cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (plane[1:] + plane[:-1]) * np.diff(d))])
+    cumulative = cumulative_trapezoid(plane, d)
     f = rho0 * (cumulative[-1] - cumulative)
     # lapl W_visc over the plane at distance z: 2 pi c (h^3/6 - h z^2/2 + z^3/3)
     vplane = 2 * np.pi * kc.visc_lapl * (h ** 3 / 6 - h * d * d / 2 + d ** 3 / 3)
-    vcum = np.concatenate([[0.0], np.cumsum(0.5 * (vplane[1:] + vplane[:-1]) * np.diff(d))])
+    vcum = cumulative_trapezoid(vplane, d)
     lw = vcum[-1] - vcum
     if params.wall_force != "mirror":
         return d, f, -rho0 * plane, lw          # g = df/dd with the sign of the outward normal

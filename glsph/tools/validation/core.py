@@ -137,6 +137,18 @@ def _info(run, scene):
             "ms_per_step": 1e3 * run.seconds / max(run.steps, 1)}
 
 
+def first_density(scene, method="direct"):
+    """rho_i / rho_0 of the scene's alive particles where they stand: the density of the
+    first step of `method` (walls included when on)."""
+    run = Run(scene, method)
+    try:
+        run.advance(1)
+        st = run.state()
+    finally:
+        run.release()
+    return st["density"][st["alive"]] / scene.params.rest_density
+
+
 def settle(run, t_settle, tau=0.01, every=10):
     """Step `run` for t_settle with its velocities damped as exp(-t / tau) (every `every`
     steps): the lattice start's compression waves are taken out, the liquid finds the

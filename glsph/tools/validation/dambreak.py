@@ -8,7 +8,7 @@ import numpy as np
 
 from ...sim.builtin import SCENES
 from ...sim.scenes import build_scene
-from .core import Run, _info, martin_moyce, settle
+from .core import Run, _info, first_density, martin_moyce, settle
 
 
 def dambreak_geometry(scene):
@@ -189,12 +189,7 @@ def initial_density(method="direct", start="lattice", **overrides):
     if start == "lattice":
         spec["block"][0].pop("settled", None)
     sc = build_scene(spec, **overrides)
-    run = Run(sc, method)
-    try:
-        run.advance(1)                          # rho_i of the first step is the lattice's
-        rho = run.state()["density"][sc.alive] / sc.params.rest_density
-    finally:
-        run.release()
+    rho = first_density(sc, method)             # rho_i of the first step is the lattice's
     return {"max": float(rho.max()), "p_max": float(sc.params.gas_constant * (rho.max() - 1) * sc.params.rest_density)}
 
 

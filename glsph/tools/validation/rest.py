@@ -14,7 +14,7 @@ import numpy as np
 from ...reference.baseline import neighbour_counts
 from ...sim.scenes import build_scene
 from ...sim.simulation import ON_FACE
-from .core import Run, _info, settle
+from .core import Run, _info, first_density, settle
 from .dambreak import dambreak_spec
 
 
@@ -161,13 +161,7 @@ def direct_density(spec, position, overrides=None):
     `overrides`) by the direct sums, walls included: the density of their first step."""
     sc = build_scene(spec, **(overrides or {}))
     sc.position[:, :3] = np.clip(np.asarray(position)[:, :3], 0.0, np.asarray(sc.params.domain))
-    run = Run(sc, "direct")
-    try:
-        run.advance(1)
-        st = run.state()
-    finally:
-        run.release()
-    return st["density"][st["alive"]] / sc.params.rest_density
+    return first_density(sc, "direct")
 
 
 def energy_growth(result, window=0.5):
