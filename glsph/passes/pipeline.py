@@ -153,7 +153,7 @@ class Pipeline:
                  "DENSITY_WENDLAND": p.density_kernel == "wendland",
                  "SELF_CORRECTION": p.self_correction, "CLAMP_PRESSURE": p.clamp_pressure,
                  "HAS_VISCOSITY": p.viscosity > 0.0, "HAS_WALLS": p.walls,
-                 "WALL_NO_SLIP": p.walls and p.no_slip != "none", "WALL_SKIN_FRICTION": p.skin_friction > 0,
+                 "WALL_NO_SLIP": p.walls and p.no_slip != "none", "WALL_SKIN_FRICTION": p.walls and p.skin_friction > 0,
                  "WALL_SOLID": self.has_solid}
         return {"MAX_OBSTACLES": MAX_OBSTACLES, **self.scheme.defines(),
                 **{k: True for k, on in flags.items() if on}}
