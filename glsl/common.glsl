@@ -4,6 +4,7 @@
 //
 // Macros: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND, PRESSURE_POLY6 (pressure_kernel)
 // Macros: DENSITY_WENDLAND (density_kernel)
+// Macros: SPLAT_FILTER (splat_filter), SPLAT_TABLE_N (required with it: the table's intervals)
 // Macros: CLAMP_PRESSURE (clamp_pressure); the stencil size is derived here, not injected
 
 uniform float u_h;             // kernel radius
@@ -70,6 +71,24 @@ float w_density(float r2) {
     return w_poly6(r2);
 #endif
 }
+
+// The density kernel as the density pass splats it: with SPLAT_FILTER the table
+// of glsph/model/splat_filter.py (K at r = k h / N, linear in r), else W itself
+#if defined(SPLAT_FILTER)
+uniform float u_splat_table[SPLAT_TABLE_N + 1];
+
+float w_splat(float r2) {
+    float u = sqrt(r2) * u_inv_h * float(SPLAT_TABLE_N);
+    if (u >= float(SPLAT_TABLE_N))
+        return 0.0;
+    int k = int(u);
+    return mix(u_splat_table[k], u_splat_table[k + 1], u - float(k));
+}
+#else
+float w_splat(float r2) {
+    return w_density(r2);
+}
+#endif
 
 vec3 grad_density(vec3 r, float r2) {
 #if defined(DENSITY_WENDLAND)

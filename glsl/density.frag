@@ -1,8 +1,8 @@
 #version 430 core
-// Density pass: D(x_c) += m W(|x_c - P_j|), W the density kernel (common.glsl).
+// Density pass: D(x_c) += m W(|x_c - P_j|), W the density kernel as splatted (w_splat, common.glsl).
 // Unpacked: the group's four slices, one per attachment (R float).
 // PACKED_DENSITY: sixteen slices, four per attachment in its four channels.
-// Macros: PACKED_DENSITY, DENSITY_WENDLAND
+// Macros: PACKED_DENSITY, DENSITY_WENDLAND, SPLAT_FILTER
 #include "common.glsl"
 #include "splat_fragment.glsl"
 
@@ -14,7 +14,10 @@ layout(location = 3) out vec4 out_slice3;
 
 vec4 four_slices(SplatCells s, int first) {
     vec4 dz = vec4(slice_dz(first), slice_dz(first + 1), slice_dz(first + 2), slice_dz(first + 3));
-#if defined(DENSITY_WENDLAND)
+#if defined(SPLAT_FILTER)
+    vec4 r2 = vec4(s.r2xy) + dz * dz;
+    return u_mass * vec4(w_splat(r2.x), w_splat(r2.y), w_splat(r2.z), w_splat(r2.w));
+#elif defined(DENSITY_WENDLAND)
     // w_wendland (common.glsl) for four slices at once, as poly6's below
     vec4 q = min(sqrt(vec4(s.r2xy) + dz * dz) * u_inv_h, 1.0);
     vec4 d = 1.0 - q;
@@ -41,9 +44,9 @@ void main() {
     out_slice2 = four_slices(s, 8);
     out_slice3 = four_slices(s, 12);
 #else
-    out_slice0 = u_mass * w_density(s.r2xy + s.rz[0] * s.rz[0]);
-    out_slice1 = u_mass * w_density(s.r2xy + s.rz[1] * s.rz[1]);
-    out_slice2 = u_mass * w_density(s.r2xy + s.rz[2] * s.rz[2]);
-    out_slice3 = u_mass * w_density(s.r2xy + s.rz[3] * s.rz[3]);
+    out_slice0 = u_mass * w_splat(s.r2xy + s.rz[0] * s.rz[0]);
+    out_slice1 = u_mass * w_splat(s.r2xy + s.rz[1] * s.rz[1]);
+    out_slice2 = u_mass * w_splat(s.r2xy + s.rz[2] * s.rz[2]);
+    out_slice3 = u_mass * w_splat(s.r2xy + s.rz[3] * s.rz[3]);
 #endif
 }

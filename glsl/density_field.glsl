@@ -2,7 +2,7 @@
 // splat's interpolation error removed) and at a cell (for p(P)). With
 // HAS_WALLS the field starts from the static wall density (glsph/model/walls.py).
 //
-// Macros: PACKED_DENSITY, SAMPLING_HARDWARE, SELF_CORRECTION, HAS_WALLS, DENSITY_WENDLAND
+// Macros: PACKED_DENSITY, SAMPLING_HARDWARE, SELF_CORRECTION, HAS_WALLS, DENSITY_WENDLAND, SPLAT_FILTER
 
 // rho_j of every particle, from the particle density pass (state texture layout)
 uniform sampler2D u_particle_density;
@@ -117,7 +117,7 @@ float particle_density(vec3 p) {
     float own = 0.0;
     for (int c = 0; c < STENCIL_CELLS; ++c) {
         vec3 r = cell_center(stencil_cell(t, c)) - p;
-        own += stencil_weight(t, c) * w_density(dot(r, r));
+        own += stencil_weight(t, c) * w_splat(dot(r, r));
     }
     rho += u_mass * (w_density(0.0) - own);
 #endif

@@ -71,6 +71,8 @@ class Params:
                                         # poly6; the density kernel's own is energy-consistent
     self_correction: bool = True        # remove the particle's own interpolated splat (CONVENTIONS.md);
                                         # on the Pareto front at no measurable cost (docs/bench.md)
+    splat_filter: bool = False          # splat the density kernel compensated for the sampling's smoothing
+                                        # (glsph/model/splat_filter.py): a pair reads W on average
     clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
     walls: bool = False                 # solids count as liquid at rest (glsph/model/walls.py)
     wall_force: str = "gradient"        # -(p_i/rho_i) grad D_w; mirror: -(p_i/rho_i) G_p; solid: the box's half
@@ -128,7 +130,7 @@ class Params:
                               ("density_kernel", DENSITY_KERNELS),
                               ("wall_force", WALL_FORCES), ("no_slip", NO_SLIP)):
             inputs.choice(name, getattr(self, name), allowed)
-        for name in ("self_correction", "clamp_pressure", "walls", "adaptive_dt", "wall_layers"):
+        for name in ("self_correction", "splat_filter", "clamp_pressure", "walls", "adaptive_dt", "wall_layers"):
             inputs.boolean(name, getattr(self, name))
         if self.wall_layers and (not self.walls or self.wall_force == "mirror"):
             raise ParameterError(

@@ -21,6 +21,7 @@ from ..model.errors import GlsphError
 from ..model.kernels import kernel_constants
 from ..model.obstacles import MAX_OBSTACLES
 from ..model.params import scheme_name
+from ..model.splat_filter import SPLAT_TABLE_N, splat_table
 from ..model.walls import cell_centres
 from .declare import SCHEMES, Scheme
 
@@ -150,12 +151,12 @@ class Pipeline:
         p = self.params
         flags = {"SAMPLING_HARDWARE": p.sampling == "hardware", "SAMPLING_CUBIC": p.sampling == "cubic",
                  "PRESSURE_WENDLAND": p.pressure_kernel == "wendland", "PRESSURE_POLY6": p.pressure_kernel == "poly6",
-                 "DENSITY_WENDLAND": p.density_kernel == "wendland",
+                 "DENSITY_WENDLAND": p.density_kernel == "wendland", "SPLAT_FILTER": p.splat_filter,
                  "SELF_CORRECTION": p.self_correction, "CLAMP_PRESSURE": p.clamp_pressure,
                  "HAS_VISCOSITY": p.viscosity > 0.0, "HAS_WALLS": p.walls,
                  "WALL_NO_SLIP": p.walls and p.no_slip != "none", "WALL_SKIN_FRICTION": p.walls and p.skin_friction > 0,
                  "WALL_SOLID": self.has_solid}
-        return {"MAX_OBSTACLES": MAX_OBSTACLES, **self.scheme.defines(),
+        return {"MAX_OBSTACLES": MAX_OBSTACLES, "SPLAT_TABLE_N": SPLAT_TABLE_N, **self.scheme.defines(),
                 **{k: True for k, on in flags.items() if on}}
 
     def _constants(self) -> dict:
@@ -174,6 +175,8 @@ class Pipeline:
             "u_domain": p.domain, "u_point_size": p.point_size, "u_state_width": self.state.width,
             "u_dt": p.dt, "u_restitution": p.restitution, **units.SAMPLERS,
         }
+        if p.splat_filter:
+            values.update(u_splat_table=splat_table(p))
         if self.has_solid:
             values.update(u_solid_width=self.solid_cells.width, u_solid_mass=p.solid_cell_mass)
         if self.obstacles:

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..model.kernels import kernel_constants
 from ..model.params import scheme_name
+from ..model.splat_filter import w_splat
 from .pairs import accumulate, grid_pairs
 from .sampling import gather, own_splat, sample
 from .solid import solid_force
@@ -35,12 +36,13 @@ def _shape(params):
 
 def density(positions, alive, params):
     """Density pass: D[c] = sum over alive j of m W(|x_c - P_j|), W the density kernel
-    (W_poly6 unless Params.density_kernel says otherwise), shape (nz, ny, nx)."""
+    (W_poly6 unless Params.density_kernel says otherwise; with splat_filter the
+    compensated K of glsph.model.splat_filter), shape (nz, ny, nx)."""
     x = xyz(positions)[alive_mask(alive, positions)]
-    kc, shape, w_rho = kernel_constants(params.h), _shape(params), density_kernel(params)[0]
+    shape = _shape(params)
     out = np.zeros((int(np.prod(shape)), 1))
     for _, flat, _, r2 in grid_pairs(x, params):
-        accumulate(flat, (params.mass * w_rho(kc, r2))[:, None], len(out), out)
+        accumulate(flat, (params.mass * w_splat(params, r2))[:, None], len(out), out)
     return out.reshape(shape)
 
 
@@ -51,9 +53,8 @@ def particle_density(D, positions, params):
     rho = sample(D, x, params)
     if params.self_correction:
         kc, _, w, _, r2 = own_splat(x, params)
-        w_rho = density_kernel(params)[0]
-        own = (w * w_rho(kc, r2).reshape(w.shape)).sum(axis=1)
-        rho = rho + params.mass * (w_rho(kc, 0.0) - own)
+        own = (w * w_splat(params, r2).reshape(w.shape)).sum(axis=1)
+        rho = rho + params.mass * (density_kernel(params)[0](kc, 0.0) - own)
     return rho
 
 

@@ -49,7 +49,7 @@ WALL_BAND = 0.25                # "near a wall": within 0.25 h of a wall (0.05 a
 FORCE_TERMS = (("pressure", "pressure_force"), ("viscosity", "viscosity_force"),
                ("surface", "surface_force"))
 # Params fields that change only the GPU's approximation, not the direct sums
-GPU_ONLY = frozenset({"precision", "sampling", "self_correction", "adaptive_dt"})
+GPU_ONLY = frozenset({"precision", "sampling", "self_correction", "splat_filter", "adaptive_dt"})
 SEED = 20050104
 # direct-sum steps: the cup pours for about 1.3 s (870 steps); at 900 steps its liquid still
 # moves at 1.1 m/s RMS, at 1800 (2.7 s) at 0.08 m/s; the tank starts as a lattice at rest

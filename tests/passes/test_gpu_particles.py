@@ -45,7 +45,10 @@ def test_evaluate_matches_grid_and_direct_oracle(ctx, rng, n):
                                 {"density_kernel": "wendland", "pressure_kernel": "wendland"},
                                 {"sampling": "cubic", "pressure_kernel": "wendland", "self_correction": False},
                                 {"clamp_pressure": True, "surface_tension": 0.0},
-                                {"scheme": "paper"}, {"scheme": "paper", "self_correction": False}])
+                                {"scheme": "paper"}, {"scheme": "paper", "self_correction": False},
+                                {"splat_filter": True}, {"splat_filter": True, "scheme": "paper"},
+                                {"splat_filter": True, "sampling": "cubic", "density_kernel": "wendland",
+                                 "pressure_kernel": "wendland"}])
 def test_evaluate_variants_match_grid_oracle(ctx, rng, kw):
     kw = dict(kw)
     scheme = kw.pop("scheme", "glsph")

@@ -132,7 +132,8 @@ def _info(run, scene):
     return {"method": run.method, "count": int(scene.alive.sum()), "grid": tuple(p.grid), "dx": p.dx,
             "h": p.h, "h_over_dx": p.h / p.dx, "dt": p.dt, "gas_constant": p.gas_constant,
             "viscosity": p.viscosity, "walls": bool(getattr(p, "walls", False)),
-            "self_correction": p.self_correction, "sampling": p.sampling, "precision": p.precision,
+            "self_correction": p.self_correction, "splat_filter": p.splat_filter, "sampling": p.sampling,
+            "precision": p.precision,
             "steps": run.steps, "seconds": run.seconds,
             "ms_per_step": 1e3 * run.seconds / max(run.steps, 1)}
 

@@ -44,7 +44,8 @@ def dambreak_discussion(db):
     out.append("- The scene runs with the wall field on, from its column settled behind the gate with the walls "
                "(glsph/data/dambreak_settled.npz): section 4 has the walls' own runs (scripts/validate_walls.py), "
                "a column at rest, the slip and no-slip floors, and where the column at rest gains energy.")
-    out.append(f"- Method settings of these runs: self_correction {c['self_correction']}, sampling "
+    out.append(f"- Method settings of these runs: self_correction {c['self_correction']}, splat_filter "
+               f"{c.get('splat_filter', False)}, sampling "
                f"{c['sampling']}, {c['precision']} fields. A run is repeatable: the same run twice on llvmpipe "
                "gives the same front to the bit.")
     return out + [""]
