@@ -47,20 +47,21 @@ def _directions(n=48):
     return np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
 
 
-def _smoothed(name, h, dx, sampling, radii):
-    """(c * W)(r) averaged over directions at each radius: the mean reading of a splat
-    of W, by Gauss quadrature over each cell of the stencil's support."""
+def mean_reading(kernel, dx, sampling, radii):
+    """(c * kernel)(r) averaged over directions at each radius: what a pair r apart reads,
+    on average over its place on the grid, of a splat of `kernel` (a function of r), by
+    Gauss quadrature over each cell of the stencil's support."""
     c, support = stencil_weight_function(sampling)
     nodes, weights = _GAUSS
     t = np.concatenate([a + 0.5 + 0.5 * nodes for a in range(-support, support)])
     wt = np.tile(0.5 * weights, 2 * support) * c(t)
     offs = np.stack(np.meshgrid(t, t, t, indexing="ij"), axis=-1).reshape(-1, 3) * dx
     w3 = (wt[:, None, None] * wt[None, :, None] * wt[None, None, :]).reshape(-1)
-    kc, dirs = kernel_constants(h), _directions()
+    dirs = _directions()
     out = np.empty(len(radii))
     for i, r in enumerate(radii):
         d = (r * dirs)[:, None, :] - offs[None]
-        out[i] = np.mean(w_of(name, kc, np.sqrt(np.einsum("dok,dok->do", d, d))) @ w3)
+        out[i] = np.mean(kernel(np.sqrt(np.einsum("dok,dok->do", d, d))) @ w3)
     return out
 
 
@@ -73,8 +74,9 @@ def _ball_integral(r, values):
 @functools.lru_cache(maxsize=32)
 def _table(name, h, dx, sampling):
     r = np.linspace(0.0, h, SPLAT_TABLE_N + 1)
-    w = w_of(name, kernel_constants(h), r)
-    k = 2.0 * w - _smoothed(name, h, dx, sampling, r)
+    kc = kernel_constants(h)
+    w = w_of(name, kc, r)
+    k = 2.0 * w - mean_reading(lambda d: w_of(name, kc, d), dx, sampling, r)
     return k * (_ball_integral(r, w) / _ball_integral(r, k))
 
 

@@ -247,3 +247,24 @@ def plot_rest(runs, path):
         ax2.line(list(zip(r["t"], r["rho_wall"])), WALL_COLORS[key], 2)
     legend(ax, 110, 80, [(WALL_LABELS[k], WALL_COLORS[k], "line") for k in runs])
     img.save(path)
+
+
+SAMPLING_NAMES = {"cubic": "Catmull-Rom (cubic)", "exact": "trilinear (exact)"}
+
+
+def plot_reading(curves, path):
+    """The mean reading's error against r / h (grid_bias.reading_curves), one panel per sampling:
+    a plain splat's and the filtered one's."""
+    img = image(1100, 460)
+    lo = min(min(c[1].min(), c[2].min()) for c in curves.values())
+    hi = max(max(c[1].max(), c[2].max()) for c in curves.values())
+    for i, (sampling, (q, plain, filtered)) in enumerate(curves.items()):
+        ax = Axes(img, (90 + 540 * i, 60, 520 + 540 * i, 400), (0.0, 1.0), limits([lo, hi, 0.0], False),
+                  xlog=False, ylog=False, title=f"what a pair reads of a splat, {SAMPLING_NAMES.get(sampling, sampling)}",
+                  xlabel="r / h", ylabel="mean reading - W(r), in W(0)")
+        ax.line([(0.0, 0.0), (1.0, 0.0)], (170, 170, 170), 1)
+        ax.line(list(zip(q, plain)), WALL_COLORS["gpu_gradient"], 2)
+        ax.line(list(zip(q, filtered)), WALL_COLORS["gpu"], 2)
+        legend(ax, 110 + 540 * i, 300, [("splat of W", WALL_COLORS["gpu_gradient"], "line"),
+                                         ("splat of K (splat_filter)", WALL_COLORS["gpu"], "line")])
+    img.save(path)
