@@ -94,12 +94,17 @@ def _dambreak_spec() -> dict:
         # reads a lattice's layer next to a face 3.2% over its interior, and with it
         # the column's first layer settled 0.14-0.22 spacings off the faces (0.25-0.38
         # with the layers; half a spacing wants a finer grid, docs/validation.md).
+        # The density is splatted compensated for the sampling (splat_filter): at
+        # h = 3.2 cells a neighbour's plain splat reads 2% high on average, and the
+        # GPU's force error on the flowing column is 12 g rms with it against 20 g
+        # without (scripts/grid_bias.py).
         # The particles start where the column settled behind the gate, walls on,
         # not on the lattice (3.7% over rest density at the walls); the tank is
         # long enough for the data's last point (Z = 14 at T = 9.2).
         "params": {"grid": [240, 40, 12], "domain": [15 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
                    "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.5e-4,
-                   "restitution": 0.0, "clamp_pressure": True, "wall_layers": True, **ENERGY_WALLS,
+                   "restitution": 0.0, "clamp_pressure": True, "wall_layers": True, "splat_filter": True,
+                   **ENERGY_WALLS,
                    **FLOOR_FRICTION},
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12,
                    "settled": "dambreak_settled.npz"}],
