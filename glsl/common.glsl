@@ -4,7 +4,7 @@
 //
 // Macros: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND, PRESSURE_POLY6 (pressure_kernel)
 // Macros: DENSITY_WENDLAND (density_kernel)
-// Macros: SPLAT_FILTER (splat_filter), SPLAT_TABLE_N (required with it: the table's intervals)
+// Macros: SPLAT_FILTER (splat_filter), SPLAT_DEGREE (required with it: K's Chebyshev degree)
 // Macros: CLAMP_PRESSURE (clamp_pressure); the stencil size is derived here, not injected
 
 uniform float u_h;             // kernel radius
@@ -72,17 +72,30 @@ float w_density(float r2) {
 #endif
 }
 
-// The density kernel as the density pass splats it: with SPLAT_FILTER the table
-// of glsph/model/splat_filter.py (K at r = k h / N, linear in r), else W itself
+// The density kernel as the density pass splats it: with SPLAT_FILTER the
+// Chebyshev series K = sum_k c_k T_k(2q - 1), q = r / h < 1, of
+// glsph/model/splat_filter.py, by Clenshaw's recurrence; else W itself
 #if defined(SPLAT_FILTER)
-uniform float u_splat_table[SPLAT_TABLE_N + 1];
+uniform float u_splat_cheb[SPLAT_DEGREE + 1];
+
+vec4 w_splat4(vec4 r2) {
+    // four slices out of reach (most of a packed group's, at small h / dx) cost nothing
+    if (all(greaterThanEqual(r2, vec4(u_h2))))
+        return vec4(0.0);
+    vec4 q = sqrt(r2) * u_inv_h;
+    vec4 t = 2.0 * q - 1.0;
+    vec4 b1 = vec4(0.0);
+    vec4 b2 = vec4(0.0);
+    for (int k = SPLAT_DEGREE; k >= 1; --k) {
+        vec4 b0 = 2.0 * t * b1 - b2 + u_splat_cheb[k];
+        b2 = b1;
+        b1 = b0;
+    }
+    return (t * b1 - b2 + u_splat_cheb[0]) * vec4(lessThan(q, vec4(1.0)));
+}
 
 float w_splat(float r2) {
-    float u = sqrt(r2) * u_inv_h * float(SPLAT_TABLE_N);
-    if (u >= float(SPLAT_TABLE_N))
-        return 0.0;
-    int k = int(u);
-    return mix(u_splat_table[k], u_splat_table[k + 1], u - float(k));
+    return w_splat4(vec4(r2)).x;
 }
 #else
 float w_splat(float r2) {

@@ -15,8 +15,7 @@ layout(location = 3) out vec4 out_slice3;
 vec4 four_slices(SplatCells s, int first) {
     vec4 dz = vec4(slice_dz(first), slice_dz(first + 1), slice_dz(first + 2), slice_dz(first + 3));
 #if defined(SPLAT_FILTER)
-    vec4 r2 = vec4(s.r2xy) + dz * dz;
-    return u_mass * vec4(w_splat(r2.x), w_splat(r2.y), w_splat(r2.z), w_splat(r2.w));
+    return u_mass * w_splat4(vec4(s.r2xy) + dz * dz);
 #elif defined(DENSITY_WENDLAND)
     // w_wendland (common.glsl) for four slices at once, as poly6's below
     vec4 q = min(sqrt(vec4(s.r2xy) + dz * dz) * u_inv_h, 1.0);

@@ -11,9 +11,13 @@ cells with Catmull-Rom (Wendland C2), 0.2% at 6.4 cells.
 
 Splatting K = 2 W - c * W instead (the first step of Van Cittert's
 deconvolution, averaged over directions, scaled to W's integral within h)
-makes the pair's mean reading W up to the second order of the smoothing. The
-table holds K at r = k h / SPLAT_TABLE_N; the shaders and the grid twin
-interpolate it linearly in r. Computed once per (kernel, h, dx, sampling).
+makes the pair's mean reading W up to the second order of the smoothing. K is
+held as a Chebyshev series of degree SPLAT_DEGREE in q = r / h, fitted to the
+quadrature at 65 radii, which the shaders sum by Clenshaw's recurrence (in
+float32 to 1e-7 of W(0); monomials lost 1e-5 to cancellation). On llvmpipe the
+dam break steps 1.14x slower with the filter (scripts/grid_bias.py says what it
+buys); a table read in the shader cost 1.45x. Computed once per (kernel, h,
+dx, sampling).
 """
 from __future__ import annotations
 
@@ -23,7 +27,8 @@ import numpy as np
 
 from .kernels import kernel_constants, w_of
 
-SPLAT_TABLE_N = 64          # intervals of the table over [0, h]
+SPLAT_DEGREE = 8            # K in q = r / h: within 3e-4 W(0) of the quadrature's K (10: 3e-5, and slower)
+_NODES = 65                 # radii of the quadrature the polynomial is fitted to
 _GAUSS = np.polynomial.legendre.leggauss(5)
 
 
@@ -65,31 +70,33 @@ def mean_reading(kernel, dx, sampling, radii):
     return out
 
 
-def _ball_integral(r, values):
-    """int over r < h of a radial function given on the table's nodes (linear in r)."""
-    fine = np.linspace(0.0, r[-1], 4001)
-    return np.trapezoid(np.interp(fine, r, values) * 4 * np.pi * fine * fine, fine)
-
-
 @functools.lru_cache(maxsize=32)
-def _table(name, h, dx, sampling):
-    r = np.linspace(0.0, h, SPLAT_TABLE_N + 1)
+def _coefficients(name, h, dx, sampling):
+    q = np.linspace(0.0, 1.0, _NODES)
     kc = kernel_constants(h)
-    w = w_of(name, kc, r)
-    k = 2.0 * w - mean_reading(lambda d: w_of(name, kc, d), dx, sampling, r)
-    return k * (_ball_integral(r, w) / _ball_integral(r, k))
+    k = 2.0 * w_of(name, kc, q * h) - mean_reading(lambda d: w_of(name, kc, d), dx, sampling, q * h)
+    # weighted by the shell's volume, as the neighbours that read it are (plus a floor at the centre)
+    c = np.polynomial.chebyshev.chebfit(2.0 * q - 1.0, k, SPLAT_DEGREE, w=np.sqrt(q * q + 0.01))
+    # W's integral over the ball is 1: 4 pi h^3 int_0^1 K(q) q^2 dq (Gauss-Legendre, exact here)
+    x, w = np.polynomial.legendre.leggauss(SPLAT_DEGREE + 2)
+    qg = 0.5 * (x + 1.0)
+    ball = 4.0 * np.pi * h ** 3 * np.sum(0.5 * w * np.polynomial.chebyshev.chebval(2.0 * qg - 1.0, c) * qg * qg)
+    return c / ball
 
 
-def splat_table(params) -> np.ndarray:
-    """K at r = k h / SPLAT_TABLE_N, k = 0 .. SPLAT_TABLE_N (float64, read-only)."""
-    out = _table(params.density_kernel, float(params.h), float(params.dx), params.sampling)
+def splat_polynomial(params) -> np.ndarray:
+    """Chebyshev coefficients c_0 .. c_SPLAT_DEGREE of K(r) = sum_k c_k T_k(2 r / h - 1) for
+    r < h (float64, read-only): the Chebyshev form keeps float32's Clenshaw sum to 1e-7 of
+    W(0), where the monomials' cancellation cost 1e-5."""
+    out = _coefficients(params.density_kernel, float(params.h), float(params.dx), params.sampling)
     out.flags.writeable = False
     return out
 
 
 def w_splat(params, r2):
-    """The splatted density kernel at r^2: the table's K with splat_filter, else W."""
+    """The splatted density kernel at r^2: the polynomial K with splat_filter, else W."""
     r = np.sqrt(np.asarray(r2, dtype=np.float64))
     if not params.splat_filter:
         return w_of(params.density_kernel, kernel_constants(params.h), r)
-    return np.interp(r, np.linspace(0.0, params.h, SPLAT_TABLE_N + 1), splat_table(params), right=0.0)
+    q = r / params.h
+    return np.where(q < 1.0, np.polynomial.chebyshev.chebval(2.0 * q - 1.0, splat_polynomial(params)), 0.0)

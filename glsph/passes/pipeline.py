@@ -21,7 +21,7 @@ from ..model.errors import GlsphError
 from ..model.kernels import kernel_constants
 from ..model.obstacles import MAX_OBSTACLES
 from ..model.params import scheme_name
-from ..model.splat_filter import SPLAT_TABLE_N, splat_table
+from ..model.splat_filter import SPLAT_DEGREE, splat_polynomial
 from ..model.walls import cell_centres
 from .declare import SCHEMES, Scheme
 
@@ -156,7 +156,7 @@ class Pipeline:
                  "HAS_VISCOSITY": p.viscosity > 0.0, "HAS_WALLS": p.walls,
                  "WALL_NO_SLIP": p.walls and p.no_slip != "none", "WALL_SKIN_FRICTION": p.walls and p.skin_friction > 0,
                  "WALL_SOLID": self.has_solid}
-        return {"MAX_OBSTACLES": MAX_OBSTACLES, "SPLAT_TABLE_N": SPLAT_TABLE_N, **self.scheme.defines(),
+        return {"MAX_OBSTACLES": MAX_OBSTACLES, "SPLAT_DEGREE": SPLAT_DEGREE, **self.scheme.defines(),
                 **{k: True for k, on in flags.items() if on}}
 
     def _constants(self) -> dict:
@@ -176,7 +176,7 @@ class Pipeline:
             "u_dt": p.dt, "u_restitution": p.restitution, **units.SAMPLERS,
         }
         if p.splat_filter:
-            values.update(u_splat_table=splat_table(p))
+            values.update(u_splat_cheb=splat_polynomial(p))
         if self.has_solid:
             values.update(u_solid_width=self.solid_cells.width, u_solid_mass=p.solid_cell_mass)
         if self.obstacles:

@@ -13,7 +13,7 @@ from glsph.reference import oracle
 from tests.helpers import make_sim
 
 BIAS_WITHOUT = 0.012    # the bias the filter takes out must be there: measured +1.65%
-BIAS_WITH = 0.005       # measured -0.22%
+BIAS_WITH = 0.005       # measured -0.27%
 
 
 def turned_lattice(rng, spacing, centre, radius):
