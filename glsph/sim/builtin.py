@@ -96,7 +96,7 @@ def _dambreak_spec() -> dict:
         # with the layers; half a spacing wants a finer grid, docs/validation.md).
         # The density is splatted compensated for the sampling (splat_filter): at
         # h = 3.2 cells a neighbour's plain splat reads 2% high on average, and the
-        # GPU's force error on the flowing column is 10 g rms with it against 16 g
+        # GPU's force error on the flowing column is 9.6 g rms with it against 16.3 g
         # without (scripts/grid_bias.py).
         # The particles start where the column settled behind the gate, walls on,
         # not on the lattice (3.7% over rest density at the walls); the tank is
