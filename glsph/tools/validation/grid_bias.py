@@ -97,3 +97,27 @@ def force_rows(names=("cloud", "tank", "stiff_block", "dambreak"), coarse=16, lo
                              "density_rms": m["density_rms"], "vs_compression": m["density_vs_compression"],
                              "total_g_rms": m["total_g_rms"], "total_g_p99": m["total_g_p99"]})
     return rows
+
+
+def step_times(scene="dambreak", rounds=6, steps=40):
+    """Median ms per step of `scene` with and without the splat filter: both simulations in
+    this process, stepped in turn, so that both see the same machine."""
+    import statistics
+    import time
+    from ...sim.simulation import Simulation
+    sims = {on: Simulation.from_scene(scene, splat_filter=on) for on in (False, True)}
+    times = {on: [] for on in sims}
+    try:
+        for sim in sims.values():
+            sim.step(10)
+            sim.read_particles()           # compiled and warm
+        for _ in range(rounds):
+            for on, sim in sims.items():
+                start = time.perf_counter()
+                sim.step(steps)
+                sim.read_particles()       # the step's work is done, not only queued
+                times[on].append(1e3 * (time.perf_counter() - start) / steps)
+    finally:
+        for sim in sims.values():
+            sim.release()
+    return {on: statistics.median(t) for on, t in times.items()}
