@@ -15,9 +15,9 @@ makes the pair's mean reading W up to the second order of the smoothing. K is
 held as a Chebyshev series of degree SPLAT_DEGREE in q = r / h, fitted to the
 quadrature at 65 radii, which the shaders sum by Clenshaw's recurrence (in
 float32 to 1e-7 of W(0); monomials lost 1e-5 to cancellation). On llvmpipe the
-dam break steps 1.14-1.30x slower with the filter (scripts/grid_bias.py says what it
-buys); a table read in the shader cost 1.45x. Computed once per (kernel, h,
-dx, sampling).
+dam break steps 1.14-1.30x slower with the filter (scripts/grid_bias.py says
+what it buys); a table read in the shader cost more (1.45x in one run).
+Computed once per (kernel, h, dx, sampling).
 """
 from __future__ import annotations
 
