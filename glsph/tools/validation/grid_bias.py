@@ -19,16 +19,12 @@ from ...reference import direct, grid
 INNER = 0.97        # "inside": direct-sum density over 0.97 of the median (no free surface within h)
 
 
-def with_mass(x):
-    return np.concatenate([x, np.ones((len(x), 1))], axis=1)
-
-
 def densities(x, params):
-    """(grid reading, direct sums) of rho_i at positions x (N, 3)."""
-    pos = with_mass(np.asarray(x, np.float64))
-    D = grid.density(pos, None, params)
-    want = direct.evaluate(pos, np.zeros_like(pos), params.replace(surface_tension=0.0))["density"]
-    return grid.particle_density(D, pos, params), want
+    """(grid reading, direct sums) of rho_i at positions x (N, 3), every particle alive."""
+    x = np.asarray(x, np.float64)
+    D = grid.density(x, None, params)
+    want = direct.evaluate(x, np.zeros_like(x), params.replace(surface_tension=0.0))["density"]
+    return grid.particle_density(D, x, params), want
 
 
 def bias(x, params):
