@@ -22,11 +22,11 @@ def _container_params(mass, viscosity, **more) -> dict:
             "gas_constant": 400.0, "viscosity": viscosity, "dt": 0.0015, **more}
 
 
-def _cup_spec() -> dict:
+def _paper_cup_spec() -> dict:
     """The paper's Figure 3: about 2400 particles poured from above into a cup,
     a 32^3 force field, kernel radius 0.2 of the field's size."""
     return {
-        "name": "cup",
+        "name": "paper-cup",
         "description": "the paper's Figure 3: 2400 particles poured into a cup, 32^3 grid, h = 0.2",
         # The cup is only 2.6 kernel radii wide: without the wall field a kernel
         # near its walls is half empty and the liquid piles up on the floor
@@ -136,5 +136,9 @@ def _drop_spec() -> dict:
     }
 
 
-SCENES = {"cup": _cup_spec, "tank": _tank_spec, "spray": _spray_spec,
+def _cup_spec() -> dict:
+    return {**_paper_cup_spec(), "name": "cup"}
+
+
+SCENES = {"cup": _cup_spec, "paper-cup": _paper_cup_spec, "tank": _tank_spec, "spray": _spray_spec,
           "dambreak": _dambreak_spec, "drop": _drop_spec}
