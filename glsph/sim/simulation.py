@@ -46,6 +46,19 @@ def _rows(name, value, count=None):
 
 
 class Simulation:
+    """A simulation of particles on the GPU: their state, the passes, stepping and readback.
+
+    Simulation(params, positions, velocities=None, alive=None, obstacles=(), emit_times=None, ...):
+    positions and velocities are (N, 3) arrays inside params.domain; alive an (N,) bool mask
+    (particles not alive take no part until emitted); emit_times (N,) the times at which
+    particles not alive are emitted; obstacles at most MAX_OBSTACLES Annulus. health_every is the
+    steps between health checks (0: never), max_density_ratio the density ratio the check refuses,
+    warn_dt whether a fixed dt over the stability bound warns, max_memory (bytes) the memory a run
+    may need (ResourceError before allocation otherwise), debug (or GLSPH_DEBUG=1) a GL error
+    check after every pass, scheme "glsph" or "paper" (Kolb & Cuntz's scheme as published).
+    Simulation.from_scene builds one from a scene, Simulation.load_checkpoint from a checkpoint.
+    Invalid input raises ParameterError naming the value."""
+
     def __init__(self, params: Params, positions, velocities=None, alive=None, obstacles=(),
                  emit_times=None, scene=None, ctx=None, debug=None, health_every=100,
                  max_density_ratio=100.0, warn_dt=True, max_memory=None, scheme="glsph"):
@@ -151,11 +164,15 @@ class Simulation:
 
     @property
     def count(self) -> int:
+        """The particles' capacity N: alive or not (emitted later, or removed)."""
         return self.state.count
 
     # ---- stepping ----
 
     def step(self, steps: int = 1):
+        """Run `steps` whole steps on the GPU (time advances by dt each), with the health check
+        every health_every steps (HealthError when it fails) and, with adaptive_dt, a new dt
+        every ADAPT_EVERY steps."""
         if steps < 0:
             raise ParameterError(f"steps = {steps} must be >= 0")
         pipe = self.pipeline
@@ -205,6 +222,8 @@ class Simulation:
     # ---- readback ----
 
     def read_particles(self) -> dict:
+        """The state read back: position (N, 3), velocity (N, 3), density (N,) as sampled in the
+        last step (0 before the first), alive (N,) bool."""
         pos, vel = self.state.download()
         return {"position": pos[:, :3], "velocity": vel[:, :3], "density": vel[:, 3],
                 "alive": pos[:, 3] > 0.5}
