@@ -1,4 +1,4 @@
-"""Render the README's surface-mesh picture: the cup drawn from its exported mesh.
+"""Render docs/mesh.md's surface-mesh picture: the cup drawn from its exported mesh.
 
     python3 scripts/render_mesh_readme.py       # docs/images/cup_mesh.png
 

@@ -45,7 +45,7 @@ def test_all_pipeline_variants_compile(ctx, kw):
     Budget (rel. L2 of one step's displacement and velocity change): float32
     positions near 0.5 round to 6e-8, 1.2e-4 of a step's displacement dt |v| =
     5e-4, and Verlet's velocity is (x' - x) / dt: two such ulps, 3e-4 (measured
-    4e-5 to 7e-5). float16 attachments hold the fields to 1-2% (README): 3e-2.
+    4e-5 to 7e-5). float16 attachments hold the fields to 1-2% (docs/accuracy.md): 3e-2.
     Mutation caught: CLAMP_PRESSURE dropped from the pipeline's defines fails the
     clamp_pressure variant (the cloud has negative pressures to clamp)."""
     import numpy as np

@@ -204,7 +204,7 @@ def test_estimate_counts_what_the_pipeline_allocates(ctx, scene):
 
 
 def test_time_estimate_against_the_readme_table():
-    """The fit reproduces the README's speed-up table it came from within 2x
+    """The fit reproduces the speed-up table it came from (now docs/architecture.md) within 2x
     (cup, 2400 particles: 32.4 ms at 32^3, 100.9 ms at 64^3)."""
     for n, ms in ((32, 32.4), (64, 100.9)):
         assert 0.5 < resources.ms_per_step(load_scene("cup", n=n).params, 2400) / ms < 2
