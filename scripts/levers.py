@@ -41,6 +41,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import textwrap
 import time
 from pathlib import Path
 
@@ -217,9 +218,12 @@ def _run_header(argv) -> str:
     ctx = glsph.gpu.context.get_context()
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     args = " ".join(sys.argv[1:] if argv is None else argv)
-    return (f"# Accuracy levers, measured\n\n`python3 scripts/levers.py {args}` at {rev}, "
+    text = (f"`python3 scripts/levers.py {args}` at {rev}, "
             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {ctx.info['GL_RENDERER']}, "
-            f"{os.cpu_count()} cores, load average {load} at the end. See docs/accuracy.md.\n\n")
+            f"{os.cpu_count()} cores, load average {load} at the end. See docs/accuracy.md.")
+    # the docs' prose is wrapped at 100 characters (tests/docs/test_docs_wrap.py)
+    return "# Accuracy levers, measured\n\n" + textwrap.fill(text, 100, break_long_words=False,
+                                                          break_on_hyphens=False) + "\n\n"
 
 
 def markdown(rows) -> str:
