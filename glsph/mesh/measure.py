@@ -45,14 +45,15 @@ def area(vertices, faces) -> float:
     return float(0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum())
 
 
-def total_mean_curvature(vertices, faces) -> float:
-    """Integral of the mean curvature, (1/2) sum over edges of |e| times the signed
-    angle between the faces' normals (positive where convex); 4 pi R for a sphere."""
+def _dihedral(vertices, faces):
+    """Each undirected edge once: its (E, 2) ends, length and signed angle between the
+    faces' normals (positive where convex); and every face's area."""
     v = np.asarray(vertices, np.float64)
     f = np.asarray(faces, np.int64)
     a, b, c = _corners(v, f)
-    normal = np.cross(b - a, c - a)
-    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    cross = np.cross(b - a, c - a)
+    face_area = 0.5 * np.linalg.norm(cross, axis=1)
+    normal = cross / np.maximum(2.0 * face_area[:, None], 1e-300)
     edges = directed_edges(f)
     face_of = np.tile(np.arange(len(f)), 3)
     n = len(v)
@@ -65,7 +66,26 @@ def total_mean_curvature(vertices, faces) -> float:
     length = np.linalg.norm(e, axis=1)
     angle = np.arctan2(np.einsum("ij,ij->i", np.cross(n1, n2), e / length[:, None]),
                        np.einsum("ij,ij->i", n1, n2))
+    return edges[once], length, angle, face_area
+
+
+def total_mean_curvature(vertices, faces) -> float:
+    """Integral of the mean curvature, (1/2) sum over edges of |e| times the signed
+    angle between the faces' normals (positive where convex); 4 pi R for a sphere."""
+    _, length, angle, _ = _dihedral(vertices, faces)
     return float(0.5 * (length * angle).sum())
+
+
+def vertex_mean_curvature(vertices, faces) -> np.ndarray:
+    """(V,) the mean curvature at each vertex: a quarter of length x angle from each of
+    its edges over a third of its faces' area, so that sum H_v A_v is the total above;
+    1/R on a sphere, 0 on a plane (and 0 at a vertex of no face)."""
+    n = len(vertices)
+    ends, length, angle, face_area = _dihedral(vertices, faces)
+    share = 0.25 * length * angle                   # half of the edge's (1/2) L angle to each end
+    total = np.bincount(ends[:, 0], share, n) + np.bincount(ends[:, 1], share, n)
+    vertex_area = np.bincount(np.asarray(faces, np.int64).ravel(), np.repeat(face_area / 3.0, 3), n)
+    return np.divide(total, vertex_area, out=np.zeros(n), where=vertex_area > 0)
 
 
 def mean_curvature_radius(vertices, faces) -> float:

@@ -13,7 +13,7 @@ from glsph.mesh import (MeshSettings, SurfaceField, closed_and_oriented, enclose
                         library, mean_curvature_radius, surface_field, surface_mesh_of,
                         write_mesh_ply)
 from glsph.mesh import _FIELD_PASSES
-from glsph.mesh.measure import area
+from glsph.mesh.measure import area, total_mean_curvature, vertex_mean_curvature
 from glsph.sim.scenes import load_scene
 
 S = 0.02            # lattice spacing of the particle sphere
@@ -70,6 +70,28 @@ def test_measures_on_shapes_with_known_answers():
     flipped[7] = flipped[7, ::-1]
     assert not closed_and_oriented(flipped), "one face wound the wrong way"
     assert not closed_and_oriented(f[1:]), "a hole"
+
+
+def test_vertex_mean_curvature_on_a_sphere_and_a_plane():
+    v, f = icosphere(0.3, 4)
+    h = vertex_mean_curvature(v, f)
+    # 1/R at every vertex of six edges; the octahedron's six corners keep four, where an
+    # estimate from the edges alone reads 1.5/R
+    regular = np.bincount(f.ravel()) == 6
+    assert (~regular).sum() == 6
+    assert np.allclose(h[regular], 1 / 0.3, rtol=0.02)
+    # its area-weighted sum is the total mean curvature (each vertex a third of its faces)
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    third = np.bincount(f.ravel(), np.repeat(0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1) / 3, 3), len(v))
+    assert (h * third).sum() == pytest.approx(total_mean_curvature(v, f), rel=1e-12)
+    # a flat square of the box's top: its inner vertices have no curvature; the box's
+    # corners and edges carry all of it, positive (convex)
+    corners, box = box_mesh(1.0)
+    assert (vertex_mean_curvature(corners, box) > 0).all()
+    grid = np.array([(x, y, 0.0) for y in range(3) for x in range(3)], float)
+    quads = [(0, 1, 4, 3), (1, 2, 5, 4), (3, 4, 7, 6), (4, 5, 8, 7)]
+    flat = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+    assert vertex_mean_curvature(grid, flat)[4] == 0.0
 
 
 @pytest.mark.parametrize("method", METHODS)
