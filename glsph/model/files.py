@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -27,6 +28,24 @@ def write_atomic(path, data: bytes | None = None, write=None, prefix: str = ".")
             else:
                 f.write(data)
         os.chmod(tmp, 0o666 & ~_umask())     # mkstemp makes 0600; give what open() would
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+@contextmanager
+def atomic_target(path, suffix: str = ".tmp", prefix: str = "."):
+    """For a writer that wants a file name (ffmpeg, USD): yields a temporary path beside
+    `path`, "<prefix>NAME.XXXX<suffix>", renamed over `path` when the block ends without
+    error and removed otherwise. A suffix other than ".tmp" lets a writer that goes by the
+    extension pick the format (".tmp.usdc")."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f"{prefix}{path.name}.", suffix=suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -26,7 +26,8 @@ def remove_stale_temporaries(folder):
             tmp.unlink(missing_ok=True)
 
 
-_TEMPORARY = re.compile(r"^\.?[\w.-]+\.(png|gif|json|ply|vtk|npz)\.\w+\.tmp$")
+# the USD writer picks its format by the extension, so its temporary ends in .tmp.usdc
+_TEMPORARY = re.compile(r"^\.?[\w.-]+\.(png|gif|json|ply|vtk|npz|mp4|usdc)\.\w+\.tmp(\.usdc)?$")
 
 
 def write_png(path, image: Image.Image):
