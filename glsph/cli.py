@@ -84,6 +84,17 @@ def add_run_limits(p):
                         "the memory available (GPU textures included on llvmpipe)")
 
 
+def export_list(text: str) -> list:
+    """--export's value: one name or several joined by commas (usd,mesh)."""
+    from .render.job import EXPORTS
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    unknown = [name for name in names if name not in EXPORTS]
+    if not names or unknown:
+        raise argparse.ArgumentTypeError(f"must be one of {', '.join(EXPORTS)} (or several joined by commas), "
+                                         f"got {text!r}")
+    return names
+
+
 def positive_int(text: str) -> int:
     if not text.isdigit() or int(text) < 1:
         raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
@@ -103,7 +114,8 @@ def add_render_parser(subparsers):
     p = subparsers.add_parser(
         "render", help="simulate a scene and write a PNG sequence, a GIF and frames.json",
         description="Simulate SCENE and write DIR/frame_NNNNN.png, DIR/SCENE.gif and DIR/frames.json "
-                    "(parameters, simulated time of each frame). A checkpoint is kept in DIR so that "
+                    "(parameters, simulated time of each frame), and on request DIR/SCENE.mp4 (--video) and "
+                    "DIR/SCENE.usdc (--export usd). A checkpoint is kept in DIR so that "
                     "--resume can continue an interrupted run with identical frames.")
     p.add_argument("scene", nargs="?", metavar="SCENE",
                    help="a built-in scene (see `glsph scenes`) or a TOML scene file; optional with --resume")
@@ -126,13 +138,19 @@ def add_render_parser(subparsers):
     add_run_limits(p)
     p.add_argument("--force", action="store_true",
                    help=f"run even with dt over {DT_REFUSE_FACTOR:g}x the stability bound")
-    p.add_argument("--export", choices=EXPORTS, help="also write each frame's particles as PLY or legacy VTK, "
-                                                     "or (mesh) its liquid surface as DIR/surface_NNNNN.ply")
+    p.add_argument("--export", type=export_list, action="extend", metavar="FORMAT",
+                   help="also write each frame's particles as PLY or legacy VTK, or (mesh) its liquid surface "
+                        "as DIR/surface_NNNNN.ply; usd: one animated DIR/SCENE.usdc of the particles, camera and "
+                        "obstacles, and with mesh the surface too (needs glsph[usd]); repeatable: --export "
+                        f"usd --export mesh (one of {', '.join(EXPORTS)})")
     p.add_argument("--checkpoint-every", type=positive_int, metavar="N",
                    help=f"checkpoint every N frames (default {DEFAULT_CHECKPOINT_EVERY}; also at the end and on Ctrl-C)")
     p.add_argument("--resume", action="store_true", help="continue from DIR's checkpoint; --frames may grow")
     p.add_argument("--gif", action=argparse.BooleanOptionalAction, default=True,
                    help="write the animated DIR/SCENE.gif (e.g. cup.gif) at the end (default on)")
+    p.add_argument("--video", action="store_true",
+                   help="also write DIR/SCENE.mp4 (H.264) at the frame rate of the simulated time, at the end "
+                        "(needs glsph[video]: imageio-ffmpeg, which brings its own ffmpeg)")
     return p
 
 
@@ -183,14 +201,15 @@ def _new_job(args):
 
 
 def _resumed_job(args):
-    from .render.job import RenderJob
+    from .render.job import RenderJob, export_names
     if args.set or args.force:
         raise ParameterError("--set and --force cannot be combined with --resume: the checkpoint fixes "
                              "the parameters")
     job = RenderJob.resume(args.out, args.frames)
     stored, header = job.settings, job.log.header
+    given = dict(vars(args), export=export_names(args.export))
     mismatched = [name for name in RENDER_OPTIONS[1:]
-                  if getattr(args, name) is not None and getattr(args, name) != getattr(stored, name)]
+                  if given[name] is not None and given[name] != getattr(stored, name)]
     if _camera(args, stored.camera) != stored.camera:
         mismatched.append("camera")
     if args.scene is not None and args.scene not in (header["source"], header["scene"]):
@@ -205,14 +224,22 @@ def _resumed_job(args):
 
 
 def run_render(args) -> int:
+    from .render import video
     from .render.progress import Progress
     job = _resumed_job(args) if args.resume else _new_job(args)
+    make_video = args.video and video.available()
+    if args.video and not make_video:       # told before the frames, not after minutes of them
+        print(f"glsph: {video.missing_message()}", file=sys.stderr)
     if os.environ.get("GLSPH_DEBUG", "") not in ("", "0"):    # debug mode: a failing state is dumped
         job.sim.failure_hooks.append(dump.failure_hook(os.environ.get("GLSPH_DUMP_DIR", "glsph-failure")))
     s = job.settings
     if job.first_frame >= s.frames:
         print(f"glsph: {args.out} already holds all {s.frames} frames", file=sys.stderr)
-        job.release()
+        try:
+            if make_video:          # a finished run's frames, encoded now
+                print(f"wrote {job.write_video()}")
+        finally:
+            job.release()
         return 0
 
     def request_stop(signum, frame):
@@ -238,9 +265,15 @@ def run_render(args) -> int:
               f"  glsph render {scene} --out {args.out} --resume", file=sys.stderr)
         job.release()
         return 130
-    gif = job.write_gif().name if args.gif else None
-    job.release()
-    print(f"wrote {s.frames} frames to {args.out} ({gif + ', ' if gif else ''}frames.json)")
+    try:
+        made = [job.write_gif().name] if args.gif else []
+        if make_video:
+            made.append(job.write_video().name)
+        if job.usd is not None:
+            made.append(job.usd.path.name)
+    finally:
+        job.release()
+    print(f"wrote {s.frames} frames to {args.out} ({', '.join(made + ['frames.json'])})")
     return 0
 
 

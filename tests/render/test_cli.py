@@ -23,8 +23,10 @@ ROOT = Path(__file__).resolve().parents[2]
 SMALL = ["--set", "n=16", "--size", "96x72", "--no-gif"]  # h = 0.2 keeps dt under the CFL bound
 
 
-def glsph(*args, timeout=120, **kw):
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+def glsph(*args, timeout=120, extra_path=None, **kw):
+    """The CLI in a subprocess on this checkout; extra_path goes first on its module path."""
+    paths = ([str(extra_path)] if extra_path else []) + [str(ROOT), os.environ.get("PYTHONPATH", "")]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(paths))
     return subprocess.run([sys.executable, "-m", "glsph.cli", *map(str, args)], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=timeout, **kw)
 
