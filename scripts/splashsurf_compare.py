@@ -10,8 +10,9 @@ its readback and the extraction; marching tetrahedra, and scikit-image's marchin
 installed) and by pysplashsurf's reconstruction_pipeline three ways: its defaults (kernel
 support 4 r, cube 0.5 r, nothing after marching cubes), with the smoothing its authors
 recommend (weighted Laplacian smoothing, 25 iterations, normals 10, mesh cleanup), and
-matched to glsph's field (support 3 s, cube 0.5 s). splashsurf's particle radius r is that of
-the sphere of volume m / rho_0 (r = 0.62 s), its iso level 0.6.
+matched to glsph's field (support 3 s, cube 0.5 s). splashsurf's particle radius r is half
+the spacing s: its particle's volume is the cube (2 r)^3, m / rho_0 (a lattice at that
+spacing then reads rho_0 in its densities). Its iso level is 0.6.
 
 Printed per state and mesher: the enclosed volume over N m / rho_0 (signed: an enclosed
 bubble counts against it), whether the mesh is closed and consistently oriented, its
@@ -101,7 +102,7 @@ def glsph_mesher(method):
     return run
 
 
-RADIUS = (3.0 / (4.0 * np.pi)) ** (1.0 / 3.0)      # splashsurf's particle radius / s: volume m / rho_0
+RADIUS = 0.5            # splashsurf's particle radius / s: its particle volume is (2 r)^3 = m / rho_0
 SMOOTHED = dict(mesh_cleanup=True, mesh_smoothing_weights=True, mesh_smoothing_iters=25, normals_smoothing_iters=10,
                 compute_normals=True)
 
@@ -118,6 +119,16 @@ def splashsurf_mesher(smoothing_length=2.0, cube_size=0.5, **extra):
     return run
 
 
+def splashsurf_densities(x, s, rest_density):
+    """The 10th, 50th and 90th percentiles of splashsurf's per-particle densities / rho_0
+    (its defaults' kernel): what it weighs each particle's volume by."""
+    import pysplashsurf
+    _, reconstruction = pysplashsurf.reconstruction_pipeline(
+        x, particle_radius=RADIUS * s, rest_density=rest_density, smoothing_length=2.0, cube_size=0.5,
+        iso_surface_threshold=0.6)
+    return np.percentile(np.asarray(reconstruction.particle_densities) / rest_density, [10, 50, 90])
+
+
 def meshers():
     out = {"glsph tetra": glsph_mesher("tetra")}
     if library.available():
@@ -130,7 +141,7 @@ def meshers():
 
 
 def measure(states, repeats: int):
-    rows = []
+    rows, densities = [], {}
     for name, x in states.items():
         scene = load_scene(name.split("/")[0])
         with warnings.catch_warnings():      # the state's particles on the cup's faces: no matter to a mesh
@@ -149,8 +160,9 @@ def measure(states, repeats: int):
             rows.append((name, len(x), label, enclosed_volume(v, f) / volume, closed_and_oriented(f), shells(f),
                          len(f), statistics.median(seconds), top_curvature_spread(v, f, s)))
             print(f"  {name} {label}: {rows[-1][-2]:.3f} s", file=sys.stderr, flush=True)
+        densities[name] = splashsurf_densities(x, s, sim.params.rest_density)
         sim.release()
-    return rows
+    return rows, densities
 
 
 def main():
@@ -164,7 +176,7 @@ def main():
         capture(args.cup, args.states)
     with np.load(args.states) as data:
         states = {k: data[k] for k in data.files}
-    rows = measure(states, args.repeats)
+    rows, densities = measure(states, args.repeats)
     print(f"median of {args.repeats} per frame; H s spread: area-weighted std of mean curvature x spacing over "
           "the top surface")
     print("| state | particles | mesher | volume / (N m / rho_0) | closed | shells | triangles | s / frame | "
@@ -173,6 +185,10 @@ def main():
     for name, n, label, vol, closed, pieces, tris, sec, spread in rows:
         print(f"| {name} | {n} | {label} | {vol:.3f} | {'yes' if closed else 'no'} | {pieces} | {tris} | "
               f"{sec:.3f} | {spread:.3f} |")
+    print("\nsplashsurf's particle densities / rho_0 (10th, 50th, 90th percentile)")
+    print("| state | p10 | median | p90 |\n|---|---|---|---|")
+    for name, (p10, p50, p90) in densities.items():
+        print(f"| {name} | {p10:.2f} | {p50:.2f} | {p90:.2f} |")
 
 
 if __name__ == "__main__":
