@@ -63,6 +63,11 @@ def test_resumed_run_gives_the_video_of_an_uninterrupted_one(tmp_path):
     assert result.returncode == 0, result.stderr
     a, b = read_video(whole / "cup.mp4")[1], read_video(parts / "cup.mp4")[1]
     assert len(a) == 4 and np.array_equal(a, b)
+    # a finished run: its frames encoded again, nothing simulated
+    (parts / "cup.mp4").unlink()
+    result = glsph("render", "--out", parts, "--resume", "--video")
+    assert result.returncode == 0 and "already holds all 4 frames" in result.stderr, result.stderr
+    assert np.array_equal(read_video(parts / "cup.mp4")[1], a)
 
 
 def test_without_the_extra_the_frames_and_gif_are_written_and_the_message_says_what_to_install(tmp_path):
