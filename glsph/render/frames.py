@@ -20,8 +20,8 @@ LOG_NAME = "frames.json"
 
 
 def remove_stale_temporaries(folder):
-    """Delete the temporaries a killed run left (".NAME.XXXX.tmp", "NAME.XXXX.tmp")."""
-    for tmp in Path(folder).glob("*.tmp"):
+    """Delete the temporaries a killed run left (".NAME.XXXX.tmp", "NAME.XXXX.tmp", ".NAME.XXXX.tmp.usdc")."""
+    for tmp in Path(folder).glob("*.tmp*"):
         if _TEMPORARY.match(tmp.name):
             tmp.unlink(missing_ok=True)
 

@@ -154,3 +154,19 @@ def test_without_usd_core_the_export_fails_at_once_and_says_what_to_install(tmp_
     result = glsph("render", "tank", "--out", out, "--frames", 2, "--export", "usd", *SMALL, extra_path=hidden)
     assert_clean_failure(result, "usd-core", "pip install 'glsph[usd]'")
     assert not out.exists(), "nothing simulated or written"
+
+
+def test_a_killed_runs_video_and_usd_temporaries_are_removed_and_nothing_else(tmp_path):
+    from glsph.model.files import atomic_target
+    from glsph.render.frames import remove_stale_temporaries
+    for name, suffix in (("cup.mp4", ".tmp"), ("cup.usdc", ".tmp.usdc")):     # as the writers name them
+        with pytest.raises(RuntimeError), atomic_target(tmp_path / name, suffix=suffix) as tmp:
+            tmp.write_bytes(b"half a file")
+            raise RuntimeError("the writer failed")
+    assert not list(tmp_path.iterdir()), "atomic_target removes its temporary on any failure"
+    stale = [tmp_path / ".cup.mp4.k2_x9a.tmp", tmp_path / ".cup.usdc.0d_Zq1.tmp.usdc"]
+    kept = [tmp_path / "cup.usdc", tmp_path / "cup.mp4", tmp_path / "notes.tmp.usdc"]
+    for path in stale + kept:
+        path.write_bytes(b"x")
+    remove_stale_temporaries(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in kept)
