@@ -20,13 +20,14 @@ LOG_NAME = "frames.json"
 
 
 def remove_stale_temporaries(folder):
-    """Delete the temporaries a killed run left (".NAME.XXXX.tmp", "NAME.XXXX.tmp")."""
-    for tmp in Path(folder).glob("*.tmp"):
+    """Delete the temporaries a killed run left (".NAME.XXXX.tmp", "NAME.XXXX.tmp", ".NAME.XXXX.tmp.usdc")."""
+    for tmp in Path(folder).glob("*.tmp*"):
         if _TEMPORARY.match(tmp.name):
             tmp.unlink(missing_ok=True)
 
 
-_TEMPORARY = re.compile(r"^\.?[\w.-]+\.(png|gif|json|ply|vtk|npz)\.\w+\.tmp$")
+# the USD writer picks its format by the extension, so its temporary ends in .tmp.usdc
+_TEMPORARY = re.compile(r"^\.?[\w.-]+\.(png|gif|json|ply|vtk|npz|mp4|usdc)\.\w+\.tmp(\.usdc)?$")
 
 
 def write_png(path, image: Image.Image):
