@@ -34,10 +34,39 @@ def _options(p):
                    help="measure nothing: rewrite results.md and the plots from DIR/results.csv")
     p.add_argument("--only", metavar="GROUPS", help="comma-separated groups of the sweep to run: grid, pareto, "
                    "accuracy, paper_scheme, states, h, count, regimes (e.g. --only accuracy,pareto)")
+    peers = p.add_argument_group("peers (needs pip install -e .[peers]; writes DIR/peers.md and peers.json)")
+    peers.add_argument("--peers", action="store_true", help="instead of the sweep: glsph at each grid beside "
+                       "Taichi and Warp on the same blocks, h = 0.2 and h = 2.4 spacings, in one run")
+    peers.add_argument("--large", action="store_true", help="with --peers: the 50176-particle block too "
+                       "(minutes per step for the direct sums and the CPU peers)")
+    peers.add_argument("--device", choices=("cpu", "cuda"), default="cpu",
+                       help="with --peers: the peers' device (glsph runs on whatever EGL gives)")
+    peers.add_argument("--rounds", type=int, default=3, help="with --peers: timing rounds (default 3)")
     return p
 
 
+def prefix_is_peers(args) -> bool:
+    return getattr(args, "command_prefix", "").endswith("peers.py")
+
+
+def run_peers(args) -> int:
+    from .peers.run import COUNTS, LARGE, QUICK_GRIDS, PeerSettings, run as run_peer_bench
+    settings = PeerSettings(out=args.out, device=args.device, rounds=args.rounds)
+    if args.quick:
+        settings.counts, settings.grids, settings.rounds, settings.steps = (2448,), dict(QUICK_GRIDS), 2, 3
+    if args.large:
+        settings.counts = tuple(settings.counts) + (LARGE,)
+    flags = ["" if prefix_is_peers(args) else "--peers", "--quick" if args.quick else "", "--large" if args.large else "", f"--out {args.out}",
+             f"--device {args.device}" if args.device != "cpu" else "",
+             f"--rounds {args.rounds}" if args.rounds != 3 else ""]
+    prefix = getattr(args, "command_prefix", "glsph bench")
+    run_peer_bench(settings, command=prefix + " " + " ".join(f for f in flags if f))
+    return 0
+
+
 def run_command(args) -> int:
+    if args.peers:
+        return run_peers(args)
     if args.report_only:
         rebuild(args.out)
         return 0
@@ -61,11 +90,11 @@ def run_command(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
-    """scripts/bench.py: the same command without the console entry point, and the same
-    one-line errors."""
-    args = _options(Parser(prog="scripts/bench.py", description=DESCRIPTION)).parse_args(argv)
-    args.command_prefix = "python3 scripts/bench.py"
+def main(argv=None, prog="scripts/bench.py") -> int:
+    """scripts/bench.py (and scripts/peers.py): the same command without the console entry
+    point, and the same one-line errors."""
+    args = _options(Parser(prog=prog, description=DESCRIPTION)).parse_args(argv)
+    args.command_prefix = "python3 " + prog
     try:
         return run_command(args)
     except GlsphError as exc:
