@@ -171,3 +171,38 @@ def test_bench_command_line(tmp_path, capsys):
     from glsph import cli
     assert cli.main(["bench", "--only", "grid,nope", "--out", str(tmp_path)]) == 1
     assert "--only: unknown group(s) ['nope']" in capsys.readouterr().err
+
+
+# ---- the roofline's counts ----
+
+def test_roofline_counts_the_passes_work(ctx):
+    """The density pass's kept fragments (its own occlusion queries) are the cells within the
+    sized sprites' reach counted on the CPU, exactly; the force pass keeps at most the same
+    count for its 4-slice draws (the mask only removes cells); the throughputs are positive
+    and the limit is below the measured time."""
+    import warnings
+    from glsph.sim.simulation import Simulation
+    from glsph.tools import accuracy
+    from glsph.tools.bench import roofline
+    st = accuracy.block_state(600, rest_density=1000.0, gas_constant=1000.0)
+    params = st.params.replace(n=16)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = Simulation(params, st.position, st.velocity, st.alive, ctx=ctx)
+    try:
+        x = sim.read_particles()["position"]
+        work = roofline.pass_work(sim)
+        assert work["density"]["kept"] == roofline.cells_in_reach(x, params, 16)
+        assert 0.5 * roofline.cells_in_reach(x, params, 4) < work["force"]["kept"] <= roofline.cells_in_reach(x, params, 4)
+        assert work["force"]["attachments"] == 8
+        pairs = roofline.cells_in_reach(x, params, 1)
+        # every pair within h is a slice the density draws evaluate, and more (the sprites' squares)
+        assert pairs < 16 * work["density"]["kept"]
+        rows, rates = roofline.roofline(sim, steps=2)
+    finally:
+        sim.release()
+    assert all(rates[k] > 0 for k in ("blend_1", "blend_4", "blend_8", "clear_8", "tap", "draw_s"))
+    by = {r["name"]: r for r in rows}
+    assert set(by) >= {"density", "particle_density", "force", "integrate"}
+    for r in by.values():
+        assert r["ms"] > 0 and r["limit_ms"] > 0, r

@@ -42,6 +42,8 @@ def _options(p):
     peers.add_argument("--device", choices=("cpu", "cuda"), default="cpu",
                        help="with --peers: the peers' device (glsph runs on whatever EGL gives)")
     peers.add_argument("--rounds", type=int, default=3, help="with --peers: timing rounds (default 3)")
+    peers.add_argument("--max-pairs", type=float, metavar="PAIRS", help="with --peers: skip glsph's grids past "
+                       "this many particle-cell pairs within h (default 8e8: seconds per step on llvmpipe)")
     return p
 
 
@@ -52,13 +54,16 @@ def prefix_is_peers(args) -> bool:
 def run_peers(args) -> int:
     from .peers.run import COUNTS, LARGE, QUICK_GRIDS, PeerSettings, run as run_peer_bench
     settings = PeerSettings(out=args.out, device=args.device, rounds=args.rounds)
+    if args.max_pairs:
+        settings.max_pairs = args.max_pairs
     if args.quick:
         settings.counts, settings.grids, settings.rounds, settings.steps = (2448,), dict(QUICK_GRIDS), 2, 3
     if args.large:
         settings.counts = tuple(settings.counts) + (LARGE,)
     flags = ["" if prefix_is_peers(args) else "--peers", "--quick" if args.quick else "", "--large" if args.large else "", f"--out {args.out}",
              f"--device {args.device}" if args.device != "cpu" else "",
-             f"--rounds {args.rounds}" if args.rounds != 3 else ""]
+             f"--rounds {args.rounds}" if args.rounds != 3 else "",
+             f"--max-pairs {args.max_pairs:g}" if args.max_pairs else ""]
     prefix = getattr(args, "command_prefix", "glsph bench")
     run_peer_bench(settings, command=prefix + " " + " ".join(f for f in flags if f))
     return 0

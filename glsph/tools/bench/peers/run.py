@@ -36,10 +36,10 @@ from . import PEERS, available, first_step_error, make_peer
 
 H_SPACINGS = 2.4               # the liquid regime's kernel radius, in particle spacings
 GOALS = {"paper": 0.2, "liquid": 1.0}          # the equal-accuracy goals, force error in g RMS
-GRIDS = {"paper": (16, 32, 64, 128), "liquid": (32, 64, 128, 256)}
+GRIDS = {"paper": (16, 32, 64, 96, 128), "liquid": (32, 64, 128, 192, 256)}
 # glsph's grids are skipped past this many particle-cell pairs within h (N 4/3 pi (h/dx)^3):
-# 2448 particles at h = 0.2 on 128^3 (1.7e8) run, 10108 (7e8) would take minutes per step here
-CELL_PAIRS_LIMIT = 2.5e8
+# 10108 particles at h = 0.2 on 128^3 (7e8) take seconds per step here, 50176 (3.5e9) minutes
+CELL_PAIRS_LIMIT = 8e8
 ROUND_MS = 2000.0              # a round's budget per implementation: fewer steps for the slow
 QUICK_GRIDS = {"paper": (16, 32), "liquid": (32, 64)}
 COUNTS = (2448, 10108)
@@ -58,6 +58,7 @@ class PeerSettings:
     rounds: int = 3
     steps: int = 5
     warmup: int = 2
+    max_pairs: float = CELL_PAIRS_LIMIT   # glsph grids past this many particle-cell pairs are not run
 
 
 def block(count: int, regime: str):
@@ -66,7 +67,8 @@ def block(count: int, regime: str):
     params = state.params
     if regime == "liquid":
         spacing = (params.mass / params.rest_density) ** (1 / 3)
-        params = params.replace(h=H_SPACINGS * spacing)
+        # the grid only has to allow this h (h >= 2 dx); each glsph row sets its own
+        params = params.replace(h=H_SPACINGS * spacing, n=256)
     return state, params
 
 
@@ -111,7 +113,7 @@ def measure_block(count: int, regime: str, settings: PeerSettings, ctx, log=prin
     impls, rows = {}, []
     for grid in settings.grids[regime]:
         pairs = n * 4 / 3 * math.pi * (params.h * grid / params.domain[0]) ** 3
-        if pairs > CELL_PAIRS_LIMIT:
+        if pairs > settings.max_pairs:
             rows.append(dict(base, impl="glsph", grid=grid, note=f"not run: {pairs:.2g} particle-cell pairs"))
             continue
         try:
