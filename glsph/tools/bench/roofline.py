@@ -196,7 +196,8 @@ def pass_work(sim) -> dict:
     force_k = 8 if pipe.weight_atlas is not None else 4
     particles = pipe.state.width * pipe.state.height
     cells = stencil_cells(pipe.params)
-    fields = 2 if pipe.weight_atlas is not None else 1       # F (and A) sampled by integrate
+    # the fields integrate samples (forces.glsl): F, and A, the walls, the solid, the colour when present
+    fields = 1 + sum(a is not None for a in (pipe.weight_atlas, pipe.wall_atlas, pipe.solid_atlas, pipe.color_atlas))
     work = {
         "mask": dict(kept=counter.counts.get("mask", 0), attachments=0, cleared=texels, draws=layout.tiles, taps=0),
         "density": dict(kept=counter.counts.get("density", 0), attachments=4, cleared=4 * dens_texels,
@@ -211,7 +212,7 @@ def pass_work(sim) -> dict:
 
 def limit_ms(work: dict, rates: dict) -> float:
     k = work["attachments"]
-    blend = work["kept"] * k / rates[f"blend_{min((1, 4, 8), key=lambda a: abs(a - k))}"] if k else 0.0
+    blend = work["kept"] * k / rates[f"blend_{min((1, 4, 7, 8), key=lambda a: abs(a - k))}"] if k else 0.0
     clear = work["cleared"] / rates["clear_8"]
     return 1e3 * (blend + clear + work["draws"] * rates["draw_s"] + work["taps"] / rates["tap"])
 
@@ -247,7 +248,7 @@ def table(label: str, rows: list) -> list:
 
 
 HEADER = ["| case | pass | fragments kept | RGBA32F attachments | texels cleared | draws | taps "
-          "| slice evaluations / pairs within h | ms (fenced) | limit ms | of limit |", "|---|" * 11]
+          "| slice evaluations / pairs within h | ms (fenced) | limit ms | of limit |", "|" + "---|" * 11]
 
 
 def _x(v) -> str:
@@ -255,10 +256,21 @@ def _x(v) -> str:
 
 
 def rates_line(rates: dict) -> str:
-    return (f"blend into 1 / 4 / 8 attachments: {rates['blend_1'] / 1e6:.0f} / {rates['blend_4'] / 1e6:.0f} / "
-            f"{rates['blend_8'] / 1e6:.0f} M texels/s ({rates['blend_1'] / 1e6:.0f} / {rates['blend_4'] / 4e6:.0f} / "
-            f"{rates['blend_8'] / 8e6:.0f} M fragments/s); clear {rates['clear_8'] / 1e6:.0f} M texels/s; "
-            f"texelFetch {rates['tap'] / 1e6:.0f} M taps/s; {rates['draw_s'] * 1e6:.2f} us per draw")
+    ks = (1, 4, 7, 8)
+    return (f"blend into {' / '.join(map(str, ks))} attachments: "
+            + " / ".join(f"{rates[f'blend_{k}'] / 1e6:.0f}" for k in ks) + " M texels/s ("
+            + " / ".join(f"{rates[f'blend_{k}'] / k / 1e6:.0f}" for k in ks) + " M fragments/s); "
+            f"clear {rates['clear_8'] / 1e6:.0f} M texels/s; texelFetch {rates['tap'] / 1e6:.0f} M taps/s; "
+            f"{rates['draw_s'] * 1e6:.2f} us per draw")
+
+
+def seventh_attachment_ms(rows, rates) -> float:
+    """What the force pass would save at the same fragments with 7 attachments instead of 8
+    (A.w is always zero; F.xyzw + A.xyz of four slices fit in 7): the blend micro-benchmark's
+    difference per fragment times the pass's kept fragments."""
+    force = next(r for r in rows if r["name"] == "force")
+    per_fragment = 8 / rates["blend_8"] - 7 / rates["blend_7"]
+    return 1e3 * force["kept"] * per_fragment
 
 
 def cells_in_reach(x, params, slices: int, chunk: int = 4096) -> int:

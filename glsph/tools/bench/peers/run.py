@@ -1,8 +1,9 @@
 """`glsph bench --peers`: glsph at each grid beside Taichi and Warp, on the same blocks, in one run.
 
 Blocks: glsph.tools.accuracy.block_state at rho_0 = 1000, k = 1000 (a lattice jittered by 5% of
-its spacing in a unit box, small random velocities), in two regimes: h = 0.2 (the paper's) and
-h = 2.4 spacings (the liquid regime). For each block:
+its spacing in a unit box, small random velocities) after 5 direct-sum steps, in two regimes:
+h = 0.2 (the paper's; at 2448 particles this is the bench's stiff_block) and h = 2.4 spacings
+(the liquid regime). For each block:
 
 - the direct sums (glsph.reference.baseline.evaluate, float64) on the block's state: glsph's
   force error at each grid is Simulation.evaluate against them (glsph.tools.accuracy.metrics,
@@ -17,6 +18,7 @@ h = 2.4 spacings (the liquid regime). For each block:
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import platform
@@ -30,7 +32,7 @@ import numpy as np
 
 from .. import results
 from ....model.errors import GlsphError
-from ...accuracy import block_state, metrics
+from ...accuracy import STIFF_STEPS, block_state, metrics
 from ....reference import baseline
 from . import PEERS, available, first_step_error, make_peer
 
@@ -62,14 +64,21 @@ class PeerSettings:
 
 
 def block(count: int, regime: str):
-    """The block's state and its Params (h = 0.2, or H_SPACINGS lattice spacings)."""
+    """The block's state and its Params (h = 0.2, or H_SPACINGS lattice spacings): the jittered
+    lattice after STIFF_STEPS direct-sum steps at that h, as glsph.tools.accuracy.stiff_block
+    (the same state for 2448 particles at h = 0.2), so the random start has relaxed a little."""
     state = block_state(count, rest_density=1000.0, gas_constant=1000.0)
     params = state.params
     if regime == "liquid":
         spacing = (params.mass / params.rest_density) ** (1 / 3)
         # the grid only has to allow this h (h >= 2 dx); each glsph row sets its own
         params = params.replace(h=H_SPACINGS * spacing, n=256)
-    return state, params
+    x, v, alive = state.position, state.velocity, state.alive
+    for _ in range(STIFF_STEPS):
+        r = baseline.step(x, v, alive, params)
+        x, v, alive = r["position"], r["velocity"], r["alive"]
+    return dataclasses.replace(state, position=x, velocity=v, alive=alive, params=params,
+                               note=f"{state.note}, {STIFF_STEPS} direct-sum steps at h = {params.h:.3g}"), params
 
 
 class _Glsph:
