@@ -2,7 +2,7 @@
 # The side-by-side peers run and the roofline on an NVIDIA machine, one command, under 10 minutes:
 # glsph on the EGL the driver gives (NVIDIA's where installed), Taichi and Warp on CUDA.
 #
-#   bash scripts/gpu_bench.sh OUT_DIR            # on the GPU machine
+#   bash scripts/gpu_bench.sh OUT_DIR            # on the GPU machine (e.g. OUT_DIR=$OUT)
 #   bash scripts/gpu_bench.sh --quick OUT_DIR    # a minute: one block per regime (runs on CPU too)
 #
 # Without nvidia-smi the peers run on the CPU (so the script can be checked anywhere). A peer
@@ -14,6 +14,7 @@ QUICK=""
 if [ "${1:-}" = "--quick" ]; then QUICK="--quick"; shift; fi
 OUT="${1:-gpu_bench}"
 mkdir -p "$OUT"
+OUT="$(cd "$OUT" && pwd)"            # absolute: the script runs from the repository root
 cd "$(dirname "$0")/.."
 DEVICE=cpu
 MAX_PAIRS=""

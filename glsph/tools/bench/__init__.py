@@ -20,7 +20,10 @@ in --out: results.csv, results.md, bench_pareto.png, bench_figure4.png, machine.
 
 The modules: sweep (the cases), measure (the benchmark run), timing (a pipeline
 observer per pass), results (the columns, the machine, results.csv), report
-(results.md), plots (the two figures), command (`glsph bench`, scripts/bench.py).
+(results.md), plots (the two figures), command (`glsph bench`, scripts/bench.py),
+peers (`glsph bench --peers`: the same step in Taichi and Warp beside glsph, the optional
+extra .[peers]), roofline (each pass's counted work against this machine's throughput,
+scripts/roofline.py).
 """
 from .command import add_parser, main, run_command
 from .measure import Bench, Settings, rel_errors, run
