@@ -20,11 +20,20 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+import numpy as np  # noqa: E402
+
 from glsph.tools.validation import regime as R  # noqa: E402
 
 
 def log(message):
     print(message, file=sys.stderr, flush=True)
+
+
+def paired_at(r, t):
+    """The run's paired fraction at its first sample at or after t (to set the GPU beside
+    the direct sums' shorter run)."""
+    at = np.flatnonzero(r["t"] >= t - 1e-9)
+    return f"{100 * r['paired_curve'][at[0]]:.1f}%" if t > 0 and len(at) else "-"
 
 
 def main():
@@ -33,6 +42,7 @@ def main():
     ap.add_argument("--t-free-direct", type=float, default=0.05, help="direct sums' free run, s (0: none)")
     ap.add_argument("--t-settle", type=float, default=0.05)
     ap.add_argument("--h", type=float, nargs="*", default=list(R.H_OVER_S), help="h in spacings")
+    ap.add_argument("--no-accuracy", action="store_true", help="study 1 only (no figure)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "images" / "regime.png"))
     args = ap.parse_args()
 
@@ -47,14 +57,14 @@ def main():
     print(f"Study 1: a {R.COLUMN} column at rest, settled {args.t_settle:g} s, then free "
           f"({args.t_free:g} s GPU, {args.t_free_direct:g} s direct sums)\n")
     print("| h / s | method | cells per h | grid | dt (ms) | paired (settled) | paired (end) | KE (g a) | "
-          "top drift (s) | stand-off x / z / floor (s) | on a face | ms/step |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "top drift (s) | stand-off x / z / floor (s) | on a face | ms/step | paired at the direct sums' end |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in sorted(rows, key=lambda r: (r["h_over_s"], r["method"] != "gpu")):
         so = r["stand_off"]
         print(f"| {r['h_over_s']:g} | {r['method']} | {r['cells_per_h']:.2f} | {'x'.join(map(str, r['grid']))} | "
               f"{1e3 * r['dt']:.4f} | {100 * r['paired_start']:.1f}% | {100 * r['paired']:.1f}% | "
               f"{r['kinetic_end']:.2e} | {r['top_drift']:+.2f} | {so['x']:.2f} / {so['z']:.2f} / {so['floor']:.2f} | "
-              f"{so['on_face']} | {r['ms_per_step']:.0f} |")
+              f"{so['on_face']} | {r['ms_per_step']:.0f} | {paired_at(r, args.t_free_direct)} |")
     for method in ("gpu", "direct"):
         sel = [r for r in rows if r["method"] == method]
         if sel:
@@ -62,6 +72,8 @@ def main():
             where = f"h = {onset:g} s" if onset is not None else f"not within h = {min(args.h):g}-{max(args.h):g} s"
             print(f"\npairing begins ({method}, over {100 * R.PAIRED_ONSET:g}% paired at the end): {where}")
 
+    if args.no_accuracy:
+        return
     log("study 2: settling the 12^3 column by the direct sums")
     state = R.accuracy_state(free_steps=20)
     errs = R.run_accuracy(state, log=log)
