@@ -71,9 +71,9 @@ def test_a_short_pairing_run_reads_a_column_near_rest(ctx):
 
 
 def test_the_force_error_falls_on_a_finer_grid(ctx):
-    """The lattice after 6 direct-sum steps at h = 2.4 s: at 3.2 cells per h the GPU's force
+    """The lattice after 3 direct-sum steps at h = 2.4 s: at 3.2 cells per h the GPU's force
     was 8.6 g rms from the direct sums on the settled column, at 4.8 cells 1.5 g."""
-    state = R.accuracy_state(t_settle=0.001)
+    state = R.accuracy_state(t_settle=0.0005)
     assert not np.any(np.isnan(state.position))
     coarse, fine = R.run_accuracy(state, cells=(3.2, 4.8), steps=1)
     for r in (coarse, fine):
