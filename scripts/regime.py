@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where particles pair, and the grid's force error, against the kernel radius h.
 
-    python3 scripts/regime.py           # about 20 min on llvmpipe, 2 cores shared with other runs
+    python3 scripts/regime.py           # 34 min on llvmpipe, 2 cores shared with four other runs
 
 Study 1: the dam break's model on a column 8 x 16 x 8 spacings at rest in a closed box,
 h = 2.0, 2.4, 3.0, 3.5, 4.0 spacings at 4-5.25 cells per h, settled 0.05 s from the
