@@ -330,11 +330,12 @@ def run_info(args) -> int:
         if args.set:
             raise ParameterError("--set needs a SCENE")
         return 0
+    from .model import resolution
     from .sim.scenes import load_scene
     scene = load_scene(args.scene, **dict(parse_override(text) for text in args.set))
     est = resources.estimate(scene.params, len(scene.position), scene.emit_time is not None)
     print(f"scene: {scene.name}")
-    for line in est.lines():
+    for line in resolution.describe(scene.params) + est.lines():
         print(line)
     available = resources.host_available()
     if available is not None:

@@ -41,11 +41,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import inputs
+from ..model import inputs, resolution
 from ..model.errors import ParameterError
 from ..model.inputs import Key
 from ..model.obstacles import Annulus, cup
-from ..model.params import Params, names as param_names
+from ..model.params import DENSITY_KERNELS, Params, names as param_names
+from . import timestep
 from .builtin import SCENES
 from .tomlwrite import dump_toml
 
@@ -126,19 +127,46 @@ def _params(spec, overrides) -> Params:
         if given in overrides:
             raw.pop(dropped, None)
     raw.update(overrides)
-    if "mass" not in raw:
-        # a lattice at the first block's (or the emitter's) spacing sits at the rest density
+    rest = inputs.number(Key("params", "rest_density"), raw.get("rest_density", Params.rest_density))
+    # what the scene leaves out follows from its spacing (glsph/model/resolution.py)
+    if "mass" in raw:
+        spacing = resolution.spacing_of(inputs.number(Key("params", "mass"), raw["mass"], lo=0, lo_open=True), rest)
+    else:
         first = spec["block"][0] if spec.get("block") else spec["emitter"]
         where = Key("block", "spacing", 0) if spec.get("block") else Key("emitter", "spacing")
         spacing = inputs.number(where, first.get("spacing"), lo=MIN_SPACING, hi=1e100)   # cubed below
-        rest = inputs.number(Key("params", "rest_density"), raw.get("rest_density", Params.rest_density))
-        raw["mass"] = rest * spacing ** 3
+    derived = {k for k in ("h", "mass", "grid", "dt") if k not in raw and not (k == "grid" and "n" in raw)}
+    h = inputs.number(Key("params", "h"), raw.setdefault("h", resolution.h_from_spacing(spacing)), lo=0, lo_open=True)
+    if "mass" not in raw:
+        # a lattice at the first block's (or the emitter's) spacing reads the rest density inside
+        kernel = inputs.choice(Key("params", "density_kernel"), raw.get("density_kernel", Params.density_kernel),
+                               DENSITY_KERNELS)
+        raw["mass"] = resolution.lattice_mass(rest, spacing, h, kernel)
+    if "grid" not in raw and "n" not in raw:
+        raw["grid"] = resolution.grid_from_h(inputs.vector(Key("params", "domain"), raw.get("domain", Params.domain)), h)
     try:
-        return Params.create(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
+        params = Params.create(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
+        return params if "dt" in raw else params.replace(dt=_stable_dt(params, spec))
     except ParameterError as exc:
         key = exc.key if exc.key is not None else next((k for k in raw if str(exc).startswith(f"{k} ")), None)
-        from_file = key is not None and str(key) not in overrides     # an override has no line in the file
-        raise ParameterError(str(exc), key=Key("params", str(key)) if from_file else None) from None
+        # an override has no line in the file, nor has what followed from the spacing
+        from_file = key is not None and str(key) not in overrides and str(key) not in derived
+        message = str(exc)
+        if str(key) in derived:
+            message += (f" (the scene gives no {key}: it followed from the spacing {spacing:.4g}, "
+                        f"glsph/model/resolution.py; give {key} instead)")
+        raise ParameterError(message, key=Key("params", str(key)) if from_file else None) from None
+
+
+def _stable_dt(params, spec) -> float:
+    """The stability bound for the scene's fastest start (a block's or the emitter's speed and
+    a fall through the domain), to two significant figures, rounded down."""
+    starts = [b.get("velocity", [0, 0, 0]) for b in spec.get("block", [])]
+    if spec.get("emitter") is not None:
+        starts.append(spec["emitter"].get("velocity", [0, 0, 0]))
+    bound, _ = timestep.scene_bound(params, np.array([inputs.vector("velocity", v) for v in starts], float))
+    scale = 10.0 ** (math.floor(math.log10(bound)) - 1)
+    return math.floor(bound / scale) * scale
 
 
 def build_scene(spec: dict, **overrides) -> Scene:

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..gpu.context import get_context, park_framebuffer
 from ..gpu.state import ParticleState
-from ..model import inputs
+from ..model import inputs, resolution
 from ..model.errors import CheckpointError, GlsphWarning, ParameterError
 from ..model.files import write_atomic
 from ..model.obstacles import MAX_OBSTACLES, Annulus
@@ -133,6 +133,9 @@ class Simulation:
             self._warn(f"dt = {params.dt:g} exceeds the stability bound {self.dt_bound:.3g} s "
                        f"({', '.join(f'{k} {v:.3g}' for k, v in self.dt_limits.items())}); "
                        "expect trouble, or set adaptive_dt")
+        regime = resolution.pairing_warning(params.h, resolution.spacing_of(params.mass, params.rest_density))
+        if regime is not None:
+            self._warn(regime)
 
     def _warn(self, message):
         self.warnings.append(message)
