@@ -6,6 +6,7 @@ import numpy as np
 
 import glsph
 from glsph import Params
+from glsph.model.params import PLAIN_MODEL
 
 
 def rel_err(got, want):
@@ -22,7 +23,7 @@ def rel_l2(got, want):
 def cloud_params(n=32, **kw):
     """A unit box with h = 0.2 and O(1) fields: about 600 particles at density ~1."""
     base = dict(h=0.2, mass=1.0 / 600 * 0.125, rest_density=1.0, gas_constant=20.0,
-                viscosity=0.05, surface_tension=0.02, surface_threshold=0.5, dt=0.001)
+                viscosity=0.05, surface_tension=0.02, surface_threshold=0.5, dt=0.001, **PLAIN_MODEL)
     base.update(kw)
     return Params.create(n=n, **base)
 
@@ -121,3 +122,9 @@ def centres(p):
 
 def rel(a, b):
     return np.linalg.norm(np.asarray(a) - np.asarray(b)) / np.linalg.norm(b)
+
+
+def plain_params(**kw):
+    """Params on Müller's model with nothing added (PLAIN_MODEL): the oracle's hand-worked
+    cases and independent kernels are written for it; a field given here wins."""
+    return Params.create(**{**PLAIN_MODEL, **kw})

@@ -33,6 +33,12 @@ NO_SLIP = ("none", "floor", "all")
 SCHEMES = ("glsph", "paper")
 
 
+# Müller's model with nothing added: poly6's density, no walls, negative pressure kept (the
+# defaults before the liquid model above). The tests of one pass or one term, and states
+# recorded on it, name it; no built-in scene runs on it.
+PLAIN_MODEL = {"density_kernel": "poly6", "walls": False, "clamp_pressure": False, "wall_force": "gradient"}
+
+
 def scheme_name(scheme) -> str:
     """A scheme's name, checked: "glsph" or "paper" (or an object with such a .name)."""
     name = getattr(scheme, "name", scheme)
@@ -53,7 +59,7 @@ class Params:
     mass: float = 4.3e-5                # mass of one particle
     rest_density: float = 1.0
     gas_constant: float = 400.0         # k in p = k (rho - rho_0)
-    viscosity: float = 0.02             # mu
+    viscosity: float = 1e-3             # mu = rho_0 nu; with rest_density 1, nu in m^2/s (water: 1e-6)
     surface_tension: float = 0.0        # sigma; 0 drops the colour pass
     surface_threshold: float = 1.5      # eps: no surface force where |n| <= eps
     gravity: tuple = (0.0, -9.81, 0.0)
@@ -63,9 +69,9 @@ class Params:
     integrator: str = "symplectic_euler"
     sampling: str = "cubic"             # cubic: Catmull-Rom over 4^3 cells; exact: trilinear
                                         # texelFetch of 8 cells; hardware: bilinear texture()
-    density_kernel: str = "poly6"       # W of the density (and the walls' and the solid's): Müller's
-                                        # poly6, or Wendland C2, whose gradient peaks at h / 4, inside
-                                        # the spacing, so its own pressure gradient does not pair particles
+    density_kernel: str = "wendland"    # W of the density (and the walls' and the solid's): Wendland C2,
+                                        # whose gradient peaks at h / 4, inside the spacing, so its own
+                                        # pressure gradient does not pair particles, or Müller's poly6
     pressure_kernel: str = "wendland"   # grad W of the pressure force: Müller's spiky,
                                         # Wendland C2 (smooth at r = 0, so the grid resolves it), or
                                         # poly6; the density kernel's own is energy-consistent
@@ -73,10 +79,11 @@ class Params:
                                         # on the Pareto front at no measurable cost (docs/bench.md)
     splat_filter: bool = False          # splat the density kernel compensated for the sampling's smoothing
                                         # (glsph/model/splat_filter.py): a pair reads W on average
-    clamp_pressure: bool = False        # p = k max(rho - rho_0, 0): no suction at the free surface
-    walls: bool = False                 # solids count as liquid at rest (glsph/model/walls.py)
-    wall_force: str = "gradient"        # -(p_i/rho_i) grad D_w; mirror: -(p_i/rho_i) G_p; solid: the box's half
-                                        # of grad D_w plus the solid's own pressure (glsph/model/walls.py)
+    clamp_pressure: bool = True         # p = k max(rho - rho_0, 0): no suction at the free surface
+    walls: bool = True                  # solids count as liquid at rest (glsph/model/walls.py)
+    wall_force: str = "solid"           # solid: the box's half of grad D_w plus the solid's own pressure,
+                                        # which keeps the energy (glsph/model/walls.py); gradient:
+                                        # -(p_i/rho_i) grad D_w; mirror: -(p_i/rho_i) G_p
     solid_mass: float = 1.0             # wall_force = "solid": a solid cell's mass, in rho_0 dx^3
     wall_layers: bool = False           # the box's solid as layers of the particles' spacing, not a
                                         # continuum: a lattice reads at a face what it reads inside

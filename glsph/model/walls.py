@@ -55,10 +55,13 @@ Wendland's peaks at h / 4. The field margin is then at least h deep
 (Params.field_margin), so the solid reaches as far as any kernel does, and
 solid_mass = 1 is frozen liquid at rest density; with the margin's two cells
 of before, a kernel 6.4 cells wide lost its floor layer onto the floor
-(docs/validation.md). An obstacle keeps its whole
--(p_i / rho_i^2) G: its wall may be thinner than h with air behind, and cells
-inside it could not hold the density a thick solid's would (its half-space
-D_w is a model of the liquid's side only).
+(docs/validation.md). An obstacle takes the same energy-consistent half of
+its G but has no frozen solid of its own: its wall may be thinner than h with
+air behind, and cells inside it could not hold the density a thick solid's
+would (its half-space D_w is a model of the liquid's side only). With its
+whole G the cup's wall and base did work on the liquid wherever its pressure
+was high: in the liquid regime's pour, the liquid's energy did not fall after
+the jet stopped (docs/validation.md, "Is it a liquid").
 
 All are fixed once the domain and the obstacles are, so they are computed
 here once, in float64 on the CPU, and sampled on the GPU like the other
@@ -345,6 +348,8 @@ def wall_field(params, obstacles=()) -> np.ndarray:
         out[..., 0:3] *= 0.5                        # the box's energy-consistent half
     if obstacles:
         extra = obstacle_field(params, obstacles, centres).reshape(box.shape)
+        if params.wall_force == "solid":
+            extra[..., 0:3] *= 0.5                  # the obstacles' too: no solid of theirs makes up the rest
         if params.no_slip == "floor":
             extra[..., 4] = 0.0                     # friction on the box's floor alone
         elif params.skin_friction > 0:

@@ -15,8 +15,8 @@ from glsph.sim import resources
 from glsph.model.errors import ResourceError
 from glsph.sim.scenes import load_scene
 
-TANK = "[params]\nn = 16\ndt = 0.0015\n[[block]]\nlo = [0, 0, 0]\nhi = [1, 0.3, 1]\nspacing = 0.05\n"
-TINY = ["--size", "48x36", "--no-gif", "--set", "n=16"]
+TANK = "[params]\nn = 16\nh = 0.2\ndt = 0.0015\n[[block]]\nlo = [0, 0, 0]\nhi = [1, 0.3, 1]\nspacing = 0.0834\n"
+TINY = ["--size", "48x36", "--no-gif", "--set", "n=16", "--set", "h=0.2"]
 
 
 def main(capsys, *argv):
@@ -104,8 +104,8 @@ def test_bad_set_values(capsys, tmp_path, setting, words):
     (TANK.replace("[[block]]", "[block]"), "[block]", ["[[block]]"]),
     ("[params]\nn = 16\n[[emitter]]\nradius = 0.1\n", "[[emitter]]", ["[emitter]"]),
     (TANK + '[obstacle]\ntype = "cup"\n', "[obstacle]", ["[[obstacle]]"]),
-    (TANK.replace("0.05", "1e-6"), "spacing = 1e-6", ["spacing", "particles"]),
-    (TANK.replace("dt = 0.0015\n", "").replace("0.05", "1e200"), "spacing = 1e200",
+    (TANK.replace("0.0834", "1e-6"), "spacing = 1e-6", ["spacing", "particles"]),
+    (TANK.replace("dt = 0.0015\n", "").replace("0.0834", "1e200"), "spacing = 1e200",
      ["spacing = 1e+200", "1e+100"]),          # cubed for the mass: it overflowed
     (TANK + '[[obstacle]]\ntype = "cone"\n', 'type = "cone"', ["type = 'cone'", '"cup" or "annulus"']),
 ])
@@ -172,11 +172,11 @@ def test_an_oversized_grid_is_refused_within_a_second(capsys, tmp_path, n, limit
 def test_max_memory_and_info(capsys, tmp_path):
     line = one_error(capsys, "render", "tank", "--out", tmp_path, "--max-memory", "1M", *TINY)
     assert "--max-memory" in line and "MiB" in line
-    assert cli.main(["info", "tank", "--set", "n=16"]) == 0
+    assert cli.main(["info", "tank", "--set", "n=16", "--set", "h=0.2"]) == 0
     out = capsys.readouterr().out
-    est = resources.estimate(load_scene("tank", n=16).params, 2400)
+    est = resources.estimate(load_scene("tank", n=16, h=0.2).params, 2400)
     assert f"GPU total: {resources.size_text(est.gpu_bytes)}" in out and "fits: yes" in out
-    line = one_error(capsys, "info", "tank", "--set", "n=16", "--max-memory", "1K")
+    line = one_error(capsys, "info", "tank", "--set", "n=16", "--set", "h=0.2", "--max-memory", "1K")
     assert "more than --max-memory" in line
 
 

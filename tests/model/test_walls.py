@@ -102,7 +102,7 @@ def test_cup_floor_and_wall_match_the_quadrature(density):
     way behind its face (a liquid inside the cup sees no air through it), so the
     solid for a cell inside is the box's outside, the base and everything beyond
     the inner face up to the rim."""
-    p = Params.create(n=32, h=0.2, walls=True, density_kernel=density)
+    p = Params.create(n=32, h=0.2, walls=True, wall_force="gradient", density_kernel=density)
     wall, base = cup()
     W = wall_field(p, (wall, base))
     scale = wall_scale(p)
@@ -146,3 +146,17 @@ def test_the_frozen_solid_is_as_deep_as_a_kernel_reaches(h_cells, margin):
     # the solid below the floor's middle reaches h down
     depth = np.sum(W[8 + margin, :margin, 8 + margin, 5] > 0) * p.dx
     assert depth >= p.h
+
+
+def test_solid_walls_push_with_half_of_every_walls_gradient():
+    """With wall_force = "solid" the box's and the obstacles' G are both half of grad D_w,
+    the energy-consistent half of Müller's pair form; D_w and L_w are the gradient walls'."""
+    p = Params.create(n=32, h=0.2, walls=True, wall_force="gradient", density_kernel="wendland")
+    full = wall_field(p, cup())
+    q = p.replace(wall_force="solid")
+    half = wall_field(q, cup())
+    o = q.field_margin - p.field_margin                    # the same cell centres on both grids
+    inner = half[o:-o, o:-o, o:-o]
+    np.testing.assert_allclose(inner[..., 3:5], full[..., 3:5], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(inner[..., 0:3], 0.5 * full[..., 0:3], rtol=1e-12, atol=1e-12)
+    assert np.abs(full[..., 0:3]).max() > 0

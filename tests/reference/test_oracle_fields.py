@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from glsph.reference import oracle, pairs
-from glsph.model.params import Params
+from tests.helpers import plain_params
 from tests.helpers import (SAMPLING_KERNELS, W, centres, corners_ref, grad_pk, gradW, lapl_visc, laplW,
                            sample_ref)
 
@@ -38,7 +38,7 @@ def brute_direct(x, v, p):
 # ---------------------------------------------------------------- direct sums
 
 def test_single_particle_direct():
-    p = Params.create(n=16, h=0.2, mass=0.01, surface_tension=1.0, surface_threshold=0.0)
+    p = plain_params(n=16, h=0.2, mass=0.01, surface_tension=1.0, surface_threshold=0.0)
     out = oracle.evaluate([[0.4, 0.5, 0.6]], [[1.0, -2.0, 3.0]], p)
     assert 315 / (64 * math.pi * 0.2 ** 3) == pytest.approx(195.83518388260555, rel=1e-14)
     assert out["density"][0] == pytest.approx(0.01 * 195.83518388260555, rel=1e-13)
@@ -49,7 +49,7 @@ def test_single_particle_direct():
 
 def test_two_particles_hand_worked():
     h, m, k, rho0, mu, sigma, r = 0.2, 0.01, 3.0, 1.0, 0.1, 0.7, 0.125
-    p = Params.create(n=16, h=h, mass=m, gas_constant=k, rest_density=rho0, viscosity=mu,
+    p = plain_params(n=16, h=h, mass=m, gas_constant=k, rest_density=rho0, viscosity=mu,
                       surface_tension=sigma, surface_threshold=0.0, gravity=(0.0, -1.0, 0.0),
                       pressure_kernel="spiky")
     x = np.array([[0.375, 0.5, 0.5], [0.5, 0.5, 0.5]])
@@ -86,7 +86,7 @@ def test_two_particles_hand_worked():
 
 
 def test_two_particles_beyond_h_do_not_interact():
-    p = Params.create(n=16, h=0.2, mass=0.01, surface_tension=1.0, surface_threshold=0.0)
+    p = plain_params(n=16, h=0.2, mass=0.01, surface_tension=1.0, surface_threshold=0.0)
     x = np.array([[0.3, 0.5, 0.5], [0.3, 0.5, 0.7001]])
     out = oracle.evaluate(x, [[0, 0, 0], [0, 0, 1.0]], p)
     np.testing.assert_allclose(out["density"], 0.01 * 315 / (64 * math.pi * 0.2 ** 3), rtol=1e-13)
@@ -96,7 +96,7 @@ def test_two_particles_beyond_h_do_not_interact():
 
 def test_clamp_pressure_cuts_suction():
     h, m, r = 0.2, 0.01, 0.125
-    base = Params.create(n=16, h=h, mass=m, gas_constant=3.0, rest_density=3.0,   # rho 2.40 < rho_0
+    base = plain_params(n=16, h=h, mass=m, gas_constant=3.0, rest_density=3.0,   # rho 2.40 < rho_0
                          pressure_kernel="spiky")
     x = np.array([[0.375, 0.5, 0.5], [0.5, 0.5, 0.5], [0.5, 0.5, 0.6]])
     free = oracle.evaluate(x[:2], np.zeros((2, 3)), base)
@@ -119,7 +119,7 @@ def test_direct_matches_double_loop(monkeypatch):
     rng = np.random.default_rng(123)
     x = rng.uniform(0.3, 0.6, (25, 3))
     v = rng.normal(0, 1, (25, 3))
-    p = Params.create(n=16, h=0.2, mass=0.002, surface_tension=0.3, surface_threshold=0.5)
+    p = plain_params(n=16, h=0.2, mass=0.002, surface_tension=0.3, surface_threshold=0.5)
     got, want = oracle.evaluate(x.astype(np.float32), v, p), brute_direct(x.astype(np.float32).astype(float), v, p)
     assert np.count_nonzero(np.linalg.norm(want["surface_force"], axis=1)) > 0
     for key in want:
@@ -137,7 +137,7 @@ def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp, sche
     # non-cubic grid, so that the [k, j, i] order and the per-axis sizes are tested;
     # cells far from particles have D < rho_0, so a pressure clamp matters
     extra = {"clamp_pressure": True} if clamp else {}
-    p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, mass=0.003, gas_constant=2.0,
+    p = plain_params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, mass=0.003, gas_constant=2.0,
                rest_density=1.0, viscosity=0.3, self_correction=self_correction,
                sampling=kernels[0], pressure_kernel=kernels[1], **extra)
     split = scheme == "glsph"
@@ -191,7 +191,7 @@ def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp, sche
 
 
 def test_unknown_scheme_is_refused():
-    p = Params.create(n=16, h=0.2)
+    p = plain_params(n=16, h=0.2)
     x = np.full((1, 3), 0.5)
     with pytest.raises(ValueError, match="scheme"):
         oracle.force(x, x, None, oracle.density(x, None, p), p, scheme="split")
@@ -203,7 +203,7 @@ def test_unknown_scheme_is_refused():
 def test_sampling_reproduces_linear_fields_in_the_whole_domain(sampling):
     """With the field's margin a point anywhere in the domain, faces and corners
     included, has its whole stencil on real cells: linear fields come out exact."""
-    p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, sampling=sampling)
+    p = plain_params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, sampling=sampling)
     c = centres(p)
     coef = np.array([0.7, -1.3, 2.9])
     field = 0.25 + c @ coef
@@ -225,7 +225,7 @@ def test_sampling_reproduces_linear_fields_in_the_whole_domain(sampling):
 
 
 def test_cubic_sampling_reproduces_quadratics_and_trilinear_does_not():
-    p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, sampling="cubic")
+    p = plain_params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, sampling="cubic")
     c = centres(p)
     field = (c ** 2) @ np.array([1.0, -2.0, 0.5]) + c[..., 0] * c[..., 1]
     pts = np.random.default_rng(123).uniform(0, 1, (100, 3)) * np.array(p.domain)
@@ -237,7 +237,7 @@ def test_cubic_sampling_reproduces_quadratics_and_trilinear_does_not():
 
 def test_sampling_clamps_beyond_the_margin():
     """Trilinear clamps each index; a point this far out is already outside the domain."""
-    p = Params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, sampling="exact")
+    p = plain_params(grid=(8, 12, 16), domain=(0.5, 0.75, 1.0), h=0.15, sampling="exact")
     coef = np.array([0.7, -1.3, 2.9])
     field = 0.25 + centres(p) @ coef
     dx, L = p.dx, np.array(p.domain)
@@ -257,7 +257,7 @@ def test_sample_gradient_is_the_derivative_of_the_sampling(sampling):
     """grad S(P) against central differences of S itself (the energy lab's exact wall
     gradient); a wrong derivative weight is off by O(1), the differences by 1e-8."""
     from glsph.reference.sampling import sample, sample_gradient
-    p = Params.create(n=16, h=0.2, sampling=sampling)
+    p = plain_params(n=16, h=0.2, sampling=sampling)
     rng = np.random.default_rng(3)
     field = rng.normal(size=p.field_grid[::-1])
     x = rng.uniform(0.05, 0.95, (20, 3))

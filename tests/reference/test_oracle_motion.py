@@ -7,7 +7,7 @@ import pytest
 
 from glsph.reference import oracle
 from glsph.model.obstacles import Annulus
-from glsph.model.params import Params
+from tests.helpers import plain_params
 
 
 # ---------------------------------------------------------------- collisions
@@ -16,7 +16,7 @@ E = 0.5
 
 
 def collide1(x, v, obstacles=(), params=None):
-    params = params or Params.create(n=16, h=0.2, restitution=E)
+    params = params or plain_params(n=16, h=0.2, restitution=E)
     xs, vs = oracle.collide(np.array([x], float), np.array([v], float), params, obstacles)
     return xs[0], vs[0]
 
@@ -92,7 +92,7 @@ def test_collide_order_obstacles_then_box():
     ((0.0, 0.5, 2.0), (-1.0, 1.0, 1.0), (0.0, 0.5, 2.0), (-1.0, 1.0, 1.0)),     # on the faces: nothing
 ])
 def test_collide_box(x, v, x_want, v_want):
-    p = Params(grid=(16, 8, 32), domain=(1.0, 0.5, 2.0), h=0.2, restitution=E)
+    p = plain_params(grid=(16, 8, 32), domain=(1.0, 0.5, 2.0), h=0.2, restitution=E)
     xs, vs = collide1(x, v, params=p)
     np.testing.assert_array_equal(xs, x_want)
     np.testing.assert_array_equal(vs, v_want)
@@ -101,7 +101,7 @@ def test_collide_box(x, v, x_want, v_want):
 # ---------------------------------------------------------------- integration
 
 def test_symplectic_euler_constant_acceleration():
-    p = Params.create(n=16, h=0.2, dt=0.01)
+    p = plain_params(n=16, h=0.2, dt=0.01)
     x, v = np.array([[0.5, 0.5, 0.5]]), np.array([[0.5, 1.0, 0.0]])
     a = np.array([[0.0, -10.0, 3.0]])
     x1, v1, al = oracle.integrate(x, v, [True], a, p)
@@ -116,7 +116,7 @@ def test_symplectic_euler_constant_acceleration():
 
 
 def test_verlet_first_step_and_after():
-    p = Params.create(n=16, h=0.2, dt=0.01, integrator="verlet")
+    p = plain_params(n=16, h=0.2, dt=0.01, integrator="verlet")
     x0, v0 = np.array([[0.5, 0.5, 0.5]]), np.array([[0.5, 1.0, 0.0]])
     a = np.array([[0.0, -10.0, 3.0]])
     x1, v1, _ = oracle.integrate(x0, v0, [True], a, p)          # x_prev = x - dt v
@@ -139,7 +139,7 @@ def test_verlet_first_step_and_after():
 
 
 def test_verlet_collision_uses_the_position_velocity():
-    p = Params.create(n=16, h=0.2, dt=0.01, integrator="verlet", restitution=E)
+    p = plain_params(n=16, h=0.2, dt=0.01, integrator="verlet", restitution=E)
     x, v = np.array([[0.5, 0.001, 0.5]]), np.array([[0.0, -1.0, 0.0]])
     xn, vn, _ = oracle.integrate(x, v, [True], np.zeros((1, 3)), p)   # x' y = -0.009
     np.testing.assert_allclose(xn, [[0.5, 0.0, 0.5]], atol=1e-15)
@@ -147,7 +147,7 @@ def test_verlet_collision_uses_the_position_velocity():
 
 
 def test_emission_and_inactive_particles():
-    p = Params.create(n=16, h=0.2, dt=0.01)
+    p = plain_params(n=16, h=0.2, dt=0.01)
     x = np.array([[0.5, 0.5, 0.5], [0.2, 0.3, 0.4], [0.6, 0.7, 0.8], [0.1, 0.1, 0.1]])
     v = np.array([[1.0, 0.0, 0.0], [0.0, -3.0, 0.0], [0.0, 0.0, 2.0], [1.0, 1.0, 1.0]])
     a = np.full((4, 3), 100.0)
@@ -166,7 +166,7 @@ def test_emission_and_inactive_particles():
 
 
 def test_step_single_particle_free_fall_and_density():
-    p = Params.create(n=16, h=0.2, dt=0.01, mass=0.01, self_correction=True)
+    p = plain_params(n=16, h=0.2, dt=0.01, mass=0.01, self_correction=True)
     x = np.array([[0.4, 0.6, 0.5], [0.9, 0.9, 0.9]])
     v = np.array([[0.1, 0.0, 0.0], [0.0, 0.0, 0.0]])
     W0 = 315 / (64 * math.pi * 0.2 ** 3)

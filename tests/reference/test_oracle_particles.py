@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from glsph.reference import oracle
-from glsph.model.params import Params
+from tests.helpers import plain_params
 from tests.helpers import (SAMPLING_KERNELS, W, corners_ref, grad_pk, gradW, laplW, rel, sample_ref,
                            stencil_ref)
 
@@ -19,7 +19,7 @@ from tests.helpers import (SAMPLING_KERNELS, W, corners_ref, grad_pk, gradW, lap
 def test_grid_per_particle_terms_by_hand(scheme, kernels):
     """evaluate_grid's per-particle assembly, from the hand-sampled brute-force fields."""
     # eps > 0: an isolated particle's |n| is rounding noise, whose direction means nothing
-    p = Params(grid=(8, 8, 8), domain=(1, 1, 1), h=0.25, mass=0.01, gas_constant=2.0, viscosity=0.2,
+    p = plain_params(grid=(8, 8, 8), domain=(1, 1, 1), h=0.25, mass=0.01, gas_constant=2.0, viscosity=0.2,
                surface_tension=0.5, surface_threshold=1e-6, self_correction=True,
                sampling=kernels[0], pressure_kernel=kernels[1])
     split = scheme == "glsph"
@@ -64,7 +64,7 @@ def test_grid_converges_to_direct_on_random_cloud():
     rng = np.random.default_rng(123)
     x = rng.uniform(0.25, 0.75, (300, 3))
     v = rng.normal(0, 0.1, (300, 3))
-    base = Params.create(n=16, h=0.2, mass=2e-4)
+    base = plain_params(n=16, h=0.2, mass=2e-4)
     direct = oracle.evaluate(x, v, base)
     # density: second order in dx (trilinear sampling of a smooth field)
     err = {}
@@ -97,7 +97,7 @@ def test_density_error_at_32_on_jittered_lattice(self_correction):
     rng = np.random.default_rng(123)
     x = jittered_lattice(rng)
     assert len(x) == 2400
-    p = Params.create(n=32, h=0.2, self_correction=self_correction)
+    p = plain_params(n=32, h=0.2, self_correction=self_correction)
     want = oracle.evaluate(x, np.zeros_like(x), p)["density"]
     got = oracle.particle_density(oracle.density(x, None, p), x, p)
     err = rel(got, want)
@@ -109,7 +109,7 @@ def test_density_error_at_32_on_jittered_lattice(self_correction):
 @pytest.mark.parametrize("pos", [(0.4137, 0.5521, 0.4689), (0.012, 0.5, 0.993)])
 def test_self_correction_single_particle(pos):
     h, m = 0.2, 0.01
-    on = Params.create(n=16, h=h, mass=m, gas_constant=5.0, viscosity=0.3, self_correction=True)
+    on = plain_params(n=16, h=h, mass=m, gas_constant=5.0, viscosity=0.3, self_correction=True)
     off = on.replace(self_correction=False)
     x, v = np.array([pos]), np.array([[0.5, -1.0, 2.0]])
     W0 = 315 / (64 * math.pi * h ** 3)
@@ -138,7 +138,7 @@ def test_self_correction_single_particle(pos):
 
 def test_inactive_particles_change_nothing():
     rng = np.random.default_rng(123)
-    p = Params.create(n=16, h=0.2, mass=5e-4, surface_tension=0.5, surface_threshold=0.1)
+    p = plain_params(n=16, h=0.2, mass=5e-4, surface_tension=0.5, surface_threshold=0.1)
     xa = rng.uniform(0.3, 0.7, (60, 3))
     va = rng.normal(0, 1, (60, 3))
     # ghosts on top of live particles, elsewhere, and outside the domain
