@@ -4,22 +4,22 @@ why its parameters are what they are."""
 from __future__ import annotations
 
 
-# Box walls that keep the energy: half the wall-density force, the solid cells' own
-# pressure, and the density's kernel for the pressure gradient (glsph/model/walls.py),
-# Wendland C2 for both: poly6's own gradient pairs particles at h = 2.4 spacings;
-# the field margin is then at least h, the frozen solid's depth (Params.field_margin)
-ENERGY_WALLS = {"walls": True, "wall_force": "solid", "density_kernel": "wendland", "pressure_kernel": "wendland"}
+# Every scene runs on one model, Params' defaults (glsph/model/params.py): Wendland C2 for
+# the density and its pressure gradient, walls that keep the energy, no suction at the free
+# surface. A scene states its physics: geometry, the particles' spacing, the liquid's rest
+# density, sound speed (gas_constant = c^2), viscosity and surface tension, and gravity;
+# h, the grid and dt follow from the spacing unless given (glsph/model/resolution.py).
+# Viscosities are kinematic in m^2/s (rest_density 1): water's is 1e-6.
+
 # The dam break's floor: a turbulent boundary layer's skin friction on a smooth floor,
 # c_f = 0.0592 Re_x^(-1/5) at Re_x = U x / nu of 1e5 to 1e6 (the surge's 1-2 m/s over
 # 0.1-0.5 m of water), is 0.003 to 0.006; that layer is far thinner than the kernel
 # (h = 20 mm), so the floor takes the law, not the viscosity, and the side walls slip.
 FLOOR_FRICTION = {"no_slip": "floor", "skin_friction": 0.004}
-
-
-def _container_params(mass, viscosity, **more) -> dict:
-    """The cup's and the tank's: the paper's 32^3 field, h = 0.2, walls, c = 20 m/s, no suction."""
-    return {"n": 32, "h": 0.2, "mass": mass, "rest_density": 1.0, "clamp_pressure": True, "walls": True,
-            "gas_constant": 400.0, "viscosity": viscosity, "dt": 0.0015, **more}
+# Kolb & Cuntz's cup as published: Müller's poly6 density at h = 6.25 spacings, the walls'
+# whole gradient force, a numerical viscosity (about 0.025 h c) that keeps the large
+# kernel from churning; in the liquid model's terms, the paper's own choices
+PAPER_MODEL = {"density_kernel": "poly6", "wall_force": "gradient"}
 
 
 def _paper_cup_spec() -> dict:
@@ -33,12 +33,11 @@ def _paper_cup_spec() -> dict:
         # (walls, glsph/model/walls.py). Negative pressure is cut so the falling jet
         # does not clump by suction. The viscosity is numerical (about 0.025 h c)
         # and keeps the large-kernel liquid from churning.
-        # Its walls are obstacles, which keep the whole wall force, and the box's walls
-        # only meet spilled liquid: the box's energy-keeping walls would change little,
-        # and the poly6 pressure gradient clumps a liquid this many spacings per h wide
-        # (6.25; the settled surface mesh holds 24% less than N m / rho_0, against 1%
-        # with Wendland's), so the cup keeps the full wall force and Wendland's gradient.
-        "params": _container_params(0.032 ** 3, 0.1, restitution=0.2),
+        # It keeps the paper's model (PAPER_MODEL): at 6.25 spacings per h Müller's model pairs
+        # 87% of its particles whatever the walls and kernels (docs/walls.md), the main job
+        # moved to `cup`; this scene serves the paper's Figure 4, the bench and its numbers.
+        "params": {"n": 32, "h": 0.2, "mass": 0.032 ** 3, "rest_density": 1.0, "gas_constant": 400.0,
+                   "viscosity": 0.1, "dt": 0.0015, "restitution": 0.2, **PAPER_MODEL},
         "emitter": {"center": [0.5, 0.85, 0.5], "radius": 0.1, "velocity": [0.0, -2.0, 0.0],
                     "spacing": 0.032, "count": 2400, "jitter": 0.05},
         "obstacle": [{"type": "cup", "center": [0.5, 0.5], "r_in": 0.26, "r_out": 0.32,
@@ -50,14 +49,16 @@ def _paper_cup_spec() -> dict:
 def _tank_spec() -> dict:
     return {
         "name": "tank",
-        "description": "a box of water at rest under gravity, 2400 particles, 32^3 grid",
-        # at rest: the wall field holds the floor layer up; a numerical viscosity of
-        # 0.05 h c damps the spurious currents of the large kernel
-        # The whole wall force and Wendland's gradient, as the cup: with the energy-keeping
-        # walls the pool sank to 0.83 H by 1.5 s (0.86 H with these) even with the solid
-        # h = 6.4 cells deep, and 0.80 H by 2 s with the 2 cells before (docs/validation.md)
-        "params": _container_params(0.05 ** 3, 0.2),
-        "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 0.3, 1.0], "spacing": 0.05, "jitter": 0.0}],
+        "description": "a pool 0.3 m deep at rest in a 1 m box, 2400 particles, h = 2.4 spacings, 56^3 grid",
+        # At rest: the test of a model that is a liquid (tests/sim/test_rest.py). 20 x 6 x 20
+        # particles 0.05 apart; h = 0.12 and the 56^3 grid (6.7 cells per h) follow from the
+        # spacing. gas_constant 400 is a sound speed of 20 m/s, eight times sqrt(2 g H), the
+        # fastest a collapse of the pool could move; nu = 1e-3 m^2/s (1000 x water's) damps
+        # the lattice's start in a few tenths of a second.
+        "params": {"rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3},
+        # It starts where the lattice settled, damped, under its weight (scripts/settle_tank.py):
+        # a lattice rings with its compression of 0.7% at the floor for seconds.
+        "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 0.3, 1.0], "spacing": 0.05, "settled": "tank_settled.npz"}],
         "camera": {"eye": [0.5, 1.0, 2.3], "target": [0.5, 0.2, 0.5], "fov": 40.0},
     }
 
@@ -66,10 +67,12 @@ def _spray_spec() -> dict:
     return {
         "name": "spray",
         "description": "a thin jet shot sideways across an empty box: sparse, few slice groups occupied",
-        "params": {"n": 32, "h": 0.1, "mass": 0.02 ** 3, "rest_density": 1.0, "clamp_pressure": True,
-                   "gas_constant": 400.0, "viscosity": 0.01, "dt": 0.0007},
-        "emitter": {"center": [0.08, 0.35, 0.5], "radius": 0.03, "velocity": [3.0, 2.0, 0.0],
-                    "spacing": 0.02, "count": 2400, "jitter": 0.05},
+        # 1200 particles 0.03 apart, three across the jet; h and the 92^3 grid follow from
+        # the spacing. c = 20 m/s is 5.6 times the jet's 3.6 m/s: it meets no wall until it
+        # lands; nu = 1e-3 m^2/s.
+        "params": {"rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3},
+        "emitter": {"center": [0.08, 0.35, 0.5], "radius": 0.045, "velocity": [3.0, 2.0, 0.0],
+                    "spacing": 0.03, "count": 1200, "jitter": 0.05},
         "camera": {"eye": [0.5, 0.6, 2.3], "target": [0.5, 0.4, 0.5], "fov": 40.0},
     }
 
@@ -101,11 +104,11 @@ def _dambreak_spec() -> dict:
         # The particles start where the column settled behind the gate, walls on,
         # not on the lattice (3.7% over rest density at the walls); the tank is
         # long enough for the data's last point (Z = 14 at T = 9.2).
+        # Its mass is rho_0 s^3, at which a lattice reads 1.7% over rho_0 (the column settled, and
+        # every dam-break run in docs/ was measured, at it); its grid is the one those ran on.
         "params": {"grid": [240, 40, 12], "domain": [15 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
-                   "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.5e-4,
-                   "restitution": 0.0, "clamp_pressure": True, "wall_layers": True, "splat_filter": True,
-                   **ENERGY_WALLS,
-                   **FLOOR_FRICTION},
+                   "mass": (a / 12) ** 3, "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.5e-4,
+                   "restitution": 0.0, "wall_layers": True, "splat_filter": True, **FLOOR_FRICTION},
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12,
                    "settled": "dambreak_settled.npz"}],
         "camera": {"eye": [0.75, 0.3, 1.9], "target": [0.75, 0.06, 0.0375], "fov": 40.0},
@@ -137,7 +140,26 @@ def _drop_spec() -> dict:
 
 
 def _cup_spec() -> dict:
-    return {**_paper_cup_spec(), "name": "cup"}
+    """The paper's cup and pour as a liquid: the same cup, nozzle, jet and volume of liquid
+    as paper-cup, with the kernel 2.4 particle spacings wide instead of 6.25."""
+    s = 0.1 / 2.4
+    return {
+        "name": "cup",
+        "description": "the paper's cup and pour as a liquid: 1090 particles, h = 2.4 spacings, 64^3 grid",
+        # 1090 particles of 0.0417 m hold the paper cup's 2400 of 0.032 m: the same volume,
+        # 12 across the cup where the paper has 16. h = 0.1 and the 64^3 grid (6.4 cells per
+        # h) follow from the spacing, dt from the stability bound. c = 20 m/s (gas_constant
+        # 400) is 4.5 times the jet's 4.4 m/s at the cup's floor: the impact compresses the
+        # jet's head by ~20% for a moment; at c = 45 m/s (twice the steps) the splash is
+        # not calmer (docs/validation.md, "Is it a liquid"). nu = 1e-3 m^2/s, 1000 x water's;
+        # the paper's cup needs 0.1 to keep its 6.25-spacing kernel from churning.
+        "params": {"rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3},
+        "emitter": {"center": [0.5, 0.85, 0.5], "radius": 0.1, "velocity": [0.0, -2.0, 0.0],
+                    "spacing": s, "count": 1090, "jitter": 0.05},
+        "obstacle": [{"type": "cup", "center": [0.5, 0.5], "r_in": 0.26, "r_out": 0.32,
+                      "height": 0.5, "base": 0.05}],
+        "camera": {"eye": [0.5, 1.25, 2.2], "target": [0.5, 0.3, 0.5], "fov": 40.0},
+    }
 
 
 SCENES = {"cup": _cup_spec, "paper-cup": _paper_cup_spec, "tank": _tank_spec, "spray": _spray_spec,

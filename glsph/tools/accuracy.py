@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.files import write_atomic
-from ..model.params import Params
+from ..model.params import PLAIN_MODEL, Params
 from ..reference import baseline, oracle
 
 STANDARD_G = 9.80665            # the unit of force per mass where a scene has no gravity
@@ -256,10 +256,30 @@ def start_key(scene) -> str:
     return "|" + hashlib.sha1(np.ascontiguousarray(scene.position, np.float64).tobytes()).hexdigest()[:16]
 
 
+def paper_tank_spec() -> dict:
+    """The tank as the paper's regime had it, the accuracy study's state near rest: 2400
+    particles 0.05 apart, h = 0.2 (4 spacings) on 32^3, the paper cup's model
+    (builtin.PAPER_MODEL) and a numerical viscosity of 0.2."""
+    from ..sim.builtin import PAPER_MODEL, SCENES
+    spec = SCENES["tank"]()
+    spec["params"] = {"n": 32, "h": 0.2, "mass": 0.05 ** 3, "rest_density": 1.0, "gas_constant": 400.0,
+                      "viscosity": 0.2, "dt": 0.0015, **PAPER_MODEL}
+    spec["name"], spec["description"] = "paper-tank", "the tank in the paper's regime: h = 0.2 on 32^3"
+    return spec
+
+
+def state_scene(name):
+    """The scene behind an accuracy state: the paper's cup and tank for "cup" and "tank" (the
+    study's Pareto axis and Figure 4 stand on the paper's regime), else the built-in scene."""
+    from ..sim.scenes import build_scene, load_scene
+    if name == "tank":
+        return build_scene(paper_tank_spec())
+    return load_scene("paper-cup" if name == "cup" else name)
+
+
 def _scene_state(name, steps, snapshot, cache, log):
     """A built-in scene after `snapshot` direct-sum steps of a run of `steps`, cached."""
-    from ..sim.scenes import load_scene
-    scene = load_scene(name)
+    scene = state_scene(name)
     start = start_key(scene)
     key = physics_key(scene.params, f"{name}|{steps}|{snapshot}|{len(scene.position)}{start}")
     path = cache_dir(cache) / f"{name}_direct_{snapshot}.npz"
@@ -278,8 +298,7 @@ def _scene_state(name, steps, snapshot, cache, log):
 def state_from_file(scene_name: str, path) -> State:
     """A state written by load_state (its .npz), read whatever its key: the particles stay
     a valid state to measure at the scene's current parameters (tests ship two)."""
-    from ..sim.scenes import load_scene
-    scene = load_scene(scene_name)
+    scene = state_scene(scene_name)
     with np.load(path) as data:
         x, v, a = data["position"], data["velocity"], data["alive"].astype(bool)
     return State(scene_name, scene.params, x, v, a, scene.obstacles, f"{scene_name} from {Path(path).name}")
@@ -292,7 +311,7 @@ def cloud_state(count: int = 2400) -> State:
     x = rng.uniform(0.25, 0.75, (count, 3))
     v = rng.normal(0.0, 0.3, (count, 3))
     params = Params.create(n=32, h=0.2, mass=0.125 / count, rest_density=1.0, gas_constant=20.0,
-                           viscosity=0.05, surface_tension=0.02, surface_threshold=0.5, dt=0.001)
+                           viscosity=0.05, surface_tension=0.02, surface_threshold=0.5, dt=0.001, **PLAIN_MODEL)
     return State("cloud", params, x, v, np.ones(count, bool), (), "seeded uniform, surface tension on")
 
 

@@ -1,15 +1,15 @@
 """The results at the defaults are those recorded before the code was restructured.
 
-    python3 tests/passes/test_unchanged.py      # re-record tests/data/step_reference.npz
+    python3 tests/passes/test_unchanged.py --record [CASE ...]   # re-record tests/data/step_reference.npz
 
-The file names the revision that wrote it. A restructuring must reproduce it to
-float32 rounding: every array within 1e-5 of its own largest magnitude (a few ulp
+The file names the revision that last wrote it (a case re-recorded alone keeps the
+others' arrays). A restructuring must reproduce it to float32 rounding: every array within 1e-5 of its own largest magnitude (a few ulp
 of float32 summed over the splats), positions within 1e-6 of the domain. Re-record
 only with a change meant to alter results, and say so in its commit.
 Mutation caught: a 1% change of gas_constant moves the cup's pressure force by
 ~1e-3 of its maximum, a hundred times the tolerance.
 
-Cases: the cup and the tank scenes (walls, obstacles, default Params) and a random
+Cases: the paper's cup and the tank scenes (walls, obstacles, default Params) and a random
 cloud with surface tension (the colour pass). For each: the particle state after
 STEPS steps, the per-particle terms of evaluate() and the fields of read_fields().
 """
@@ -23,17 +23,18 @@ import pytest
 DATA = Path(__file__).resolve().parents[1] / "data" / "step_reference.npz"
 STEPS = 3
 REL = 1e-5
-CASES = ("cup", "tank", "cloud")
+CASES = ("paper-cup", "tank", "cloud")
 
 
 def make(case):
     import glsph
     from glsph import Params
-    if case in ("cup", "tank"):
+    from glsph.model.params import PLAIN_MODEL
+    if case in ("paper-cup", "tank"):
         return glsph.Simulation.from_scene(case)
     rng = np.random.default_rng(7)
     params = Params.create(n=32, h=0.2, mass=1.0 / 600 * 0.125, gas_constant=20.0, viscosity=0.05,
-                           surface_tension=0.02, surface_threshold=0.5, dt=0.001)
+                           surface_tension=0.02, surface_threshold=0.5, dt=0.001, **PLAIN_MODEL)
     return glsph.Simulation(params, rng.uniform(0.25, 0.75, (600, 3)), rng.normal(0.0, 0.3, (600, 3)))
 
 
@@ -73,11 +74,15 @@ def test_results_unchanged(case, reference, ctx):
 
 
 if __name__ == "__main__":
-    if sys.argv[1:] != ["--record"]:
-        sys.exit(f"usage: python3 {Path(__file__).name} --record  (overwrites {DATA.name})")
+    if sys.argv[1:2] != ["--record"] or not set(sys.argv[2:]) <= set(CASES):
+        sys.exit(f"usage: python3 {Path(__file__).name} --record [CASE ...]  (overwrites {DATA.name}; "
+                 f"cases {', '.join(CASES)}, all by default)")
     root = Path(__file__).resolve().parents[2]
     sys.path.insert(0, str(root))
-    data = {f"{case}/{k}": v for case in CASES for k, v in record(case).items()}
+    cases = sys.argv[2:] or CASES          # re-record these cases, keep the others' arrays
+    with np.load(DATA) as old:
+        data = {k: old[k] for k in old.files if k != "revision" and k.split("/", 1)[0] not in cases}
+    data.update({f"{case}/{k}": v for case in cases for k, v in record(case).items()})
     rev = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
                          capture_output=True, text=True).stdout.strip()
     np.savez_compressed(DATA, revision=np.array(rev), **data)
