@@ -1,0 +1,145 @@
+"""5. Is it a liquid? What a user sees of the model, per built-in scene.
+
+A scene runs to its end on the GPU, or by the float64 direct sums
+(glsph.reference.baseline, emission and obstacles as on the GPU), and is read
+at the end and over its last second:
+
+- paired: the fraction of particles with another within half a spacing
+  (rest.paired): a liquid's pressure keeps it near 0, Müller's model at the
+  paper's 6.25 spacings per h stacks most of them in pairs;
+- the kinetic energy per mass at the end, in g H (H the liquid's height: the
+  99th percentile of y at the end, above the lowest particle);
+- the fastest particle over the last second, in sqrt(2 g H) (a liquid at rest
+  stays far under it; one that throws drops reaches it);
+- the top's drift: the 99th percentile of y at the end against the start
+  (scenes with a block), a pool that sinks or swells;
+- the stand-off from the walls in spacings: the box's faces (rest.stand_off)
+  and, for a cup, its inner wall and base (rest.cup_stand_off);
+- ms per step and wall-clock seconds per simulated second.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ...model.resolution import spacing_of
+from ...reference import baseline, oracle
+from ...sim.scenes import build_scene, load_scene
+from .rest import cup_stand_off, kinetic_energy, paired, stand_off
+
+METHODS = ("gpu", "direct")
+
+
+class _Direct:
+    """A scene stepped by the direct sums, emission included, behind the Simulation calls used here."""
+
+    def __init__(self, scene):
+        from ...model.walls import wall_field
+        self.scene, self.params = scene, scene.params
+        self.x = np.array(scene.position, np.float64)
+        self.v = np.array(scene.velocity, np.float64)
+        self.alive = np.array(scene.alive, bool)
+        self.rho = np.zeros(len(self.x))
+        self.walls = wall_field(self.params, scene.obstacles) if self.params.walls else None
+        self.time, self.steps_done = 0.0, 0
+
+    def step(self, steps):
+        p = self.params
+        for _ in range(steps):
+            if self.alive.any():
+                r = baseline.step(self.x, self.v, self.alive, p, self.scene.obstacles, time=self.time,
+                                  emit_times=self.scene.emit_time, walls=self.walls)
+                self.x, self.v, self.alive, self.rho = r["position"], r["velocity"], r["alive"], r["density"]
+            else:       # before the first emission: nothing to sum
+                self.x, self.v, self.alive = oracle.integrate(self.x, self.v, self.alive, np.zeros_like(self.x), p,
+                                                              self.scene.obstacles, None, self.time,
+                                                              self.scene.emit_time)
+            self.time += p.dt
+            self.steps_done += 1
+
+    def read_particles(self):
+        return {"position": self.x, "velocity": self.v, "density": self.rho, "alive": self.alive}
+
+    def release(self):
+        pass
+
+
+def _runner(scene, method):
+    if method == "gpu":
+        import warnings
+        from ...sim.simulation import Simulation
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")     # the regime's warning is what the table shows
+            return Simulation.from_scene(scene)
+    if method == "direct":
+        return _Direct(scene)
+    raise ValueError(f"method = {method!r} must be one of {METHODS}")
+
+
+def measure(name, t_end, method="gpu", every=0.05, log=None, **overrides) -> dict:
+    """Run scene `name` (built-in, TOML, or a scene description as glsph.sim.builtin's) to
+    t_end and read it as the module says."""
+    scene = build_scene(name, **overrides) if isinstance(name, dict) else load_scene(name, **overrides)
+    p = scene.params
+    s = spacing_of(p.mass, p.rest_density)
+    g = float(np.linalg.norm(p.gravity)) or 9.80665
+    y_start = (float(np.percentile(scene.position[scene.alive, 1], 99))
+               if scene.emit_time is None else float("nan"))
+    sim = _runner(scene, method)
+    chunk = max(1, int(round(every / p.dt)))
+    speeds, seconds = [], 0.0
+    try:
+        while sim.time < t_end - 1e-9:
+            start = time.perf_counter()
+            sim.step(min(chunk, max(1, int(round((t_end - sim.time) / p.dt)))))
+            seconds += time.perf_counter() - start
+            st = sim.read_particles()
+            v = np.asarray(st["velocity"])[st["alive"]]
+            speeds.append((sim.time, float(np.linalg.norm(v, axis=1).max()) if len(v) else 0.0))
+            if log:
+                log(f"  {scene.name} ({method}): t = {sim.time:.2f} / {t_end:g} s, {seconds:.0f} s")
+        st = {k: np.asarray(v) for k, v in sim.read_particles().items()}
+        steps = sim.steps_done
+    finally:
+        sim.release()
+    alive = st["alive"].astype(bool)
+    y = st["position"][alive, 1]
+    height = float(np.percentile(y, 99) - y.min()) if alive.any() else float("nan")
+    t, vmax = np.array(speeds).T
+    last = t >= t_end - 1.0 - 1e-9
+    out = {"scene": scene.name, "method": method, "t_end": t_end, "count": int(alive.sum()),
+           "spacings_per_h": p.h / s, "cells_per_h": p.h / p.dx, "grid": tuple(p.grid), "dt": p.dt,
+           "nu": p.viscosity / p.rest_density,
+           "paired": paired(st["position"], alive, s),
+           "kinetic_gH": kinetic_energy(st["velocity"], alive) / (g * height),
+           "fastest": float(vmax[last].max() / np.sqrt(2 * g * height)),
+           "top_drift": float(np.percentile(y, 99) / y_start - 1.0) if np.isfinite(y_start) else float("nan"),
+           "stand_off": stand_off(st["position"], alive, p, s),
+           "ms_per_step": 1e3 * seconds / max(steps, 1), "seconds_per_second": seconds / t_end}
+    if len(scene.obstacles) == 2:           # a cup: its wall and base (obstacles.cup)
+        out["cup"] = cup_stand_off(st["position"], alive, st["density"], p.rest_density, *scene.obstacles, s)
+    return out
+
+
+COLUMNS = (("paired", "{:.1%}"), ("kinetic_gH", "{:.2g}"), ("fastest", "{:.3f}"), ("top_drift", "{:+.2%}"),
+           ("ms_per_step", "{:.1f}"), ("seconds_per_second", "{:.0f}"))
+
+
+def table(rows) -> list:
+    """Markdown lines: one row per measured run."""
+    head = ["scene", "method", "t (s)", "N", "h / s", "cells / h", "nu (m^2/s)", "paired", "KE (g H)",
+            "fastest, last s (sqrt(2 g H))", "top drift", "stand-off x / z / floor (s)", "cup wall / base (s)",
+            "ms / step", "s / simulated s"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        so = r["stand_off"]
+        cup = r.get("cup")
+        cells = [r["scene"], r["method"], f"{r['t_end']:g}", str(r["count"]), f"{r['spacings_per_h']:.2f}",
+                 f"{r['cells_per_h']:.1f}", f"{r['nu']:.2g}"]
+        cells += [fmt.format(r[k]) for k, fmt in COLUMNS[:4]]
+        cells += [f"{so['x']:.2f} / {so['z']:.2f} / {so['floor']:.2f}",
+                  f"{cup['wall']:.2f} / {cup['base']:.2f}" if cup else "-"]
+        cells += [fmt.format(r[k]) for k, fmt in COLUMNS[4:]]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines

@@ -1,0 +1,46 @@
+#!/usr/bin/env python3
+"""Is it a liquid? The built-in scenes' table: paired, kinetic energy, the fastest particle over
+the last second, the top's drift, the stand-off from the walls, ms per step and seconds per
+simulated second (glsph.tools.validation.liquid), on the GPU and by the direct sums.
+
+    python3 scripts/liquid_table.py [--scenes tank paper-tank cup paper-cup] [--t-end 2]
+                                    [--direct] [--out liquid.json]
+
+`paper-tank` is the tank in the paper's regime (h = 4 spacings on 32^3, the paper cup's model:
+glsph.tools.accuracy.paper_tank_spec); the others are built-in scenes. --direct adds the same
+run by the float64 direct sums (minutes per second of a 2400-particle scene)."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from glsph.model.files import write_atomic  # noqa: E402
+from glsph.tools.accuracy import paper_tank_spec  # noqa: E402
+from glsph.tools.validation import liquid  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", nargs="+", default=["tank", "paper-tank", "cup", "paper-cup"])
+    ap.add_argument("--t-end", type=float, default=2.0, help="simulated seconds per run (default 2)")
+    ap.add_argument("--direct", action="store_true", help="also run each scene by the direct sums")
+    ap.add_argument("--out", help="write the rows as JSON here as well")
+    args = ap.parse_args()
+    rows = []
+    for name in args.scenes:
+        scene = paper_tank_spec() if name == "paper-tank" else name
+        for method in ("gpu", "direct") if args.direct else ("gpu",):
+            rows.append(liquid.measure(scene, args.t_end, method, log=lambda m: print(m, file=sys.stderr)))
+            print("\n".join(liquid.table(rows[-1:])[2:]), flush=True)
+    print("\n".join(liquid.table(rows)))
+    if args.out:
+        write_atomic(Path(args.out), json.dumps(rows, indent=1, default=str).encode())
+
+
+if __name__ == "__main__":
+    main()
