@@ -7,8 +7,8 @@ The lattice of the `tank` scene, walls on, its velocities damped as exp(-t / tau
 for t_settle (glsph.tools.validation.settle): the lattice's start compresses
 under its weight (0.7% at the floor, rho_0 g H / c^2) and rings; damped, the pool
 finds the positions its own forces hold at rest. Its slowest mode, the pool's
-sloshing across the box, has omega = sqrt(g k tanh(k H)) = 3.5 rad/s (k = pi / L,
-L = 1 m, H = 0.3 m); tau = 0.05 s overdamps it to a creep at omega^2 tau = 0.6
+sloshing across the box, has omega = sqrt(g k tanh(k H)) = 6.9 rad/s (k = pi / L,
+L = 0.6 m, H = 0.3 m); tau = 0.05 s overdamps it to a creep at omega^2 tau = 2.4
 / s, but the pool's start has no sloshing in it, only the compression's
 acoustic modes (omega = c pi / (2 H) = 105 rad/s at c = 20 m/s), which tau
 damps at once. The scene then starts from these positions at rest.

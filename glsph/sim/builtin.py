@@ -49,17 +49,16 @@ def _paper_cup_spec() -> dict:
 def _tank_spec() -> dict:
     return {
         "name": "tank",
-        "description": "a pool 0.3 m deep at rest in a 1 m box, 2400 particles, h = 2.4 spacings, 56^3 grid",
-        # At rest: the test of a model that is a liquid (tests/sim/test_rest.py). 20 x 6 x 20
-        # particles 0.05 apart; h = 0.12 and the 56^3 grid (6.7 cells per h) follow from the
+        "description": "a pool 0.3 m deep at rest in a 0.6 m box, 864 particles, h = 2.4 spacings, 32^3 grid",
+        # At rest: the test of a model that is a liquid (tests/sim/test_liquid.py). 12 x 6 x 12
+        # particles 0.05 apart; h = 0.12 and the 32^3 grid (6.4 cells per h) follow from the
         # spacing. gas_constant 400 is a sound speed of 20 m/s, eight times sqrt(2 g H), the
-        # fastest a collapse of the pool could move; nu = 1e-3 m^2/s (1000 x water's) damps
-        # the lattice's start in a few tenths of a second.
-        "params": {"rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3},
+        # fastest a collapse of the pool could move; nu = 1e-3 m^2/s, 1000 x water's.
+        "params": {"domain": [0.6, 0.6, 0.6], "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3},
         # It starts where the lattice settled, damped, under its weight (scripts/settle_tank.py):
         # a lattice rings with its compression of 0.7% at the floor for seconds.
-        "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 0.3, 1.0], "spacing": 0.05, "settled": "tank_settled.npz"}],
-        "camera": {"eye": [0.5, 1.0, 2.3], "target": [0.5, 0.2, 0.5], "fov": 40.0},
+        "block": [{"lo": [0.0, 0.0, 0.0], "hi": [0.6, 0.3, 0.6], "spacing": 0.05, "settled": "tank_settled.npz"}],
+        "camera": {"eye": [0.3, 0.6, 1.4], "target": [0.3, 0.12, 0.3], "fov": 40.0},
     }
 
 

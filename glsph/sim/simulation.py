@@ -53,8 +53,8 @@ class Simulation:
     (particles not alive take no part until emitted); emit_times (N,) the times at which
     particles not alive are emitted; obstacles at most MAX_OBSTACLES Annulus. health_every is the
     steps between health checks (0: never), max_density_ratio the density ratio the check refuses,
-    warn_dt whether a fixed dt over the stability bound warns, max_memory (bytes) the memory a run
-    may need (ResourceError before allocation otherwise), debug (or GLSPH_DEBUG=1) a GL error
+    warn_dt whether a fixed dt over the stability bound and an h in the pairing regime warn,
+    max_memory (bytes) the memory a run may need (ResourceError before allocation otherwise), debug (or GLSPH_DEBUG=1) a GL error
     check after every pass, scheme "glsph" or "paper" (Kolb & Cuntz's scheme as published).
     Simulation.from_scene builds one from a scene, Simulation.load_checkpoint from a checkpoint.
     Invalid input raises ParameterError naming the value."""
@@ -134,7 +134,7 @@ class Simulation:
                        f"({', '.join(f'{k} {v:.3g}' for k, v in self.dt_limits.items())}); "
                        "expect trouble, or set adaptive_dt")
         regime = resolution.pairing_warning(params.h, resolution.spacing_of(params.mass, params.rest_density))
-        if regime is not None:
+        if regime is not None and warn_dt:      # a checkpoint's run said so when it started
             self._warn(regime)
 
     def _warn(self, message):

@@ -55,11 +55,12 @@ def glsph_arguments(words):
 def check_command(line: str, where: str):
     if line.split()[0] not in ("glsph", "python3"):
         return          # not a command: a formula, a listing, an error message
-    parts = [shlex.split(p) for p in line.split("&&")]
+    parts = [shlex.split(p, comments=True) for p in line.split("&&")]
     for words in parts:
         if words[:2] == ["python3", "-m"] and words[2:3] == ["pytest"]:
-            for path in words[3:]:
-                if not path.startswith("-"):
+            valued = {"-m", "-k", "-p"}          # options whose next word is their value, not a path
+            for before, path in zip(words[2:], words[3:]):
+                if not path.startswith("-") and before not in valued:
                     assert (ROOT / path.split("::")[0]).exists(), f"{where}: {path} does not exist"
         elif words[:1] == ["python3"] and len(words) > 1 and words[1].startswith("scripts/"):
             assert (ROOT / words[1]).is_file(), f"{where}: {words[1]} does not exist"

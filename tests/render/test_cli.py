@@ -20,7 +20,7 @@ from PIL import Image
 from glsph.sim.scenes import SCENES
 
 ROOT = Path(__file__).resolve().parents[2]
-SMALL = ["--set", "n=16", "--size", "96x72", "--no-gif"]  # h = 0.2 keeps dt under the CFL bound
+SMALL = ["--set", "n=20", "--size", "96x72", "--no-gif"]  # the scenes' h = 2.4 spacings is 2 cells of 20^3 or more
 
 
 def glsph(*args, timeout=120, extra_path=None, **kw):
@@ -64,7 +64,7 @@ def test_render_writes_valid_frames_that_show_the_liquid(tmp_path, empty_scene):
     assert glsph("render", empty_scene, "--out", background, "--frames", 3, "--steps-per-frame", 5,
                  *SMALL).returncode == 0
     log = json.loads((out / "frames.json").read_text())
-    assert log["scene"] == "tank" and log["params"]["grid"] == [16, 16, 16]
+    assert log["scene"] == "tank" and log["params"]["grid"] == [20, 20, 20]
     assert [(f["index"], f["steps_done"]) for f in log["frames"]] == [(0, 0), (1, 5), (2, 10)]
     assert log["frames"][2]["time"] == pytest.approx(10 * log["params"]["dt"])
     assert sorted(p.name for p in out.glob("frame_*.png")) == [f"frame_{i:05d}.png" for i in range(3)]

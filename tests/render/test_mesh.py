@@ -224,10 +224,10 @@ def test_bad_settings_name_the_field_and_range(sphere):
 
 @pytest.fixture(scope="module")
 def cup_at_rest(ctx):
-    """The cup scene's 2400 particles at rest in its cup: a lattice at the scene's
+    """The paper cup's 2400 particles at rest in its cup: a lattice at the scene's
     spacing from the cup's floor up, the state the poured liquid settles to
     (tests/sim/test_cup.py checks the mesh of the poured and settled cup itself)."""
-    scene = load_scene("cup")
+    scene = load_scene("paper-cup")
     wall, base = scene.obstacles
     s = (scene.params.mass / scene.params.rest_density) ** (1 / 3)
     g = np.arange(-9, 10) * s

@@ -22,22 +22,23 @@ def need_usd():
 
 @pytest.fixture(scope="module")
 def cup_usd(tmp_path_factory):
-    """The pour at 16^3: particles appear frame by frame, so each sample has its own count."""
+    """The paper cup's pour at 20^3: particles appear frame by frame, so each sample has its own
+    count (the paper's 2400 particles fill a frame of 25 steps; the liquid cup's are fewer)."""
     need_usd()
     out = tmp_path_factory.mktemp("usd") / "cup"
-    result = glsph("render", "cup", "--out", out, "--frames", 4, "--steps-per-frame", 25, "--checkpoint-every", 2,
+    result = glsph("render", "paper-cup", "--out", out, "--frames", 4, "--steps-per-frame", 25, "--checkpoint-every", 2,
                    "--export", "usd", "--export", "mesh", *SMALL)
     assert result.returncode == 0, result.stderr
     Usd, _ = need_usd()
-    return out, json.loads((out / "frames.json").read_text()), Usd.Stage.Open(str(out / "cup.usdc"))
+    return out, json.loads((out / "frames.json").read_text()), Usd.Stage.Open(str(out / "paper-cup.usdc"))
 
 
 def test_one_file_with_a_sample_of_the_particles_per_frame(cup_usd):
     from glsph import Simulation
     _, UsdGeom = need_usd()
     out, log, stage = cup_usd
-    assert [p.name for p in out.glob("*.usd*")] == ["cup.usdc"]
-    assert log["usd"] == {"file": "cup.usdc", "frames": 4}
+    assert [p.name for p in out.glob("*.usd*")] == ["paper-cup.usdc"]
+    assert log["usd"] == {"file": "paper-cup.usdc", "frames": 4}
     points = UsdGeom.Points(stage.GetPrimAtPath("/World/Particles"))
     attr = points.GetPointsAttr()
     assert attr.GetTimeSamples() == [f["index"] for f in log["frames"]]
@@ -102,10 +103,10 @@ def test_resume_continues_the_same_file(tmp_path, cup_usd):
     out, log, whole = cup_usd
     parts = tmp_path / "parts"
     common = ["--steps-per-frame", 25, "--checkpoint-every", 2, "--export", "usd,mesh", *SMALL]
-    assert glsph("render", "cup", "--out", parts, "--frames", 2, *common).returncode == 0
+    assert glsph("render", "paper-cup", "--out", parts, "--frames", 2, *common).returncode == 0
     result = glsph("render", "--out", parts, "--frames", 4, "--resume", "--export", "mesh", "--export", "usd")
     assert result.returncode == 0, result.stderr
-    resumed = Usd.Stage.Open(str(parts / "cup.usdc"))
+    resumed = Usd.Stage.Open(str(parts / "paper-cup.usdc"))
     for path in ("/World/Particles", "/World/Surface"):
         a, b = (stage.GetPrimAtPath(path).GetAttribute("points") for stage in (whole, resumed))
         assert a.GetTimeSamples() == b.GetTimeSamples() == [0, 1, 2, 3]

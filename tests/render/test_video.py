@@ -32,14 +32,14 @@ def read_video(path):
 def test_video_holds_the_frames_in_order_at_the_frame_rate(tmp_path, size):
     need_video()
     out = tmp_path / "cup"
-    # the pour: each frame differs from the others, so their order shows
-    result = glsph("render", "cup", "--out", out, "--frames", 4, "--steps-per-frame", 25, "--video",
+    # the paper cup's pour: each frame differs from the others, so their order shows
+    result = glsph("render", "paper-cup", "--out", out, "--frames", 4, "--steps-per-frame", 25, "--video",
                    *SMALL[:2], "--size", size)
     assert result.returncode == 0, result.stderr
-    assert "cup.mp4" in result.stdout
+    assert "paper-cup.mp4" in result.stdout
     log = json.loads((out / "frames.json").read_text())
     assert log["frame_rate"] == pytest.approx(1 / (25 * log["params"]["dt"]), rel=1e-12)
-    meta, frames = read_video(out / "cup.mp4")
+    meta, frames = read_video(out / "paper-cup.mp4")
     assert meta["codec"] == "h264"
     # ffmpeg prints the rate with two decimals
     assert meta["fps"] == pytest.approx(log["frame_rate"], abs=0.006)

@@ -256,7 +256,7 @@ def test_a_failing_health_check_stops_the_render(capsys, tmp_path):
     out = tmp_path / "bad"
     with pytest.warns(glsph.GlsphWarning, match="exceeds the stability bound"):
         rc = cli.main(["render", *RUN, "--out", str(out), "--steps-per-frame", "2", "--set", "gas_constant=1e37",
-                       "--force"])
+                       "--set", "dt=0.001", "--force"])      # a dt of its own: the bound's would be 1e-20 s
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 1 and err[-1].startswith("glsph: error: step 2 ") and "not finite" in err[-1]
     assert "the last good checkpoint (frame 0, step 0) is kept" in err[-1]

@@ -74,7 +74,7 @@ def test_health_report_numbers(ctx, rng):
     assert report.min_density_ratio == pytest.approx(ratio.min(), rel=1e-6)
 
 
-TINY = dict(n=16, h=0.2)
+TINY = dict(n=16)
 
 
 def test_dt_bound_warns_above_and_not_below(ctx):
@@ -152,12 +152,12 @@ def test_faster_than_a_cell_per_step(ctx, rng):
 
 def test_zero_viscosity_high_stiffness(ctx):
     """No viscosity and ten times the stiffness, at dt under the acoustic bound
-    (5e-4 against 5.9e-4): nothing damps the large kernel's spurious currents,
+    (3e-4 against 3.6e-4): nothing damps the lattice's noise,
     but the state must stay finite and inside the box through the health
     checks at steps 100, 200 and 300.
     Mutation caught: the box clamp removed from glsl/collide.glsl lets particles
     through the floor: HealthError (escaped) at step 100."""
-    sim = glsph.Simulation.from_scene("tank", viscosity=0.0, gas_constant=4000.0, dt=5e-4, **TINY)
+    sim = glsph.Simulation.from_scene("tank", viscosity=0.0, gas_constant=4000.0, dt=3e-4, **TINY)
     assert sim.dt < sim.dt_bound
     sim.step(300)                   # the health check runs at 100, 200, 300: a HealthError fails
     assert sim.last_health.step == 300 and sim.last_health.ok
