@@ -257,15 +257,15 @@ def start_key(scene) -> str:
 
 
 def paper_tank_spec() -> dict:
-    """The tank as the paper's regime had it, the accuracy study's state near rest: 2400
-    particles 0.05 apart, h = 0.2 (4 spacings) on 32^3, the paper cup's model
-    (builtin.PAPER_MODEL) and a numerical viscosity of 0.2."""
-    from ..sim.builtin import PAPER_MODEL, SCENES
-    spec = SCENES["tank"]()
-    spec["params"] = {"n": 32, "h": 0.2, "mass": 0.05 ** 3, "rest_density": 1.0, "gas_constant": 400.0,
-                      "viscosity": 0.2, "dt": 0.0015, **PAPER_MODEL}
-    spec["name"], spec["description"] = "paper-tank", "the tank in the paper's regime: h = 0.2 on 32^3"
-    return spec
+    """The tank as the paper's regime had it, the accuracy study's state near rest: a pool 0.3 m
+    deep in a 1 m box, 2400 particles 0.05 apart on the lattice, h = 0.2 (4 spacings) on 32^3,
+    the paper cup's model (builtin.PAPER_MODEL) and a numerical viscosity of 0.2."""
+    from ..sim.builtin import PAPER_MODEL
+    return {"name": "paper-tank", "description": "the tank in the paper's regime: h = 0.2 = 4 spacings on 32^3",
+            "params": {"n": 32, "h": 0.2, "mass": 0.05 ** 3, "rest_density": 1.0, "gas_constant": 400.0,
+                       "viscosity": 0.2, "dt": 0.0015, **PAPER_MODEL},
+            "block": [{"lo": [0.0, 0.0, 0.0], "hi": [1.0, 0.3, 1.0], "spacing": 0.05}],
+            "camera": {"eye": [0.5, 1.0, 2.3], "target": [0.5, 0.2, 0.5], "fov": 40.0}}
 
 
 def state_scene(name):
