@@ -58,10 +58,10 @@ of before, a kernel 6.4 cells wide lost its floor layer onto the floor
 (docs/validation.md). An obstacle takes the same energy-consistent half of
 its G but has no frozen solid of its own: its wall may be thinner than h with
 air behind, and cells inside it could not hold the density a thick solid's
-would (its half-space D_w is a model of the liquid's side only). With its
-whole G the cup's wall and base did work on the liquid wherever its pressure
-was high: in the liquid regime's pour, the liquid's energy did not fall after
-the jet stopped (docs/validation.md, "Is it a liquid").
+would (its half-space D_w is a model of the liquid's side only). The half
+keeps the obstacles' account the box's: in the liquid cup's pour the liquid's
+kinetic and potential energy per mass falls steadily once the jet stops (6.2
+to 2.1 J/kg from 1.25 to 2.75 s; docs/validation.md, "Is it a liquid").
 
 All are fixed once the domain and the obstacles are, so they are computed
 here once, in float64 on the CPU, and sampled on the GPU like the other
