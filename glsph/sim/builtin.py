@@ -149,8 +149,9 @@ def _cup_spec() -> dict:
         # 12 across the cup where the paper has 16. h = 0.1 and the 64^3 grid (6.4 cells per
         # h) follow from the spacing, dt from the stability bound. c = 20 m/s (gas_constant
         # 400) is 4.5 times the jet's 4.4 m/s at the cup's floor: the impact compresses the
-        # jet's head by ~20% for a moment; at c = 45 m/s (twice the steps) the splash is
-        # not calmer (docs/validation.md, "Is it a liquid"). nu = 1e-3 m^2/s, 1000 x water's;
+        # jet's head by ~20% for a moment; at c = 45 m/s (twice the steps) the splash was not
+        # calmer, its 99th-percentile speed at 1 s 6.5 m/s against 5.2 (docs/validation.md,
+        # "Is it a liquid"). nu = 1e-3 m^2/s, 1000 x water's;
         # the paper's cup needs 0.1 to keep its 6.25-spacing kernel from churning.
         "params": {"rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3},
         "emitter": {"center": [0.5, 0.85, 0.5], "radius": 0.1, "velocity": [0.0, -2.0, 0.0],

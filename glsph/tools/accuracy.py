@@ -333,7 +333,7 @@ def block_state(count: int = 2448, rest_density=1.0, gas_constant=20.0, spacing=
     x = np.clip(x + rng.uniform(-0.05, 0.05, x.shape) * s, 0.0, 1.0)
     v = rng.normal(0.0, 0.1, x.shape)
     params = Params.create(n=32, h=0.2, mass=rest_density * s ** 3, rest_density=rest_density,
-                           gas_constant=gas_constant, viscosity=0.05 * rest_density, dt=0.001)
+                           gas_constant=gas_constant, viscosity=0.05 * rest_density, dt=0.001, **PLAIN_MODEL)
     return State("block", params, x, v, np.ones(len(x), bool), (), f"{nx}x{ny}x{nz} lattice, spacing {s:.4f}")
 
 

@@ -89,14 +89,15 @@ def fill_profile(position, alive, scene, step=0.005):
 
 
 def run_cup(steps, grid=None, every=10, log=None, start=None):
-    """The cup poured for `steps` steps on the GPU and by the direct sums."""
+    """The paper's cup (paper-cup, as docs/compare.md measured it) poured for `steps` steps on the
+    GPU and by the direct sums."""
     from ..sim.scenes import load_scene
     from ..sim.simulation import Simulation
     start = time.perf_counter() if start is None else start
-    overrides = {} if grid is None else {"grid": grid_at(load_scene("cup").params, grid)}
-    scene = load_scene("cup", **overrides)
+    overrides = {} if grid is None else {"grid": grid_at(load_scene("paper-cup").params, grid)}
+    scene = load_scene("paper-cup", **overrides)
     marks = list(range(every, steps + 1, every))
-    sim = Simulation.from_scene("cup", **overrides)
+    sim = Simulation.from_scene("paper-cup", **overrides)
     gpu, t0 = [], time.perf_counter()
     try:
         for k in marks:

@@ -174,7 +174,8 @@ def test_max_memory_and_info(capsys, tmp_path):
     assert "--max-memory" in line and "MiB" in line
     assert cli.main(["info", "tank", "--set", "n=16", "--set", "h=0.2"]) == 0
     out = capsys.readouterr().out
-    est = resources.estimate(load_scene("tank", n=16, h=0.2).params, 2400)
+    tank = load_scene("tank", n=16, h=0.2)
+    est = resources.estimate(tank.params, len(tank.position))
     assert f"GPU total: {resources.size_text(est.gpu_bytes)}" in out and "fits: yes" in out
     line = one_error(capsys, "info", "tank", "--set", "n=16", "--set", "h=0.2", "--max-memory", "1K")
     assert "more than --max-memory" in line
@@ -205,9 +206,9 @@ def test_estimate_counts_what_the_pipeline_allocates(ctx, scene):
 
 def test_time_estimate_against_the_readme_table():
     """The fit reproduces the speed-up table it came from (now docs/architecture.md) within 2x
-    (cup, 2400 particles: 32.4 ms at 32^3, 100.9 ms at 64^3)."""
+    (the paper cup, 2400 particles: 32.4 ms at 32^3, 100.9 ms at 64^3)."""
     for n, ms in ((32, 32.4), (64, 100.9)):
-        assert 0.5 < resources.ms_per_step(load_scene("cup", n=n).params, 2400) / ms < 2
+        assert 0.5 < resources.ms_per_step(load_scene("paper-cup", n=n).params, 2400) / ms < 2
 
 
 def test_context_limits_refuse_with_the_numbers():

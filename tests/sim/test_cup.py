@@ -1,4 +1,4 @@
-"""The paper's cup scene, end to end on the built-in defaults: 2000 steps.
+"""The paper's cup scene (`paper-cup`), end to end on its built-in defaults: 2000 steps.
 
 A long run (80 s on llvmpipe): marked slow, so the suite leaves it out and
 `.ci/run` runs it after the suite (`python3 -m pytest -m slow`)."""
@@ -11,7 +11,7 @@ from glsph.mesh import closed_and_oriented, enclosed_volume, surface_mesh_of
 
 @pytest.mark.slow
 def test_cup_2000_steps_ends_in_the_cup(ctx):
-    sim = glsph.Simulation.from_scene("cup")
+    sim = glsph.Simulation.from_scene("paper-cup")
     wall, base = sim.scene.obstacles
     sim.step(2000)
     r = sim.read_particles()

@@ -160,4 +160,4 @@ def test_a_start_settled_from_a_file_is_part_of_the_key():
     assert A.start_key(db) == A.start_key(load_scene("dambreak")) != ""
     db.position[0, 1] += 1e-4
     assert A.start_key(db) != A.start_key(load_scene("dambreak"))
-    assert A.start_key(load_scene("tank")) == ""
+    assert A.start_key(load_scene("paper-cup")) == ""

@@ -32,7 +32,7 @@ def test_fill_height_and_profile_of_a_column_at_rest():
     """A lattice at the cup scene's spacing filling its inner radius 8 layers high at rest
     density: the fill fraction is the lattice's in the column, the height its top to a
     fraction of a spacing."""
-    scene = load_scene("cup")
+    scene = load_scene("paper-cup")
     s = scene.params.mass ** (1 / 3)
     wall = max(scene.obstacles, key=lambda o: o.r_in)
     floor = 0.05

@@ -33,12 +33,12 @@ FIELD_TOL = 2e-5
 STATE_TOL = 1e-4
 # the CLI runs use h = 0.2, where the cup's dt is within the stability bound (no warning
 # on stderr besides the one error line); in-process, the bound's warning is expected
-CLI_SCENE = ["--set", "n=16", "--set", "h=0.2"]
+CLI_SCENE = ["--set", "n=20"]                   # h = 2.4 spacings = 2 cells: no regime warning
 pytestmark = pytest.mark.filterwarnings("ignore:dt = .* exceeds the stability bound")
 
 
 def cup(**kw):
-    sim = glsph.Simulation.from_scene("cup", **{**SCENE, **kw})
+    sim = glsph.Simulation.from_scene("paper-cup", **{**SCENE, **kw})
     sim.step(STEPS)
     return sim
 
@@ -232,7 +232,7 @@ def test_redump_replaces_an_old_dump_and_refuses_other_folders(ctx, tmp_path, mo
 
 
 def test_bad_passes_are_refused(ctx, tmp_path):
-    sim = glsph.Simulation.from_scene("cup", n=16, h=0.15)
+    sim = glsph.Simulation.from_scene("paper-cup", n=16, h=0.15)
     with pytest.raises(ParameterError, match="'bogus' is not a pass"):
         dumps.dump(sim, tmp_path, passes="density,bogus")
     with pytest.raises(ParameterError, match="surface tension"):
@@ -285,7 +285,8 @@ def test_render_in_debug_mode_dumps_the_failing_state(tmp_path, monkeypatch, cap
     monkeypatch.setenv("GLSPH_DEBUG", "1")
     monkeypatch.setenv("GLSPH_DUMP_DIR", str(tmp_path / "failure"))
     rc = cli.main(["render", "tank", "--out", str(tmp_path / "run"), "--frames", "3", "--steps-per-frame", "2",
-                   "--set", "n=16", "--set", "gas_constant=1e37", "--force", "--size", "48x36", "--no-gif"])
+                   "--set", "n=16", "--set", "gas_constant=1e37", "--set", "dt=0.001", "--force",
+                   "--size", "48x36", "--no-gif"])
     assert rc == 1 and "not finite" in capsys.readouterr().err
     m = dumps.load_manifest(tmp_path / "failure")
     assert m["reason"].startswith("step 2 ") and m["step"]["steps_before"] == 2
@@ -343,7 +344,7 @@ def test_broken_shader_names_the_file_and_line(ctx, tmp_path, monkeypatch, file)
     shutil.copytree(shaders.glsl_dir(), glsl)
     line = _plant(glsl, file)
     monkeypatch.setattr(shaders, "glsl_dir", lambda: glsl)
-    sim = glsph.Simulation.from_scene("cup", n=16, h=0.15)
+    sim = glsph.Simulation.from_scene("paper-cup", n=16, h=0.15)
     with pytest.raises(ShaderError) as err:
         dumps.dump(sim, tmp_path / "d")
     message = str(err.value)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from glsph.tools import validation as V
+from glsph.tools.accuracy import paper_tank_spec
 from glsph.sim.scenes import SCENES
 
 def test_shape_measures_on_lattice_shapes():
@@ -114,7 +115,7 @@ def test_dambreak_front_follows_martin_moyce(ctx):
 
 
 def test_hydrostatic_tank(ctx):
-    """The tank scene (walls on) after 0.5 s, against bounds from the kernel. No shorter:
+    """The paper's tank (walls on, h = 4 spacings) after 0.5 s, against bounds from the kernel. No shorter:
     the lattice start sloshes until then (p_half_all between 0.16 and 0.23 from 0.2 to
     0.45 s on the GPU), and from 0.5 s on the profile is flat (p_half_all 0.176-0.179,
     top / H 0.909-0.910 up to 0.64 s), so the test sees the pool at rest.
@@ -132,8 +133,8 @@ def test_hydrostatic_tank(ctx):
     - the squeeze's potential energy bounds the motion: v_rms < sqrt(2 g 0.123 h).
     Mutation caught: the pressure force quartered (u_wendland_grad / 4 in
     the pipeline's constants) compresses the floor layer past its density budget."""
-    r = V.run_tank(0.5, 0.1, samples=3, scene="tank")
-    spec = SCENES["tank"]()
+    spec = paper_tank_spec()            # poly6's density, whose constants the bounds use
+    r = V.run_tank(0.5, 0.1, samples=3, scene=spec)
     H, s, h = spec["block"][0]["hi"][1], spec["block"][0]["spacing"], spec["params"]["h"]
     c2, g = spec["params"]["gas_constant"], 9.81
     assert r["top_over_H"] > 1 - (0.123 * h + s / 2) / H

@@ -79,7 +79,9 @@ def run_tank(t_settle=1.5, t_average=0.5, samples=10, method="gpu", depth=None, 
     rest density). Returns the profiles (hydrostatic_profile), H, the line
     rho_0 g (H - y), the errors (hydrostatic_errors), the mean speed history
     (t, v_rms), the share of particles lying on the floor and the run's info."""
-    if scene is not None:
+    if isinstance(scene, dict):             # a scene description (glsph.sim.builtin's form)
+        sc = build_scene(scene, **overrides)
+    elif scene is not None:
         sc = load_scene(scene, **overrides)
     else:
         sc = build_scene(tank_spec(depth), **overrides)
