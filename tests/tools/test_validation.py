@@ -12,7 +12,6 @@ import pytest
 
 from glsph.tools import validation as V
 from glsph.tools.accuracy import paper_tank_spec
-from glsph.sim.scenes import SCENES
 
 def test_shape_measures_on_lattice_shapes():
     s = 1 / 12
