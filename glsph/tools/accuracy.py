@@ -223,6 +223,18 @@ def _save(path: Path, **arrays):
     write_atomic(path, write=lambda f: np.savez_compressed(f, **arrays), prefix="")
 
 
+def direct_step(scene, x, v, alive, t, walls):
+    """One step of the scene by the direct sums from time t, emission included. Returns
+    position, velocity, alive and the step's density (0 where nothing was summed)."""
+    p = scene.params
+    if alive.any():
+        r = baseline.step(x, v, alive, p, scene.obstacles, time=t, emit_times=scene.emit_time, walls=walls)
+        return r["position"], r["velocity"], r["alive"], r["density"]
+    # before the first emission: nothing to sum (the cell list needs a particle)
+    x, v, alive = oracle.integrate(x, v, alive, np.zeros_like(x), p, scene.obstacles, None, t, scene.emit_time)
+    return x, v, alive, np.zeros(len(x))
+
+
 def direct_run(scene, steps, snapshots=(), log=None):
     """Step a scene by the direct sums (glsph.reference.baseline.step: emission, obstacles and the
     scene's wall field as on the GPU). Returns {step: (position, velocity, alive)} at
@@ -233,13 +245,7 @@ def direct_run(scene, steps, snapshots=(), log=None):
     walls = _walls(p, scene)
     out, t0 = {}, time.perf_counter()
     for k in range(1, steps + 1):
-        if alive.any():
-            r = baseline.step(x, v, alive, p, scene.obstacles, time=(k - 1) * p.dt,
-                              emit_times=scene.emit_time, walls=walls)
-            x, v, alive = r["position"], r["velocity"], r["alive"]
-        else:      # before the first emission: nothing to sum (the cell list needs a particle)
-            x, v, alive = oracle.integrate(x, v, alive, np.zeros_like(x), p, scene.obstacles, None,
-                                           (k - 1) * p.dt, scene.emit_time)
+        x, v, alive, _ = direct_step(scene, x, v, alive, (k - 1) * p.dt, walls)
         if k in snapshots or k == steps:
             out[k] = (x.copy(), v.copy(), alive.copy())
         if log and (k % 100 == 0 or k == steps):

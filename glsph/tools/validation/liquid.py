@@ -24,8 +24,8 @@ import time
 import numpy as np
 
 from ...model.resolution import spacing_of
-from ...reference import baseline, oracle
 from ...sim.scenes import build_scene, load_scene
+from ..accuracy import direct_step
 from .rest import cup_stand_off, kinetic_energy, paired, stand_off
 
 METHODS = ("gpu", "direct")
@@ -45,17 +45,10 @@ class _Direct:
         self.time, self.steps_done = 0.0, 0
 
     def step(self, steps):
-        p = self.params
         for _ in range(steps):
-            if self.alive.any():
-                r = baseline.step(self.x, self.v, self.alive, p, self.scene.obstacles, time=self.time,
-                                  emit_times=self.scene.emit_time, walls=self.walls)
-                self.x, self.v, self.alive, self.rho = r["position"], r["velocity"], r["alive"], r["density"]
-            else:       # before the first emission: nothing to sum
-                self.x, self.v, self.alive = oracle.integrate(self.x, self.v, self.alive, np.zeros_like(self.x), p,
-                                                              self.scene.obstacles, None, self.time,
-                                                              self.scene.emit_time)
-            self.time += p.dt
+            self.x, self.v, self.alive, self.rho = direct_step(self.scene, self.x, self.v, self.alive, self.time,
+                                                               self.walls)
+            self.time += self.params.dt
             self.steps_done += 1
 
     def read_particles(self):
