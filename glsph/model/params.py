@@ -26,7 +26,7 @@ DENSITY_KERNELS = ("poly6", "wendland")
 # inside. Params.field_margin is more where the solid lies in the margin.
 FIELD_MARGIN = 2
 PRECISIONS = ("float32", "float16")
-WALL_FORCES = ("gradient", "mirror", "solid")
+WALL_FORCES = ("gradient", "solid")
 NO_SLIP = ("none", "floor", "all")
 # How the step computes the model (not a Params field: the same model either way up to the
 # pressure form; CONVENTIONS.md): glsph's passes, or Kolb & Cuntz's scheme as published
@@ -83,8 +83,7 @@ class Params:
     walls: bool = True                  # solids count as liquid at rest (glsph/model/walls.py)
     wall_force: str = "solid"           # solid: the box's half of grad D_w plus the solid's own pressure,
                                         # which keeps the energy (glsph/model/walls.py); gradient:
-                                        # -(p_i/rho_i) grad D_w; mirror: -(p_i/rho_i) G_p
-    solid_mass: float = 1.0             # wall_force = "solid": a solid cell's mass, in rho_0 dx^3
+                                        # -(p_i/rho_i) grad D_w
     wall_layers: bool = False           # the box's solid as layers of the particles' spacing, not a
                                         # continuum: a lattice reads at a face what it reads inside
     no_slip: str = "none"               # walls with friction (-mu v_i L_w): none, floor (y = 0) or all
@@ -110,14 +109,14 @@ class Params:
                 "domain[a] / grid[a] must be equal on all three axes")
         set_("gravity", _vec3("gravity", self.gravity))
         for name in ("h", "mass", "rest_density", "gas_constant", "viscosity",
-                     "surface_tension", "surface_threshold", "dt", "restitution", "solid_mass",
+                     "surface_tension", "surface_threshold", "dt", "restitution",
                      "skin_friction"):
             set_(name, inputs.number(name, getattr(self, name)))
         positive = ("h", "mass", "rest_density", "dt")
         for name in positive:
             if getattr(self, name) <= 0:
                 raise ParameterError(f"{name} = {getattr(self, name)} must be > 0")
-        for name in ("gas_constant", "viscosity", "surface_tension", "surface_threshold", "solid_mass",
+        for name in ("gas_constant", "viscosity", "surface_tension", "surface_threshold",
                      "skin_friction"):
             if getattr(self, name) < 0:
                 raise ParameterError(f"{name} = {getattr(self, name)} must be >= 0")
@@ -139,10 +138,8 @@ class Params:
             inputs.choice(name, getattr(self, name), allowed)
         for name in ("self_correction", "splat_filter", "clamp_pressure", "walls", "adaptive_dt", "wall_layers"):
             inputs.boolean(name, getattr(self, name))
-        if self.wall_layers and (not self.walls or self.wall_force == "mirror"):
-            raise ParameterError(
-                f"wall_layers = True corrects the wall field's density: it needs walls = True and wall_force "
-                f"'gradient' or 'solid' (walls = {self.walls}, wall_force = {self.wall_force!r})")
+        if self.wall_layers and not self.walls:
+            raise ParameterError("wall_layers = True corrects the wall field's density: it needs walls = True")
         if self.skin_friction > 0 and self.no_slip == "none":
             raise ParameterError(
                 f"skin_friction = {self.skin_friction:g} is the no-slip walls' friction: "
@@ -198,8 +195,8 @@ class Params:
 
     @property
     def solid_cell_mass(self) -> float:
-        """M = solid_mass rho_0 dx^3: the frozen liquid of one solid cell."""
-        return self.solid_mass * self.rest_density * self.dx ** 3
+        """M = rho_0 dx^3: one solid cell is frozen liquid at rest density."""
+        return self.rest_density * self.dx ** 3
 
     @property
     def groups(self) -> int:

@@ -16,11 +16,10 @@ D_w is added to the density field (at every cell and at every particle), and
 each particle feels the wall's pressure as f_w = -(p_i / rho_i) G(x_i), i.e.
 the acceleration -(p_i / rho_i^2) grad D_w: the derivative of the particle's
 internal energy through the wall part of its own density (`wall_force =
-"gradient"`). The older Müller-style mirror (`wall_force = "mirror"`, the
-wall's pressure mirrored from the particle) takes G = rho_0 integral_solid
-grad W_p dy with W_p the pressure kernel instead; it is not the gradient of
-anything that enters rho_i and, measured, feeds energy into a liquid at rest
-(docs/validation.md). With no-slip walls (`no_slip = "all"`) the wall is
+"gradient"`). The Müller-style mirror of the wall's pressure (G from the
+pressure kernel's integral instead) is not the gradient of anything that
+enters rho_i; measured on the column at rest it fed energy into the liquid,
+and it is retired. With no-slip walls (`no_slip = "all"`) the wall is
 liquid at rest for the viscosity too: f_v += -mu v_i L_w(x_i) (Müller's
 viscosity term with v_w = 0 and m_w / rho_w = dy); with `no_slip = "floor"`
 L_w is the floor's alone (y < 0), so that a thin slice of a wide tank has
@@ -40,7 +39,7 @@ has no potential behind it and, through p_i, does work on a liquid at rest
 (docs/validation.md measures it). `wall_force = "solid"` keeps the energy at
 the box's walls: the particle feels half of their force, -(1/2)(p_i / rho_i^2)
 grad D_w (G holds the box's half), and the field margin's cells beyond the box
-(solid_cells) become frozen liquid of mass M = solid_mass rho_0 dx^3 each, with
+(solid_cells) become frozen liquid at rest density, of mass M = rho_0 dx^3 each, with
 a pressure energy M u(D[c]) of their own, D[c] the density field at the cell
 (D_w and the liquid's splat); its exact gradient pushes the liquid off the
 wall, a_i = -sum_c M p(D[c]) / D[c]^2 grad W(x_i - x_c)
@@ -53,7 +52,7 @@ poly6 pair force pulls particles that come closer than that onto each other (76-
 of them paired within 0.3 s, GPU and direct sums alike; docs/validation.md), while
 Wendland's peaks at h / 4. The field margin is then at least h deep
 (Params.field_margin), so the solid reaches as far as any kernel does, and
-solid_mass = 1 is frozen liquid at rest density; with the margin's two cells
+each of its cells holds rho_0 dx^3 of liquid at rest; with the margin's two cells
 of before, a kernel 6.4 cells wide lost its floor layer onto the floor
 (docs/validation.md). An obstacle takes the same energy-consistent half of
 its G but has no frozen solid of its own: its wall may be thinner than h with
@@ -94,8 +93,8 @@ import math
 
 import numpy as np
 
-from .kernels import (cumulative_trapezoid, grad_poly6, grad_spiky, grad_wendland, kernel_constants, lapl_visc,
-                      plane_integral, w_of)
+from .kernels import (cumulative_trapezoid, grad_poly6, grad_wendland, kernel_constants, lapl_visc, plane_integral,
+                      w_of)
 from .wall_layers import layer_correction
 
 
@@ -111,27 +110,15 @@ def half_space_profiles(params, samples=4001):
     vplane = 2 * np.pi * kc.visc_lapl * (h ** 3 / 6 - h * d * d / 2 + d ** 3 / 3)
     vcum = cumulative_trapezoid(vplane, d)
     lw = vcum[-1] - vcum
-    if params.wall_force != "mirror":
-        return d, f, -rho0 * plane, lw          # g = df/dd with the sign of the outward normal
-    # by the divergence theorem the normal component is -int_plane W_p dA, W_p the
-    # pressure kernel over the plane at distance d: 2 pi int W_p(r) rho drho
-    g = np.empty_like(d)
-    for i, di in enumerate(d):
-        rho = np.linspace(0.0, np.sqrt(max(h * h - di * di, 0.0)), 401)
-        r = np.sqrt(rho ** 2 + di * di)
-        g[i] = -rho0 * np.trapezoid(2.0 * np.pi * w_of(params.pressure_kernel, kc, r) * rho, rho)
-    return d, f, g, lw
+    return d, f, -rho0 * plane, lw              # g = df/dd with the sign of the outward normal
 
 
 def _gradient_stencil(params, kc, r):
-    """grad W(r_vec) / r_vec component-wise factor of G's kernel (the density kernel's for
-    the gradient wall force, grad D_w, else the pressure kernel; 0 at r = 0 for spiky)."""
-    name = params.pressure_kernel if params.wall_force == "mirror" else params.density_kernel
-    if name == "poly6":
+    """grad W(r_vec) / r_vec component-wise factor of G's kernel: the density kernel's, so
+    that G = grad D_w."""
+    if params.density_kernel == "poly6":
         return grad_poly6(kc, r * r)
-    if name == "wendland":
-        return grad_wendland(kc, r)
-    return grad_spiky(kc, r)
+    return grad_wendland(kc, r)
 
 
 def cylinder_profiles(params, R, concave, samples=65, Q=64):

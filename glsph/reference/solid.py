@@ -1,7 +1,7 @@
 """The solid pass's twin: the solid cells as frozen liquid with a pressure energy of
 their own (wall_force = "solid", glsph/model/walls.py).
 
-A solid cell c (the wall field's channel 5) of mass M = solid_mass rho_0 dx^3 holds
+A solid cell c (the wall field's channel 5) of mass M = rho_0 dx^3 (liquid at rest) holds
 the energy M u(D[c]), D the density field there (the walls' D_w and the liquid's
 splat). Its exact gradient pushes particle i with a_i = -sum_c w_c grad W(x_i - x_c), W the
 density kernel,

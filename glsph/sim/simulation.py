@@ -31,7 +31,9 @@ from .health import HealthCheck, HealthError, HealthReport, describe_failure
 
 ADAPT_EVERY = 10   # steps between dt updates with adaptive_dt
 
-CHECKPOINT_VERSION = 2   # 2: the scheme is saved, and Params lost the retired speed-up switches
+# 2: the scheme is saved, and Params lost the retired speed-up switches; 3: Params lost solid_mass and
+# the mirror wall force, and its defaults became the liquid model
+CHECKPOINT_VERSION = 3
 # a position within this fraction of L beyond an upper face is on it: float32(L) may round past L
 ON_FACE = 4 * float(np.finfo(np.float32).eps)
 
@@ -305,10 +307,15 @@ class Simulation:
         from .scenes import scene_from_toml
         if "version" not in data:
             raise CheckpointError("not a glsph checkpoint: no version")
-        # an older version is named as such, not as a file missing what this version added
-        if data["version"].shape != () or int(data["version"]) != CHECKPOINT_VERSION:
-            raise CheckpointError(f"checkpoint version {data['version']} is not {CHECKPOINT_VERSION} "
-                                  "(written by another glsph version: start the run again)")
+        found = data["version"]
+        if found.shape != () or found.dtype.kind not in "iu":
+            raise CheckpointError(f"not a glsph checkpoint: its version is {found!r}, not an integer")
+        # an older version is named as such, not as a file missing what this version added (or
+        # holding a Params field that is gone)
+        if int(found) != CHECKPOINT_VERSION:
+            by = "an older glsph" if int(found) < CHECKPOINT_VERSION else "a newer glsph"
+            raise CheckpointError(f"checkpoint version {int(found)} is not {CHECKPOINT_VERSION}, the one this glsph "
+                                  f"reads (written by {by}: start the run again)")
         missing = {"position", "velocity", "time", "steps_done", "dt", "params", "scene",
                    "obstacles", "scheme"} - set(data)
         if missing:
@@ -317,8 +324,12 @@ class Simulation:
             raw = ast.literal_eval(str(data["params"]))
         except (ValueError, SyntaxError, MemoryError, RecursionError):
             raise CheckpointError("its params entry is not a parameter table") from None
-        if not isinstance(raw, dict) or set(raw) - names():
+        if not isinstance(raw, dict):
             raise CheckpointError("its params entry is not a parameter table")
+        unknown = set(raw) - (names() - {"n"})      # n is create()'s shorthand, not a field
+        if unknown:
+            raise CheckpointError(f"its params hold {', '.join(sorted(map(str, unknown)))}, which Params "
+                                  "does not have")
         params = Params(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
         scene_text = str(data["scene"])
         scene = scene_from_toml(scene_text) if scene_text else None

@@ -66,5 +66,3 @@ def test_the_correction_is_the_layers_less_the_continuum_and_g_its_gradient():
 def test_wall_layers_need_the_walls_it_corrects():
     with pytest.raises(ParameterError, match="wall_layers"):
         Params(walls=False, wall_layers=True)
-    with pytest.raises(ParameterError, match="wall_force"):
-        Params(walls=True, wall_force="mirror", wall_layers=True)

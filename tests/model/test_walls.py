@@ -10,7 +10,7 @@ glsph.model.walls is used but the field itself. Field cell (i, j, k) has its cen
 import numpy as np
 import pytest
 
-from glsph import Params
+from glsph import ParameterError, Params
 from glsph.model.kernels import kernel_constants
 from glsph.model.obstacles import cup
 from glsph.model.params import FIELD_MARGIN as M
@@ -20,14 +20,14 @@ Q = 128          # quadrature points per axis across 2h
 
 
 def kernels(p, u):
-    """grad W(x - y) of G's kernel (times rho_0), rho_0 W and lapl W_visc at u = y - x, W the
-    density kernel (poly6, or Wendland C2: 21/(2 pi h^3) (1 - q)^4 (1 + 4q), q = r/h)."""
+    """grad W(x - y) (times rho_0), rho_0 W and lapl W_visc at u = y - x, W the density kernel
+    (poly6, or Wendland C2: 21/(2 pi h^3) (1 - q)^4 (1 + 4q), q = r/h)."""
     kc, h = kernel_constants(p.h), p.h
     r = np.sqrt(np.sum(u * u, axis=-1))
     inside = r < h
     q = r / h
     wendland = 21 / (2 * np.pi * h ** 3) * (1 - q) ** 4 * (1 + 4 * q)
-    if p.wall_force == "gradient" and p.density_kernel == "poly6":
+    if p.density_kernel == "poly6":
         factor = kc.poly6_grad * (h * h - r * r) ** 2
     else:       # Wendland's gradient, dW/dr / r = 21/(2 pi h^3) (-20 q (1 - q)^3 / h) / r
         factor = -210 / (np.pi * h ** 5) * (1 - q) ** 3
@@ -80,9 +80,9 @@ def wall_scale(p):
     return W[c, M, c, 3], abs(W[c, M, c, 1]), W[c, M, c, 4]
 
 
-@pytest.mark.parametrize("force, density", [("gradient", "poly6"), ("mirror", "poly6"), ("gradient", "wendland")])
-def test_box_floor_edge_corner_and_margin_match_the_quadrature(force, density):
-    p = Params.create(n=32, h=0.2, walls=True, wall_force=force, density_kernel=density, pressure_kernel="wendland")
+@pytest.mark.parametrize("density", ["poly6", "wendland"])
+def test_box_floor_edge_corner_and_margin_match_the_quadrature(density):
+    p = Params.create(n=32, h=0.2, walls=True, wall_force="gradient", density_kernel=density)
     W = wall_field(p)
     scale = wall_scale(p)
     solid = outside_box(p)
@@ -160,3 +160,15 @@ def test_solid_walls_push_with_half_of_every_walls_gradient():
     np.testing.assert_allclose(inner[..., 3:5], full[..., 3:5], rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(inner[..., 0:3], 0.5 * full[..., 0:3], rtol=1e-12, atol=1e-12)
     assert np.abs(full[..., 0:3]).max() > 0
+
+
+def test_the_retired_wall_choices_are_refused_by_name():
+    """The mirror wall force (it fed energy into a liquid at rest) and the solid cell's mass
+    (the frozen solid is liquid at rest density, M = rho_0 dx^3) are gone: asking for either
+    names the parameter, not a crash further on."""
+    with pytest.raises(ParameterError, match=r"^wall_force = 'mirror': expected one of 'gradient', 'solid'$"):
+        Params(wall_force="mirror")
+    with pytest.raises(ParameterError, match=r"unknown parameter\(s\) \['solid_mass'\]"):
+        Params.create(solid_mass=1.0)
+    p = Params.create(n=32, rest_density=2.0)
+    assert p.solid_cell_mass == pytest.approx(2.0 * p.dx ** 3, rel=1e-15)

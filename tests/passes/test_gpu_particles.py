@@ -141,7 +141,7 @@ def test_step_collisions_and_emission_match_oracle(ctx, rng):
 
 @pytest.mark.parametrize("kw", [{}, {"sampling": "hardware"}, {"scheme": "paper", "self_correction": True},
                                 {"scheme": "paper"}, {"sampling": "cubic", "pressure_kernel": "wendland"},
-                                {"no_slip": "all"}, {"no_slip": "all", "skin_friction": 2.0}, {"wall_force": "mirror"},
+                                {"no_slip": "all"}, {"no_slip": "all", "skin_friction": 2.0},
                                 {"wall_force": "solid", "pressure_kernel": "poly6"},
                                 {"wall_force": "solid", "density_kernel": "wendland", "pressure_kernel": "wendland"},
                                 {"wall_force": "solid", "scheme": "paper"}])

@@ -21,7 +21,7 @@ def _setup(rng):
 def _energy(x, walls, p):
     D = oracle.density(x, None, p) + walls[..., 3]
     on = walls[..., 5] > 0
-    return p.solid_mass * p.rest_density * p.dx ** 3 * internal_energy(D[on], p).sum()
+    return p.rest_density * p.dx ** 3 * internal_energy(D[on], p).sum()       # M = rho_0 dx^3
 
 
 def test_solid_force_is_the_gradient_of_the_solid_energy(rng):

@@ -7,6 +7,7 @@ writes. CI runs as root, where chmod does not stop writes, so "full" and
 "read-only" are injected at the OS calls glsph's atomic writes make
 (os.fdopen, tempfile.mkstemp); a real chmod runs too where it means something.
 """
+import ast
 import errno
 import json
 import os
@@ -129,12 +130,28 @@ def test_a_checkpoint_with_wrong_contents_is_refused(ctx, tmp_path):
                           (lambda d: d.update(scheme="fast"), "scheme = 'fast'"),
                           (lambda d: d.pop("scheme"), "no scheme"),
                           # an older version: named as one, not as a file missing what came later
-                          (lambda d: (d.update(version=1), d.pop("scheme")), "checkpoint version 1 is not 2")):
+                          (lambda d: (d.update(version=1), d.pop("scheme")), "checkpoint version 1 is not 3"),
+                          (lambda d: d.update(version=4), r"version 4 is not 3, .*written by a newer glsph"),
+                          (lambda d: d.update(version="3"), "its version is .*not an integer"),
+                          # a field that is gone, in a file of this version: named, not a TypeError
+                          (lambda d: d.update(params=repr({**ast.literal_eval(d["params"]), "solid_mass": 1.0})),
+                           "its params hold solid_mass, which Params does not have")):
         bad = dict(data)
         change(bad)
         np.savez(tmp_path / "c.npz", **bad)
         with pytest.raises(CheckpointError, match=words):
             glsph.Simulation.load_checkpoint(tmp_path / "c.npz")
+
+
+def test_a_version_2_checkpoint_is_refused_as_older(ctx, tmp_path):
+    """Version 2 saved Params' solid_mass and allowed the mirror wall force; such a file is
+    refused by its version, before its params could fail as an unknown field."""
+    data = glsph.Simulation.from_scene("tank", n=16).checkpoint()
+    old = {**ast.literal_eval(data["params"]), "solid_mass": 1.0, "wall_force": "mirror"}
+    np.savez(tmp_path / "v2.npz", **{**data, "version": 2, "params": repr(old)})
+    with pytest.raises(CheckpointError, match=r"v2\.npz: checkpoint version 2 is not 3, the one this glsph reads "
+                                              r"\(written by an older glsph: start the run again\)$"):
+        glsph.Simulation.load_checkpoint(tmp_path / "v2.npz")
 
 
 def test_resume_from_a_truncated_checkpoint_fails_with_one_line(tmp_path):

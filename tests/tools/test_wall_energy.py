@@ -21,7 +21,7 @@ def runs():
     common = dict(width=0.05, viscosity=0.0)
     consistent = dict(kernel="poly6", wallscale=0.5, wallgrad="exact", **common)
     return {"consistent": run_energy(0.08, 0.016, **consistent),
-            "solid": run_energy(0.08, 0.016, solid=1.0, **consistent),
+            "solid": run_energy(0.08, 0.016, solid=True, **consistent),
             "model": run_energy(0.08, 0.016, **common)}
 
 

@@ -16,9 +16,9 @@ density). So E(t) - E(0) = W_wall + W_dev + W_visc + W_coll up to the integrator
 the work of the wall force beyond its potential part, of the pair force beyond the
 consistent one (form and kernel), of the viscosity, and of the collisions.
 
-The solid's own pressure energy (`solid` = beta > 0) treats the field margin's cells outside
-the box as frozen liquid: E_w = beta rho_0 dx^3 sum_c u(D[c]) with D[c] = D_w[c] + the
-liquid's splat m W_poly6, and its exact gradient as the force on the liquid.
+The solid's own pressure energy (`solid` = True) treats the field margin's cells outside
+the box as frozen liquid at rest density: E_w = rho_0 dx^3 sum_c u(D[c]) with D[c] = D_w[c] +
+the liquid's splat m W_poly6, and its exact gradient as the force on the liquid.
 """
 from __future__ import annotations
 
@@ -52,14 +52,16 @@ class EnergyLab:
     form "muller" | "consistent", kernel the pressure gradient's ("wendland" | "poly6"),
     wallscale the wall force's strength (1 = the model's -(p_i/rho_i^2) G, 0.5 = the
     energy-consistent half with Müller's form), wallgrad "field" (the wall field's G) or
-    "exact" (grad S(D_w)), solid = beta of the solid's pressure energy (0: off);
+    "exact" (grad S(D_w)), solid: the solid's pressure energy on, its cells of mass rho_0 dx^3;
     other keywords are Params overrides (viscosity=...)."""
 
     def __init__(self, width=0.1, form="muller", kernel="wendland", wallscale=1.0, wallgrad="field",
-                 solid=0.0, **overrides):
+                 solid=False, **overrides):
         if form not in FORMS or kernel not in KERNELS or wallgrad not in ("field", "exact"):
             raise ValueError(f"form {form!r}, kernel {kernel!r}, wallgrad {wallgrad!r}: "
                              f"one of {FORMS}, {KERNELS}, ('field', 'exact')")
+        if not isinstance(solid, bool):     # a number here was once the cell's mass: refuse, not ignore, it
+            raise ValueError(f"solid = {solid!r}: True or False")
         # the whole wall field's G: wallscale and solid choose the wall force here; the lab's
         # density is poly6's, so the walls' D_w must be too; its solid is the continuum the
         # account was made for (the scene's layers, Params.wall_layers, came after it)
@@ -118,7 +120,7 @@ class EnergyLab:
         """The solid's pressure energy E_w per unit mass of liquid and its force (sorted order)."""
         if not self.solid:
             return 0.0, np.zeros((n, 3))
-        p = self.p.replace(solid_mass=self.solid)
+        p = self.p                          # its solid_cell_mass: rho_0 dx^3
         pairs = solid.solid_pairs(xs, self.walls, p)
         D = solid.cell_density(self.walls, p, pairs)
         acc = solid.solid_force(D, self.walls, xs, np.ones(n), p, pairs=pairs)
@@ -239,8 +241,8 @@ CASES = {
            dict(form="consistent", kernel="poly6", wallgrad="exact", viscosity=0.0)),
     "Hsp6": ("Müller, poly6, half wall (energy-consistent), visc 0", 0.125, 0.0, 0.025,
              dict(kernel="poly6", wallscale=0.5, wallgrad="exact", viscosity=0.0)),
-    "HS1_s": ("Hsp6 + solid pressure energy beta = 1 (the solid walls with poly6), visc 0.001, settled", 0.35, 0.2, 0.05,
-              dict(kernel="poly6", wallscale=0.5, wallgrad="exact", solid=1.0)),
+    "HS1_s": ("Hsp6 + the solid's pressure energy (the solid walls with poly6), visc 0.001, settled", 0.35, 0.2,
+              0.05, dict(kernel="poly6", wallscale=0.5, wallgrad="exact", solid=True)),
 }
 CASE_COLORS = {"A": (214, 96, 20), "A_s": (240, 170, 120), "Cs": (150, 150, 150), "Hsp6": (30, 110, 200),
                "HS1_s": (40, 150, 60)}
