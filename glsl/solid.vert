@@ -10,7 +10,7 @@
 
 uniform sampler2D u_solid_cells;  // texel (id % width, id / width): cell (i, j, k), w = D_w there
 uniform int u_solid_width;
-uniform float u_solid_mass;       // M = solid_mass rho_0 dx^3
+uniform float u_solid_mass;       // M = rho_0 dx^3: frozen liquid at rest
 
 flat out float v_weight;          // w_c = M p(D) / D^2
 
