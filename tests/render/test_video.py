@@ -87,21 +87,22 @@ def test_without_the_extra_the_frames_and_gif_are_written_and_the_message_says_w
 
 @pytest.mark.slow
 def test_the_cup_render_as_a_video_and_one_usd_file(tmp_path):
-    """The default render of the cup (80 frames), its video, and its USD file with the mesh."""
+    """The cup's render, its video, and its USD file with the mesh: the first 24 frames (1.2 s, the
+    jet and its splash), which exercise every output at a quarter of the default run's time."""
     need_video()
     pytest.importorskip("pxr.Usd", reason="the usd extra (pip install 'glsph[usd]') is not installed")
     from pxr import Usd
     out = tmp_path / "cup"
     result = glsph("render", "cup", "--out", out, "--video", "--export", "usd", "--export", "mesh",
-                   "--size", "320x240", timeout=1800)
+                   "--size", "320x240", "--frames", "24", timeout=1800)
     assert result.returncode == 0, result.stderr
     log = json.loads((out / "frames.json").read_text())
     meta, frames = read_video(out / "cup.mp4")
-    assert len(frames) == len(log["frames"]) == 80
+    assert len(frames) == len(log["frames"]) == 24
     assert meta["fps"] == pytest.approx(log["frame_rate"], abs=0.006)
     assert [p.name for p in out.glob("*.usd*")] == ["cup.usdc"]
     stage = Usd.Stage.Open(str(out / "cup.usdc"))
     points = stage.GetPrimAtPath("/World/Particles").GetAttribute("points")
     surface = stage.GetPrimAtPath("/World/Surface").GetAttribute("faceVertexIndices")
-    assert points.GetTimeSamples() == surface.GetTimeSamples() == list(range(80))
+    assert points.GetTimeSamples() == surface.GetTimeSamples() == list(range(24))
     assert [len(points.Get(f["index"])) for f in log["frames"]] == [f["particles"] for f in log["frames"]]
