@@ -81,6 +81,14 @@ the 1-D integrals of the kernels over a half-space; where that half-space
 reaches through the box's floor or ceiling (a base standing on the floor),
 the part the box already counts is taken out. A radial face is taken as the
 whole cylinder it lies on (cylinder_profiles, a 3-D quadrature per face).
+A cell inside an obstacle's solid is sampled by the particles next to it (a
+cubic stencil reaches two cells into a wall), so it takes its nearest open
+face's field continued into the solid, D_w = 2 f(0) - f(e) and G = g(e) n at
+depth e, once where two solids overlap: in the tank with a ring standing in it
+the liquid's kinetic energy then fell from 0.08 to 0.04 J/kg over 1.5 s, where
+with such cells at distance 0 (D_w = rho_0 / 2, the full push straight up,
+whatever the face) it rose from 0.3 to 0.97 J/kg and the pool climbed the ring
+(docs/validation.md, "Is it a liquid").
 Contributions of several obstacles add up; where two of them meet in a concave
 corner (the cup's wall standing on its base) the solid behind both faces would
 count twice, so that overlap, the ring {rho > r_in, y < the base's top}, is
@@ -146,24 +154,40 @@ def obstacle_field(params, obstacles, centres) -> np.ndarray:
     half-space, a radial face as the cylinder it is (cylinder_profiles)."""
     d_tab, f_tab, g_tab, l_tab = half_space_profiles(params)
     out = np.zeros((len(centres), 5))
-    for o in obstacles:
+    owner = _inside_owner(params, obstacles, centres)
+    for n_ob, o in enumerate(obstacles):
         ox, oz = centres[:, 0] - o.center[0], centres[:, 2] - o.center[1]
         rho = np.hypot(ox, oz)
         # nearest point of the solid in the (rho, y) half-plane: clamp to its rectangle
         dr = rho - np.clip(rho, o.r_in, o.r_out)
         dy = centres[:, 1] - np.clip(centres[:, 1], o.y0, o.y1)
         dist = np.hypot(dr, dy)
-        near = dist < params.h
         radial = np.where(rho[:, None] > 0, np.column_stack([ox, oz]) / np.maximum(rho, 1e-300)[:, None], [1.0, 0.0])
         with np.errstate(invalid="ignore", divide="ignore"):
             nr, ny = np.where(dist > 0, dr / dist, 0.0), np.where(dist > 0, dy / dist, 1.0)
+        # A point inside the solid takes its nearest open face's field continued into the
+        # solid (D_w = 2 f(0) - f(depth), G = g(depth) n): the cells a particle's cubic
+        # stencil reaches inside a thin wall then carry that face's push. Left at distance 0
+        # they gave every such cell the full push straight up, which drove liquid up the
+        # walls and over a cup's rim. A point inside several obstacles takes it once.
+        depth, face_of = _open_faces(params, o, rho, centres[:, 1])
+        inside = (dist == 0.0) & (owner == n_ob)
+        dist = np.where(inside, depth, dist)
+        nr = np.where(inside, np.select([face_of == 2, face_of == 3], [1.0, -1.0], 0.0), nr)
+        ny = np.where(inside, np.select([face_of == 0, face_of == 1], [1.0, -1.0], 0.0), ny)
+        near = (dist < params.h) & ((owner == n_ob) | ~((dr == 0.0) & (dy == 0.0)))
         normal = np.column_stack([nr * radial[:, 0], ny, nr * radial[:, 1]])
         g, f, lw = (np.interp(dist, d_tab, t) for t in (g_tab, f_tab, l_tab))
-        for concave, R, face in ((True, o.r_in, (dr < 0) & (dy == 0)), (False, o.r_out, (dr > 0) & (dy == 0))):
+        f0, l0 = f_tab[0], l_tab[0]
+        f, lw = np.where(inside, 2 * f0 - f, f), np.where(inside, 2 * l0 - lw, lw)
+        for concave, R, face in ((True, o.r_in, ((dr < 0) & (dy == 0)) | (inside & (face_of == 3))),
+                                 (False, o.r_out, ((dr > 0) & (dy == 0)) | (inside & (face_of == 2)))):
             face &= near
             if R > 0 and face.any():
                 dc, fc, gc, lc = cylinder_profiles(params, R, concave)
                 g[face], f[face], lw[face] = (np.interp(dist[face], dc, t) for t in (gc, fc, lc))
+                within = face & inside
+                f[within], lw[within] = 2 * fc[0] - f[within], 2 * lc[0] - lw[within]
         out[near, :3] += g[near, None] * normal[near]
         out[near, 3] += f[near]
         out[near, 4] += lw[near]
@@ -178,6 +202,30 @@ def obstacle_field(params, obstacles, centres) -> np.ndarray:
     for wall, base in _corners(obstacles):
         out -= _corner_correction(params, wall, base, centres)
     return out
+
+
+def _open_faces(params, o, rho, y):
+    """Depth below each of an obstacle's faces that liquid can touch (a face on the box's
+    floor or ceiling cannot), and which is nearest: 0 top, 1 bottom, 2 outer, 3 inner."""
+    inf = np.full_like(rho, np.inf)
+    depths = np.stack([o.y1 - y if o.y1 < params.domain[1] else inf, y - o.y0 if o.y0 > 0 else inf,
+                       o.r_out - rho, rho - o.r_in if o.r_in > 0 else inf])
+    face = np.argmin(depths, axis=0)
+    return np.take_along_axis(depths, face[None], 0)[0], face
+
+
+def _inside_owner(params, obstacles, centres):
+    """For each point, the obstacle whose solid holds it with the nearest open face (-1: in
+    none), so that a point where two solids overlap (a cup's wall on its base) counts once."""
+    best, owner = np.full(len(centres), np.inf), np.full(len(centres), -1)
+    for n_ob, o in enumerate(obstacles):
+        rho = np.hypot(centres[:, 0] - o.center[0], centres[:, 2] - o.center[1])
+        y = centres[:, 1]
+        held = (rho >= o.r_in) & (rho <= o.r_out) & (y >= o.y0) & (y <= o.y1)
+        depth, _ = _open_faces(params, o, rho, y)
+        better = held & (depth < best)
+        best[better], owner[better] = depth[better], n_ob
+    return owner
 
 
 def corner_profiles(params, R, samples=17, Q=64):

@@ -172,3 +172,37 @@ def test_the_retired_wall_choices_are_refused_by_name():
         Params.create(solid_mass=1.0)
     p = Params.create(n=32, rest_density=2.0)
     assert p.solid_cell_mass == pytest.approx(2.0 * p.dx ** 3, rel=1e-15)
+
+
+@pytest.mark.parametrize("density", ["poly6", "wendland"])
+def test_inside_a_thin_wall_each_cell_carries_its_nearest_faces_push(density):
+    """A particle's cubic stencil by the cup's inner face reaches two cells into its wall (0.06
+    thick, 3.8 cells here), so those cells hold the nearest open face's field continued into
+    the solid: G along that face's normal, no vertical part at mid height (the full push
+    straight up that such cells held drove the liquid up the wall and over the rim), and D_w
+    and G continuous across the face (within what one cell of the profile's slope allows)."""
+    p = Params.create(n=64, h=0.1, walls=True, wall_force="gradient", density_kernel=density)
+    wall, base = cup()
+    W = wall_field(p, (wall, base))
+    c = 32 + M                                                     # z = 0.508, by the x axis
+    j = M + int(0.3 / p.dx)                                        # mid height, h from base and rim
+    x = (np.arange(p.field_grid[0]) - M + 0.5) * p.dx
+    r = np.abs(x - wall.center[0])
+    row = W[c, j]
+    inner = (x < wall.center[0]) & (r > wall.r_in) & (r < wall.r_out)      # inside the wall, x < 0.5
+    assert inner.sum() >= 3
+    nearer_inner = inner & (r - wall.r_in < wall.r_out - r)
+    nearer_outer = inner & ~nearer_inner
+    # G = grad D_w points into the solid from its face: at x < 0.5, -x from the inner face
+    # (the solid lies away from the axis) and +x from the outer one
+    assert (row[nearer_inner, 0] < 0).all() and (row[nearer_outer, 0] > 0).all()
+    assert np.abs(row[inner, 1]).max() < 1e-6 * np.abs(row[inner, 0]).max()
+    # D_w inside is more than half (solid beyond the face) and less than the whole
+    assert ((row[inner, 3] > 0.5 * p.rest_density) & (row[inner, 3] < p.rest_density)).all()
+    # continuity across the inner face: the last liquid cell and the first solid cell differ
+    # by about one cell's slope of the profile, not by a jump
+    liquid = np.flatnonzero((x < wall.center[0]) & (r < wall.r_in))[0]        # the first in the cup
+    solid = liquid - 1
+    slope = np.abs(row[liquid, 3] - row[liquid + 1, 3])
+    assert abs(row[solid, 3] - row[liquid, 3]) < 3 * slope
+    assert abs(row[solid, 0] - row[liquid, 0]) < 0.35 * abs(row[liquid, 0])
