@@ -5,6 +5,11 @@ simulated second (glsph.tools.validation.liquid), on the GPU and by the direct s
 
     python3 scripts/liquid_table.py [--scenes tank paper-tank cup paper-cup] [--t-end 2]
                                     [--direct] [--out liquid.json]
+    python3 scripts/liquid_table.py --ring [--t-end 1.5] [--direct]
+
+--ring instead runs the tank with a ring standing through its pool (liquid.ring_in_tank): the
+kinetic energy, fastest particle, top and pairing every 0.25 s, whether an obstacle's walls keep
+the liquid's energy.
 
 `paper-tank` is the tank in the paper's regime (h = 4 spacings on 32^3, the paper cup's model:
 glsph.tools.accuracy.paper_tank_spec); the others are built-in scenes. --direct adds the same
@@ -30,7 +35,10 @@ def main():
     ap.add_argument("--t-end", type=float, default=2.0, help="simulated seconds per run (default 2)")
     ap.add_argument("--direct", action="store_true", help="also run each scene by the direct sums")
     ap.add_argument("--out", help="write the rows as JSON here as well")
+    ap.add_argument("--ring", action="store_true", help="the tank with a ring standing in its pool instead")
     args = ap.parse_args()
+    if args.ring:
+        return ring(args)
     rows = []
     for name in args.scenes:
         scene = paper_tank_spec() if name == "paper-tank" else name
@@ -40,6 +48,14 @@ def main():
     print("\n".join(liquid.table(rows)))
     if args.out:
         write_atomic(Path(args.out), json.dumps(rows, indent=1, default=str).encode())
+
+
+def ring(args):
+    print("| method | t (s) | kinetic (J/kg) | fastest (m/s) | top (m) | paired |\n|---|---|---|---|---|---|")
+    for method in ("gpu", "direct") if args.direct else ("gpu",):
+        for r in liquid.ring_in_tank(args.t_end, method, log=lambda m: print(m, file=sys.stderr)):
+            print(f"| {method} | {r['t']:.2f} | {r['kinetic']:.2g} | {r['fastest']:.2f} | {r['top']:.3f} | "
+                  f"{r['paired']:.1%} |", flush=True)
 
 
 if __name__ == "__main__":

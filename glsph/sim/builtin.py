@@ -139,23 +139,24 @@ def _drop_spec() -> dict:
 
 
 def _cup_spec() -> dict:
-    """The paper's cup and pour as a liquid: the same cup, nozzle, jet and volume of liquid
-    as paper-cup, with the kernel 2.4 particle spacings wide instead of 6.25."""
+    """The paper's cup and pour as a liquid: the same cup, nozzle and jet as paper-cup, with the
+    kernel 2.4 particle spacings wide instead of 6.25, and the cup filled to 59% instead of 81%."""
     s = 0.1 / 2.4
     return {
         "name": "cup",
-        "description": "the paper's cup and pour as a liquid: 1090 particles, h = 2.4 spacings, 64^3 grid",
-        # 1090 particles of 0.0417 m hold the paper cup's 2400 of 0.032 m: the same volume,
-        # 12 across the cup where the paper has 16. h = 0.1 and the 64^3 grid (6.4 cells per
-        # h) follow from the spacing, dt from the stability bound. c = 20 m/s (gas_constant
-        # 400) is 4.5 times the jet's 4.4 m/s at the cup's floor: the impact compresses the
-        # jet's head by ~20% for a moment; at c = 45 m/s (twice the steps) the splash was not
-        # calmer, its 99th-percentile speed at 1 s 6.5 m/s against 5.2 (docs/validation.md,
-        # "Is it a liquid"). nu = 1e-3 m^2/s, 1000 x water's;
-        # the paper's cup needs 0.1 to keep its 6.25-spacing kernel from churning.
+        "description": "the paper's cup and pour as a liquid: 800 particles, h = 2.4 spacings, 64^3 grid",
+        # 800 particles of 0.0417 m fill 59% of the cup's inside (paper-cup's 2400 of 0.032 m would
+        # fill 81%: its liquid held only because it compresses, pairing 87%). Filled to 81%, the
+        # liquid cup's splash threw 6.7% of its particles over the rim within 3 s, at 59% 3.8%
+        # (during the pour; none after 1.75 s). 12 across the cup where the paper has 16. h = 0.1 and
+        # the 64^3 grid (6.4 cells per h) follow from the spacing, dt from the stability bound.
+        # c = 20 m/s (gas_constant 400) is 4.5 times the jet's 4.4 m/s at the cup's floor; at c = 45
+        # m/s (twice the steps) the splash was not calmer (docs/validation.md, "Is it a liquid").
+        # nu = 1e-3 m^2/s, 1000 x water's; the paper's cup needs 0.1 to keep its 6.25-spacing
+        # kernel from churning.
         "params": {"rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3},
         "emitter": {"center": [0.5, 0.85, 0.5], "radius": 0.1, "velocity": [0.0, -2.0, 0.0],
-                    "spacing": s, "count": 1090, "jitter": 0.05},
+                    "spacing": s, "count": 800, "jitter": 0.05},
         "obstacle": [{"type": "cup", "center": [0.5, 0.5], "r_in": 0.26, "r_out": 0.32,
                       "height": 0.5, "base": 0.05}],
         "camera": {"eye": [0.5, 1.25, 2.2], "target": [0.5, 0.3, 0.5], "fov": 40.0},

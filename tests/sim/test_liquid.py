@@ -39,3 +39,16 @@ def test_the_tank_holds_at_rest_the_paper_regime_does_not(ctx):
     paper = liquid.measure(paper_tank_spec(), 2.0)
     print("\n".join(liquid.table([paper])))
     assert set(failed(paper)) == set(AT_REST), (failed(paper), paper)
+
+
+@pytest.mark.slow
+def test_an_obstacle_standing_in_the_tank_lets_the_liquid_calm(ctx):
+    """The tank with a ring standing through its pool (liquid.ring_in_tank, 1.5 s, 2 min): the
+    liquid starts disturbed (none within 0.02 of the ring) and calms, 0.097 to 0.043 J/kg from
+    0.5 to 1.5 s, its top at 0.26-0.29 m. With the cells inside the ring's wall pushing straight
+    up, the energy rose to 0.97 J/kg and the pool climbed the ring to 0.57 m."""
+    rows = liquid.ring_in_tank(1.5)
+    kinetic = [r["kinetic"] for r in rows]
+    print(rows)
+    assert kinetic[-1] < 0.6 * max(kinetic) and kinetic[-1] < 0.06, kinetic
+    assert max(r["top"] for r in rows) < 0.32, [r["top"] for r in rows]

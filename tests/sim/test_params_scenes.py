@@ -60,7 +60,7 @@ def test_builtin_scenes_and_overrides():
     assert {"cup", "paper-cup", "tank"} <= set(describe())
     cup = load_scene("cup", n=16, h=0.15)
     assert cup.params.grid == (16, 16, 16) and cup.params.h == 0.15
-    assert len(cup.position) == 1090 and cup.emit_time is not None and not cup.alive.all()
+    assert len(cup.position) == 800 and cup.emit_time is not None and not cup.alive.all()
     with pytest.raises(ParameterError, match="unknown parameter override"):
         load_scene("cup", hh=1)
 

@@ -112,7 +112,51 @@ def measure(name, t_end, method="gpu", every=0.05, log=None, **overrides) -> dic
            "ms_per_step": 1e3 * seconds / max(steps, 1), "seconds_per_second": seconds / t_end}
     if len(scene.obstacles) == 2:           # a cup: its wall and base (obstacles.cup)
         out["cup"] = cup_stand_off(st["position"], alive, st["density"], p.rest_density, *scene.obstacles, s)
+        out["left_cup"] = left_cup(st["position"], alive, scene.obstacles[0])
     return out
+
+
+def left_cup(position, alive, wall) -> float:
+    """The fraction of the liquid outside a cup's wall (r > r_out): over the rim, on the floor."""
+    x = np.asarray(position)[np.asarray(alive, bool)]
+    return float(np.mean(np.hypot(x[:, 0] - wall.center[0], x[:, 2] - wall.center[1]) > wall.r_out)) if len(x) else 0.0
+
+
+# A ring standing through the tank's pool, 0.06 thick (3.2 cells at 32^3) like the cup's wall
+RING = {"center": (0.3, 0.3), "r_in": 0.14, "r_out": 0.2}
+
+
+def ring_in_tank(t_end=1.5, method="gpu", every=0.25, log=None) -> list:
+    """The tank with a ring standing through its pool (RING, floor to ceiling), the particles
+    within 0.02 of the ring's solid left out: does an obstacle's wall field keep the liquid's
+    energy? Returns one row per `every` seconds: t, kinetic energy per mass (J/kg), the
+    fastest particle (m/s), the top (99th percentile of y) and the fraction paired."""
+    import dataclasses
+    from ...model.obstacles import Annulus
+    scene = load_scene("tank")
+    p = scene.params
+    ring = Annulus(RING["center"], RING["r_in"], RING["r_out"], 0.0, p.domain[1])
+    r = np.hypot(scene.position[:, 0] - ring.center[0], scene.position[:, 2] - ring.center[1])
+    keep = (r < ring.r_in - 0.02) | (r > ring.r_out + 0.02)
+    scene = dataclasses.replace(scene, name="tank with a ring", position=scene.position[keep],
+                                velocity=scene.velocity[keep], alive=scene.alive[keep], obstacles=(ring,))
+    s = spacing_of(p.mass, p.rest_density)
+    sim, rows = _runner(scene, method), []
+    try:
+        while sim.time < t_end - 1e-9:
+            sim.step(max(1, int(round(every / p.dt))))
+            st = {k: np.asarray(v) for k, v in sim.read_particles().items()}
+            alive = st["alive"].astype(bool)
+            v = st["velocity"][alive]
+            rows.append({"t": sim.time, "kinetic": kinetic_energy(st["velocity"], alive),
+                         "fastest": float(np.linalg.norm(v, axis=1).max()),
+                         "top": float(np.percentile(st["position"][alive, 1], 99)),
+                         "paired": paired(st["position"], alive, s)})
+            if log:
+                log(f"  {scene.name} ({method}): t = {sim.time:.2f} / {t_end:g} s")
+    finally:
+        sim.release()
+    return rows
 
 
 COLUMNS = (("paired", "{:.1%}"), ("kinetic_gH", "{:.2g}"), ("fastest", "{:.3f}"), ("top_drift", "{:+.2%}"),
@@ -123,7 +167,7 @@ def table(rows) -> list:
     """Markdown lines: one row per measured run."""
     head = ["scene", "method", "t (s)", "N", "h / s", "cells / h", "nu (m^2/s)", "paired", "KE (g H)",
             "fastest, last s (sqrt(2 g H))", "top drift", "stand-off x / z / floor (s)", "cup wall / base (s)",
-            "ms / step", "s / simulated s"]
+            "left the cup", "ms / step", "s / simulated s"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         so = r["stand_off"]
@@ -133,6 +177,7 @@ def table(rows) -> list:
         cells += [fmt.format(r[k]) for k, fmt in COLUMNS[:4]]
         cells += [f"{so['x']:.2f} / {so['z']:.2f} / {so['floor']:.2f}",
                   f"{cup['wall']:.2f} / {cup['base']:.2f}" if cup else "-"]
+        cells += [f"{r['left_cup']:.1%}" if "left_cup" in r else "-"]
         cells += [fmt.format(r[k]) for k, fmt in COLUMNS[4:]]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
