@@ -163,6 +163,11 @@ COLUMNS = (("paired", "{:.1%}"), ("kinetic_gH", "{:.2g}"), ("fastest", "{:.3f}")
            ("ms_per_step", "{:.1f}"), ("seconds_per_second", "{:.0f}"))
 
 
+def _cell(fmt, value) -> str:
+    """A number, or "-" where there is none (no start to drift from, no particle by a wall)."""
+    return "-" if isinstance(value, float) and np.isnan(value) else fmt.format(value)
+
+
 def table(rows) -> list:
     """Markdown lines: one row per measured run."""
     head = ["scene", "method", "t (s)", "N", "h / s", "cells / h", "nu (m^2/s)", "paired", "KE (g H)",
@@ -174,10 +179,10 @@ def table(rows) -> list:
         cup = r.get("cup")
         cells = [r["scene"], r["method"], f"{r['t_end']:g}", str(r["count"]), f"{r['spacings_per_h']:.2f}",
                  f"{r['cells_per_h']:.1f}", f"{r['nu']:.2g}"]
-        cells += [fmt.format(r[k]) for k, fmt in COLUMNS[:4]]
-        cells += [f"{so['x']:.2f} / {so['z']:.2f} / {so['floor']:.2f}",
+        cells += [_cell(fmt, r[k]) for k, fmt in COLUMNS[:4]]
+        cells += [" / ".join(_cell("{:.2f}", so[k]) for k in ("x", "z", "floor")),
                   f"{cup['wall']:.2f} / {cup['base']:.2f}" if cup else "-"]
         cells += [f"{r['left_cup']:.1%}" if "left_cup" in r else "-"]
-        cells += [fmt.format(r[k]) for k, fmt in COLUMNS[4:]]
+        cells += [_cell(fmt, r[k]) for k, fmt in COLUMNS[4:]]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
