@@ -23,9 +23,10 @@ SHIPPED = {"cup": "cup_direct_1800.npz", "tank": "tank_direct_300.npz"}
 # liquid is allowed), particles on the walls included. The mean error (net) may be
 # a third of the RMS bound: a bias that large would drift a liquid at rest.
 # Measured with the defaults (Catmull-Rom, Wendland, the wall force grad D_w, llvmpipe
-# float32): cup 0.111 / 0.019 g RMS at 32^3 / 64^3 (wall band 0.129 / 0.028 g), tank
-# 0.051 / 0.0062 g; density 0.062% / 0.006% (cup), 0.037% / 0.005% (tank). With the
-# GPU's pressure force scaled by 0.9 the cup reads 0.540 / 0.598 g, the tank 0.192 / 0.171 g.
+# float32): cup 0.061 / 0.005 g RMS at 32^3 / 64^3 (wall band 0.079 / 0.006 g), tank
+# 0.051 / 0.0062 g; density 0.049% / 0.005% (cup), 0.037% / 0.005% (tank). With the
+# GPU's pressure force scaled by 0.9 the cup reads 0.117 / 0.124 g RMS and a net 0.092 /
+# 0.077 g, the tank 0.192 / 0.171 g and 0.116 / 0.106 g.
 FORCE_32_G, FORCE_64_G = 0.15, 0.05
 DENSITY = 0.001
 
@@ -80,11 +81,13 @@ def weaker_pressure(got: dict, factor: float) -> dict:
 
 @pytest.mark.parametrize("key", list(BOUNDS), ids=lambda k: f"{k[0]}-{k[1]}")
 def test_a_10_percent_pressure_error_fails_the_check(measured, key):
-    """The bounds are tight enough to catch f_p scaled by 0.9 on either state and grid."""
+    """The bounds are tight enough to catch f_p scaled by 0.9 on either state and grid: near rest
+    the pressure carries about 1 g, so a tenth less of it is a net sag of about 0.1 g, over the
+    mean's bound, even where its RMS (0.11 g on the cup at 32^3) stays under 0.15 g."""
     entry = measured[key]
     assert not failures(_metrics(entry), BOUNDS[key])
     bad = _metrics(entry, weaker_pressure(entry[2], 0.9))
-    assert failures(bad, {"total_g_rms": BOUNDS[key]["total_g_rms"]})
+    assert failures(bad, BOUNDS[key])
 
 
 def test_metrics_in_units_of_g_and_rest_density():
