@@ -32,28 +32,29 @@ from glsph.tools.validation import liquid  # noqa: E402
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", nargs="+", default=["tank", "paper-tank", "cup", "paper-cup"])
-    ap.add_argument("--t-end", type=float, default=2.0, help="simulated seconds per run (default 2)")
+    ap.add_argument("--t-end", type=float, help="simulated seconds per run (default 2, with --ring 1.5)")
     ap.add_argument("--direct", action="store_true", help="also run each scene by the direct sums")
     ap.add_argument("--out", help="write the rows as JSON here as well")
     ap.add_argument("--ring", action="store_true", help="the tank with a ring standing in its pool instead")
     args = ap.parse_args()
     if args.ring:
-        return ring(args)
+        return ring(args, 1.5 if args.t_end is None else args.t_end)
+    t_end = 2.0 if args.t_end is None else args.t_end
     rows = []
     for name in args.scenes:
         scene = paper_tank_spec() if name == "paper-tank" else name
         for method in ("gpu", "direct") if args.direct else ("gpu",):
-            rows.append(liquid.measure(scene, args.t_end, method, log=lambda m: print(m, file=sys.stderr)))
+            rows.append(liquid.measure(scene, t_end, method, log=lambda m: print(m, file=sys.stderr)))
             print("\n".join(liquid.table(rows[-1:])[2:]), flush=True)
     print("\n".join(liquid.table(rows)))
     if args.out:
         write_atomic(Path(args.out), json.dumps(rows, indent=1, default=str).encode())
 
 
-def ring(args):
+def ring(args, t_end):
     print("| method | t (s) | kinetic (J/kg) | fastest (m/s) | top (m) | paired |\n|---|---|---|---|---|---|")
     for method in ("gpu", "direct") if args.direct else ("gpu",):
-        for r in liquid.ring_in_tank(args.t_end, method, log=lambda m: print(m, file=sys.stderr)):
+        for r in liquid.ring_in_tank(t_end, method, log=lambda m: print(m, file=sys.stderr)):
             print(f"| {method} | {r['t']:.2f} | {r['kinetic']:.2g} | {r['fastest']:.2f} | {r['top']:.3f} | "
                   f"{r['paired']:.1%} |", flush=True)
 
