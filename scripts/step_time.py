@@ -8,7 +8,9 @@ revision is exported with `git archive` into a temporary folder.
     python3 scripts/step_time.py --against REV [--scenes tank cup] [--rounds 5]
 
 A scene is warmed up first (`--warm` steps: the cup has to pour before it
-holds its 2400 particles), then `--steps` steps are timed between fences.
+holds its particles), then `--steps` steps are timed between fences. A scene
+may be a checkpoint instead (a path ending in .npz, e.g. the checkpoint.npz of
+`glsph render cup`: the cup after its pour), warmed up by 5 steps.
 """
 from __future__ import annotations
 
@@ -26,7 +28,8 @@ ROOT = Path(__file__).resolve().parent.parent
 PROBE = """
 import sys, time
 import glsph
-sim = glsph.Simulation.from_scene(sys.argv[1])
+load = glsph.Simulation.load_checkpoint if sys.argv[1].endswith(".npz") else glsph.Simulation.from_scene
+sim = load(sys.argv[1])
 sim.step(int(sys.argv[2]))
 sim.ctx.finish()
 t = time.perf_counter()
@@ -54,28 +57,29 @@ def probe(tree: Path, scene: str, warm: int, steps: int) -> tuple[float, int]:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--against", required=True, help="git revision to compare with (e.g. a commit)")
-    ap.add_argument("--scenes", nargs="+", default=["tank", "cup"])
+    ap.add_argument("--scenes", nargs="+", default=["tank", "cup"], help="scene names or checkpoint files")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--steps", type=int, default=30)
-    ap.add_argument("--warm", type=int, default=None, help="steps before timing (default: 10, cup 700)")
+    ap.add_argument("--warm", type=int, default=None, help="steps before timing (default: 10, cup 700, a checkpoint 5)")
     args = ap.parse_args(argv)
+    args.scenes = [str(Path(s).resolve()) if s.endswith(".npz") else s for s in args.scenes]
     with tempfile.TemporaryDirectory() as tmp:
         trees = {args.against: export(args.against, Path(tmp)), "this checkout": ROOT}
         times = {}
         for r in range(args.rounds):
             for scene in args.scenes:
-                warm = args.warm if args.warm is not None else (700 if scene == "cup" else 10)
+                warm = args.warm if args.warm is not None else {"cup": 700}.get(scene, 5 if scene.endswith(".npz") else 10)
                 order = list(trees.items()) if r % 2 == 0 else list(trees.items())[::-1]
                 for name, tree in order:
                     ms, alive = probe(tree, scene, warm, args.steps)
                     times.setdefault((scene, name), []).append(ms)
-                    print(f"round {r + 1}: {scene:6s} {name:14s} {ms:7.1f} ms/step ({alive} alive)", flush=True)
+                    print(f"round {r + 1}: {Path(scene).name:6s} {name:14s} {ms:7.1f} ms/step ({alive} alive)", flush=True)
     print(f"\nmedian ms per step over {args.rounds} rounds of {args.steps} steps")
     print(f"| scene | {args.against} | this checkout | ratio |\n|---|---|---|---|")
     for scene in args.scenes:
         a = statistics.median(times[(scene, args.against)])
         b = statistics.median(times[(scene, "this checkout")])
-        print(f"| {scene} | {a:.1f} | {b:.1f} | {b / a:.2f}x |")
+        print(f"| {Path(scene).name} | {a:.1f} | {b:.1f} | {b / a:.2f}x |")
 
 
 if __name__ == "__main__":

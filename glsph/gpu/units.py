@@ -13,7 +13,7 @@ WEIGHT, WALL, BASE = 20, 24, 28                      # pressure weights, wall fi
 # copy pass that starts the density field, which reads nothing else
 PARTICLE_DENSITY = BASE
 PREV_VELOCITY, EXTREMES, COUNTS = 32, 33, 34          # the health check's reduction
-SOLID_CELLS, SOLID = 35, 36                           # the solid pass's sources, its field
+SOLID_CELLS, SOLID, REACH_MAP = 35, 36, 40            # the solid pass's sources, its field; the reach map
 # GL 4.5 guarantees 80 combined units; the busiest fragment stage reads 30 of them
 
 _ATLASES = {"density": DENSITY, "force": FORCE, "color": COLOR, "visc": VISC, "weight": WEIGHT,
@@ -23,5 +23,5 @@ SAMPLERS = {
     "u_position": POSITION, "u_velocity": VELOCITY, "u_prev_position": PREV_POSITION,
     "u_emit_time": EMIT_TIME, "u_particle_density": PARTICLE_DENSITY,
     "u_prev_velocity": PREV_VELOCITY, "u_extremes": EXTREMES, "u_counts": COUNTS,
-    "u_solid_cells": SOLID_CELLS,
+    "u_solid_cells": SOLID_CELLS, "u_reach_map": REACH_MAP,
 }

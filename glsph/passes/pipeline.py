@@ -22,6 +22,7 @@ from ..model.kernels import kernel_constants
 from ..model.obstacles import MAX_OBSTACLES
 from ..model.params import scheme_name
 from ..model.splat_filter import SPLAT_DEGREE, splat_polynomial
+from ..model.reach import block_cells, block_order, box_face, reach_blocks, reach_map, tiles
 from ..model.walls import cell_centres
 from .declare import SCHEMES, Scheme
 
@@ -62,7 +63,10 @@ class Pipeline:
         self.masking = self.mask is not None   # read_fields() turns it off for whole fields
         self.walls = self.wall_atlas = self.density_base = None
         self.solid_atlas = self.solid_cells = None
-        self.solid_ranges = None     # per slice group: (first, count) of the solid cells it draws
+        self.solid_ranges = None     # per slice group: (first, count, block) of the solid cells it draws
+        self.solid_blocks = ()       # (face, lo, hi) of each block of solid cells (glsph.model.reach)
+        self.reach_queries = self.reach_texture = self.block_map = self.block_fbo = None
+        self.reach_map = None        # (6, n, n): where a particle can reach each face's solid cells
         if params.walls:
             self._upload_walls()
         # rho_j per particle, written once per step by the particle density pass
@@ -117,11 +121,17 @@ class Pipeline:
         """The solid pass's sources: one texel per solid cell, (i, j, k, D_w) with D_w
         rounded as the density field stores it (solid.vert compares the two), and the
         field it writes."""
+        p = self.params
         solid = self.walls[..., 5] > 0
         # a cell more than h beyond the box is out of every particle's reach: never drawn
-        centres = cell_centres(self.params).reshape(solid.shape + (3,))
-        beyond = np.maximum(np.maximum(-centres, centres - np.asarray(self.params.domain)), 0.0)
-        k, j, i = np.nonzero(solid & (np.linalg.norm(beyond, axis=-1) < self.params.h))
+        centres = cell_centres(p).reshape(solid.shape + (3,))
+        beyond = np.maximum(np.maximum(-centres, centres - np.asarray(p.domain)), 0.0)
+        k, j, i = np.nonzero(solid & (np.linalg.norm(beyond, axis=-1) < p.h))
+        # block by block, each in k order
+        face = box_face(p, centres[k, j, i])
+        order = block_order(p, face, np.column_stack([i, j, k]))
+        k, j, i, face = k[order], j[order], i[order], face[order]
+        self.solid_blocks, block = reach_blocks(p, face, np.column_stack([i, j, k]))
         dw = self.walls[k, j, i, 3].astype(self.dtype).astype("f4")
         cells = np.column_stack([i, j, k, dw]).astype("f4")
         width = max(1, min(len(cells), 4096))     # a texture of at least one texel
@@ -131,14 +141,34 @@ class Pipeline:
         self.solid_cells = self.ctx.texture((width, rows), 4, padded.tobytes(), dtype="f4")
         self.solid_cells.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.solid_atlas = self.atlas(4, "solid", masked=True)
-        # The cells are static and in k order (np.nonzero over [k, j, i]): each slice group
-        # draws only the run of cells within h of its slices, the others' sprites would be
-        # clipped whole; the same sprites in the same order, so the same sums.
-        layout, reach = self.solid_atlas.layout, math.ceil(self.params.h / self.params.dx)
-        lo = np.arange(layout.tiles) * layout.slices_per_tile - reach
-        first = np.searchsorted(k, lo, side="left")
-        end = np.searchsorted(k, lo + layout.slices_per_tile - 1 + 2 * reach, side="right")
-        self.solid_ranges = [(int(f), int(e - f)) for f, e in zip(first, end)]
+        # Each slice group draws, block by block, the run of cells within h of its slices:
+        # the others' sprites would be clipped whole.
+        layout, reach = self.solid_atlas.layout, math.ceil(p.h / p.dx)
+        starts = np.searchsorted(block, np.arange(len(self.solid_blocks) + 1))
+        self.solid_ranges = []
+        for g in range(layout.tiles):
+            lo = g * layout.slices_per_tile - reach
+            hi = lo + layout.slices_per_tile - 1 + 2 * reach
+            runs = []
+            for b, (s, e) in enumerate(zip(starts[:-1], starts[1:])):
+                first = s + np.searchsorted(k[s:e], lo, side="left")
+                end = s + np.searchsorted(k[s:e], hi, side="right")
+                if end > first:
+                    runs.append((int(first), int(end - first), b))
+            self.solid_ranges.append(runs)
+        # the wall reach pass's map of where each face is in reach, its block map and queries
+        if self.scheme.cull_empty_slabs:
+            self.reach_map = reach_map(p, face, np.column_stack([i, j, k]))
+            n = self.reach_map.shape[1]
+            # face f's map is rows f n .. f n + n - 1, texel (u, f n + v)
+            texels = np.ascontiguousarray(np.swapaxes(self.reach_map, 1, 2)).reshape(6 * n, n)
+            self.reach_texture = self.ctx.texture((n, 6 * n), 1, (255 * texels).astype("u1").tobytes())
+            self.reach_texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            # the block map: one depth texel per block, face f's in rows f t .. f t + t - 1
+            t = tiles(p)
+            self.block_map = self.ctx.depth_texture((t, 6 * t))
+            self.block_fbo = self.ctx.framebuffer(depth_attachment=self.block_map)
+            self.reach_queries = [self.ctx.query(samples=True) for _ in self.solid_blocks]
 
     def viscosity_atlas(self):
         if self.visc_atlas is None:
@@ -179,6 +209,8 @@ class Pipeline:
             values.update(u_splat_cheb=splat_polynomial(p))
         if self.has_solid:
             values.update(u_solid_width=self.solid_cells.width, u_solid_mass=p.solid_cell_mass)
+        if self.reach_map is not None:
+            values.update(u_reach_size=self.reach_map.shape[1], u_reach_cells=block_cells(p), u_tiles=tiles(p))
         if self.obstacles:
             pad = [(0.0,) * 4] * (MAX_OBSTACLES - len(self.obstacles))
             values.update(u_obstacle_count=len(self.obstacles),
@@ -210,7 +242,7 @@ class Pipeline:
         park_framebuffer(self.ctx)
         for atlas in (self.force_target, self.density_atlas, self.force_atlas, self.weight_atlas,
                       self.color_atlas, self.visc_atlas, self.wall_atlas, self.density_base,
-                      self.solid_atlas, self.solid_cells):
+                      self.solid_atlas, self.solid_cells, self.reach_texture):
             if atlas is not None:
                 atlas.release()
         if self.eval_targets is not None:
@@ -222,7 +254,10 @@ class Pipeline:
             self.mask[0].release()
         self.rho_fbo.release()
         self.rho_texture.release()
-        self._slab_queries = None   # moderngl queries have no release; they go with the context
+        if self.block_fbo is not None:
+            self.block_fbo.release()
+            self.block_map.release()
+        self._slab_queries = self.reach_queries = None   # queries have no release: they go with the context
         for resource in (*self.vao_cache.values(), *self.cache.values()):
             resource.release()
         self.cache.clear()
@@ -286,14 +321,15 @@ class Pipeline:
             return None
         return "record" if record else "skip"
 
-    def splat(self, program, atlas, slabs: str | None = None, ranges: list | None = None):
-        """One draw of all particles (or, per group, of the (first, count) of `ranges`:
-        the solid cells) per slice group, additively into its slices.
+    def splat(self, program, atlas, slabs: str | None = None, ranges: list | None = None, reached=None):
+        """One draw of all particles per slice group, additively into its slices; or, per
+        group, one draw of each (first, count, block) of `ranges` (the solid cells), under
+        reached[block] if given.
 
         slabs="record": each draw counts its fragments in an occlusion query;
         slabs="skip": a group is drawn only if the recorded draw that covered its
-        slices produced a fragment (conditional rendering: the GPU decides, no
-        round trip to the CPU)."""
+        slices produced a fragment; reached: a block is drawn only if its query passed a
+        fragment (conditional rendering: the GPU decides, no round trip to the CPU)."""
         ctx, layout = self.ctx, atlas.layout
         if atlas is self.density_atlas and self.density_base is not None:
             self.fill_from_base()
@@ -311,20 +347,28 @@ class Pipeline:
         vao = self.vao(program)
         program["u_slices_per_group"].value = layout.slices_per_tile
         for group in range(layout.tiles):
-            first, count = (0, self.state.count) if ranges is None else ranges[group]
             x0, y0 = layout.tile_origin(group)
             ctx.viewport = ctx.scissor = (x0, y0, layout.nx, layout.ny)   # wide points stay in the tile
             program["u_group"].value = group
             program["u_tile_origin"].value = (x0, y0)
+            if ranges is not None:
+                for first, count, block in ranges[group]:
+                    if reached is None:
+                        vao.render(moderngl.POINTS, vertices=count, first=first)
+                        continue
+                    with reached[block].crender:
+                        vao.render(moderngl.POINTS, vertices=count, first=first)
+                continue
+            count = self.state.count
             if slabs == "record":
                 with self.slab_queries()[group]:
-                    vao.render(moderngl.POINTS, vertices=count, first=first)
+                    vao.render(moderngl.POINTS, vertices=count)
             elif slabs == "skip":
                 covering = group * layout.slices_per_tile // self.density_atlas.layout.slices_per_tile
                 with self.slab_queries()[covering].crender:
-                    vao.render(moderngl.POINTS, vertices=count, first=first)
+                    vao.render(moderngl.POINTS, vertices=count)
             elif count:
-                vao.render(moderngl.POINTS, vertices=count, first=first)
+                vao.render(moderngl.POINTS, vertices=count)
         ctx.disable_direct(GL_CLIP_DISTANCE0)
         ctx.disable_direct(GL_CLIP_DISTANCE0 + 1)
         ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)

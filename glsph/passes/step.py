@@ -1,13 +1,14 @@
 """The declared step: the passes of one time step, in order, as the scene needs them.
 
-    [mask] -> density -> particle density -> [solid] -> [color] -> force -> integrate (A -> B) -> swap
+    [mask] -> density -> particle density -> [wall reach -> solid] -> [color] -> force -> integrate (A -> B) -> swap
 
 mask runs in the "glsph" scheme only (the paper shades every cell); solid only
-with wall_force = "solid"; color only with surface tension. Every pass runs between the pipeline's observers.
+with wall_force = "solid", and wall reach before it in the "glsph" scheme (the paper
+draws every solid cell); color only with surface tension. Every pass runs between the pipeline's observers.
 """
-from . import color, density, force, integrate, mask, particle_density, solid
+from . import color, density, force, integrate, mask, particle_density, solid, wall_reach
 
-ALL = (mask.PASS, density.PASS, particle_density.PASS, solid.PASS, color.PASS, force.PASS, integrate.PASS)
+ALL = (mask.PASS, density.PASS, particle_density.PASS, wall_reach.PASS, solid.PASS, color.PASS, force.PASS, integrate.PASS)
 
 
 def field_passes(pipe) -> list:
@@ -15,7 +16,7 @@ def field_passes(pipe) -> list:
     todo = [mask.PASS] if pipe.masking else []
     todo += [density.PASS, particle_density.PASS]
     if pipe.has_solid:
-        todo.append(solid.PASS)
+        todo += [wall_reach.PASS, solid.PASS] if pipe.reach_queries is not None else [solid.PASS]
     if pipe.has_surface_tension:
         todo.append(color.PASS)
     return todo + [force.PASS]

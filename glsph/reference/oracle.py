@@ -31,9 +31,9 @@ from .grid import (color, density, evaluate_grid, force, particle_color, particl
                    particle_forces, pressure_weights)
 from .motion import collide, integrate, step
 from .sampling import sample
-from .solid import solid, solid_force
+from .solid import reached, solid, solid_force
 from .sph import wall_forces
 
 __all__ = ["evaluate", "density", "color", "force", "pressure_weights", "sample", "particle_density",
-           "particle_color", "particle_forces", "evaluate_grid", "wall_forces", "solid", "solid_force", "collide", "integrate",
+           "particle_color", "particle_forces", "evaluate_grid", "wall_forces", "solid", "solid_force", "reached", "collide", "integrate",
            "step"]

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.kernels import kernel_constants
+from ..model.reach import in_plane_axes, particle_cells, tile_span
 from ..model.walls import cell_centres
 from .pairs import accumulate, grid_pairs
 from .sampling import sample
@@ -42,6 +43,24 @@ def solid(D, walls, params):
     for s, flat, rvec, r2 in grid_pairs(cell_centres(params)[on], params):   # rvec = x - x_c
         accumulate(flat, (w[on][s] * grad_w(kc, r2))[:, None] * rvec, len(w), out[:, :3])
     return out.reshape(walls.shape[:3] + (4,))
+
+
+def reached(positions, alive, blocks, reach_map, params) -> np.ndarray:
+    """The wall reach pass's twin: for each block (face, tile u, tile v) of
+    glsph.model.reach.reach_blocks, whether an alive particle within h of its face, in a cell
+    its face's reach map marks, has the block in its span along the face (tile_span)."""
+    x = np.asarray(positions, np.float64)[np.asarray(alive, bool), :3]
+    cell = particle_cells(params, x)
+    domain, h = np.asarray(params.domain), params.h
+    out = np.zeros(len(blocks), bool)
+    for b, (face, tu, tv) in enumerate(blocks):
+        axis, along = face // 2, list(in_plane_axes(face))
+        depth = x[:, axis] if face % 2 == 0 else domain[axis] - x[:, axis]
+        on = (reach_map[face, cell[:, along[0]], cell[:, along[1]]] > 0.5) & (depth < h)
+        lo, hi = tile_span(params, x[on][:, along])
+        tile = np.array([tu, tv])
+        out[b] = np.any(np.all((lo <= tile) & (tile <= hi), axis=1))
+    return out
 
 
 def solid_pairs(x, walls, params) -> list:

@@ -1,0 +1,5 @@
+#version 430 core
+// The block map is the depth buffer itself: nothing to shade.
+// Macros: (none)
+void main() {
+}
