@@ -16,7 +16,7 @@ uniform int u_face;              // 0 x-, 1 x+, 2 y-, 3 y+, 4 z-, 5 z+
 uniform ivec2 u_block_texel;     // testing: (tile u, face t + tile v)
 uniform sampler2D u_reach_map;   // face f's in-plane field cell (u, v) at texel (u, f n + v)
 uniform int u_reach_size;        // n, the field grid's largest edge
-uniform int u_reach_cells;       // a block's edge in cells
+uniform int u_block_cells;       // a block's edge in cells
 uniform int u_tiles;             // t, blocks along a face's edge
 
 out gl_PerVertex {
@@ -44,8 +44,8 @@ void main() {
     bool reaches = is_alive(position) && near && depth < u_h;
     // the tiles of the cells whose centres lie within h along the face (glsph.model.reach.tile_span)
     vec2 u = along / u_dx + float(u_margin) - 0.5;
-    vec2 lo = clamp(floor((u - u_h / u_dx) / float(u_reach_cells)), 0.0, float(u_tiles - 1));
-    vec2 hi = clamp(floor((u + u_h / u_dx) / float(u_reach_cells)), 0.0, float(u_tiles - 1));
+    vec2 lo = clamp(floor((u - u_h / u_dx) / float(u_block_cells)), 0.0, float(u_tiles - 1));
+    vec2 hi = clamp(floor((u + u_h / u_dx) / float(u_block_cells)), 0.0, float(u_tiles - 1));
     // this vertex's corner of the spans (a span is one or two tiles: a block is at least 2h wide)
     int corner = gl_VertexID % 4;
     vec2 tile = vec2((corner & 1) != 0 ? hi.x : lo.x, (corner & 2) != 0 ? hi.y : lo.y);

@@ -1,6 +1,6 @@
-"""The solid cells' blocks (wall_force = "solid"): each box face's solid cells in squares
-of a box face's cells (block_cells along the face, all the depth). The wall reach pass (glsph/passes/wall_reach.py) finds which blocks the
-liquid comes within h of, and the solid pass draws only those."""
+"""The solid cells' blocks (wall_force = "solid"): each box face's solid cells in squares of
+block_cells cells along the face, all the depth. The wall reach pass (glsph/passes/wall_reach.py)
+finds the blocks the liquid comes within h of, and the solid pass draws only those."""
 from __future__ import annotations
 
 import numpy as np

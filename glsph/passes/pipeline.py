@@ -64,7 +64,7 @@ class Pipeline:
         self.walls = self.wall_atlas = self.density_base = None
         self.solid_atlas = self.solid_cells = None
         self.solid_ranges = None     # per slice group: (first, count, block) of the solid cells it draws
-        self.solid_blocks = ()       # (face, lo, hi) of each block of solid cells (glsph.model.reach)
+        self.solid_blocks = ()       # (face, tile u, tile v) of each block of solid cells (glsph.model.reach)
         self.reach_queries = self.reach_texture = self.block_map = self.block_fbo = None
         self.reach_map = None        # (6, n, n): where a particle can reach each face's solid cells
         if params.walls:
@@ -210,7 +210,7 @@ class Pipeline:
         if self.has_solid:
             values.update(u_solid_width=self.solid_cells.width, u_solid_mass=p.solid_cell_mass)
         if self.reach_map is not None:
-            values.update(u_reach_size=self.reach_map.shape[1], u_reach_cells=block_cells(p), u_tiles=tiles(p))
+            values.update(u_reach_size=self.reach_map.shape[1], u_block_cells=block_cells(p), u_tiles=tiles(p))
         if self.obstacles:
             pad = [(0.0,) * 4] * (MAX_OBSTACLES - len(self.obstacles))
             values.update(u_obstacle_count=len(self.obstacles),

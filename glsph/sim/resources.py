@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 from ..gpu.atlas import ATTACHMENTS, TileLayout
 from ..model.errors import ParameterError, ResourceError
+from ..model.reach import tiles
 from ..passes.pipeline import scheme_of
 
 FIELD_BYTES = {"float32": 4, "float16": 2}
@@ -123,6 +124,10 @@ def estimate(params, count: int, has_emitter: bool = False, scheme="glsph") -> E
         # (an obstacle's cells add a few more)
         est.textures["solid atlas"], est.gpu["solid atlas"] = _atlas(grid, 4, fb)
         est.gpu["solid cells"] = (math.prod(grid) - math.prod(p.grid)) * TEXEL
+        if scheme.cull_empty_slabs:
+            # the wall reach pass: a byte per in-plane cell of each face, a depth texel per block
+            n, t = max(grid), tiles(p)
+            est.gpu["wall reach maps"] = 6 * n * n + 6 * t * t * 4
     est.host["particle arrays"] = count * 8 * 8 * 2     # scene and upload copies, float64
     return est
 
