@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.files import write_atomic
+from .markdown import wrap
 
 COLORS = {"gpu": (30, 110, 200), "direct": (40, 150, 60), "data": (20, 20, 20), "line": (150, 150, 150)}
 
@@ -115,4 +116,4 @@ def markdown(results: dict, command: str, info: str, images: str) -> str:
               "`_rms_difference` RMS over the curve (the cup's fill height over time, its profile over height; "
               "the tank's p_i / 2 over depth, in rho_0 g H; the dam break's front over T, in a; the drop's a4 "
               "over t). The curves are in DIR/SCENE_curves.csv.\n")
-    return "\n".join(md)
+    return wrap("\n".join(md))

@@ -30,6 +30,7 @@ from ..model.errors import GlsphError
 from ..sim.health import HealthError
 from ..sim.scenes import load_scene
 from ..sim.simulation import Simulation
+from .markdown import wrap
 
 CHECK_EVERY = 10
 ENERGY_MARGIN = 1.5
@@ -262,7 +263,7 @@ def run_command(args) -> int:
         report += [f"## Long run: tank, {steps} steps", "", table, ""]
         plot_long_run(series, out / "stress_tank.png")
         np.savez(out / "tank_series.npz", **{k: np.array([s[k] for s in series]) for k in series[0]})
-    (out / "stress.md").write_text("\n".join(report) + "\n")
+    (out / "stress.md").write_text(wrap("\n".join(report) + "\n"))
     return 0
 
 

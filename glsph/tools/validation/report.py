@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ...model.files import write_atomic
-
+from ..markdown import wrap
 from . import plots
 from .core import koshizuka_oka_mps, martin_moyce
 from .dambreak import front_difference, front_error, release_delay, time_scale
@@ -185,7 +185,7 @@ def write_validation(out, quick=False, command="python3 scripts/validate.py", lo
     plots.plot_drop(dr, images / "validation_drop.png")
     elapsed = time.perf_counter() - start
     text = summary(db, tk, dr, machine(), command, elapsed) + walls_section(out / "validation.md")
-    write_atomic(out / "validation.md", text.encode())
+    write_atomic(out / "validation.md", wrap(text).encode())
     log(stamped(f"wrote {out / 'validation.md'} and {images}/validation_*.png in {elapsed / 60:.1f} min"))
 
 
