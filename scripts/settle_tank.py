@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Settle the tank's pool and ship it as glsph/data/tank_settled.npz.
 
-    python3 scripts/settle_tank.py [--t-settle 1.0] [--tau 0.05]
+    python3 scripts/settle_tank.py [--t-settle 5.0] [--tau 0.05]
 
 The lattice of the `tank` scene, walls on, its velocities damped as exp(-t / tau)
 for t_settle (glsph.tools.validation.settle): the lattice's start compresses
@@ -12,6 +12,11 @@ L = 0.6 m, H = 0.3 m); tau = 0.05 s overdamps it to a creep at omega^2 tau = 2.4
 / s, but the pool's start has no sloshing in it, only the compression's
 acoustic modes (omega = c pi / (2 H) = 105 rad/s at c = 20 m/s), which tau
 damps at once. The scene then starts from these positions at rest.
+
+It settles for 5 s: after 1 s the lattice was still creeping into place, and the
+pool at rest for 2 s from there kept 3.7e-4 g H of kinetic energy, its fastest
+particle at 0.072 sqrt(2 g H) and its top sank 2.9%; from 3 s, 1.1e-4, 0.048 and
+0.13%; from 5 s, 5.8e-5, 0.040 and 0.09% (scripts/liquid_table.py --scenes tank).
 """
 from __future__ import annotations
 
@@ -34,7 +39,7 @@ from glsph.tools.validation.core import Run, settle  # noqa: E402
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--method", default="gpu", choices=("gpu", "direct"))
-    ap.add_argument("--t-settle", type=float, default=1.0)
+    ap.add_argument("--t-settle", type=float, default=5.0)
     ap.add_argument("--tau", type=float, default=0.05)
     ap.add_argument("--out", default=str(ROOT / "glsph" / "data" / "tank_settled.npz"))
     args = ap.parse_args()

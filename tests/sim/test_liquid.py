@@ -10,11 +10,11 @@ from glsph.tools.accuracy import paper_tank_spec
 from glsph.tools.validation import liquid, regime
 
 # At rest for 2 s from its settled start (scripts/liquid_table.py, llvmpipe): the tank pairs
-# 0.0% of its particles, keeps 3.7e-4 g H of kinetic energy, its fastest particle over the last
-# second at 0.072 sqrt(2 g H) and its top within -2.9%; the paper's tank (h = 4 spacings) 47%,
-# 1.1e-3 g H, 0.169 and -7.6%. The bounds sit between the two; a liquid at rest should meet
-# 3%, 1e-4 g H, 0.05 and 1%, which the tank does not yet but for the pairing.
-AT_REST = {"fastest": 0.1, "kinetic_gH": 6e-4, "top_drift": 0.04, "paired": 0.03}
+# 0.0% of its particles, keeps 5.8e-5 g H of kinetic energy, its fastest particle over the last
+# second at 0.040 sqrt(2 g H) and its top within -0.09%; the paper's tank (h = 4 spacings) 47%,
+# 1.1e-3 g H, 0.169 and -7.6%. The bounds are a liquid's at rest, which the paper's tank fails on
+# every count.
+AT_REST = {"fastest": 0.05, "kinetic_gH": 1e-4, "top_drift": 0.01, "paired": 0.03}
 
 
 def failed(result, goals=AT_REST):
