@@ -49,6 +49,7 @@ void main() {
     // this vertex's corner of the spans (a span is one or two tiles: a block is at least 2h wide)
     int corner = gl_VertexID % 4;
     vec2 tile = vec2((corner & 1) != 0 ? hi.x : lo.x, (corner & 2) != 0 ? hi.y : lo.y);
+    vec2 texel = tile + vec2(0.5, 0.5 + float(u_face * u_tiles));
     // a point whose centre is outside the clip volume is dropped whole
-    gl_Position = reaches ? at_texel(tile + vec2(0.5, 0.5 + float(u_face * u_tiles)), -1.0) : vec4(2.0, 0.0, 0.0, 1.0);
+    gl_Position = reaches ? at_texel(texel, -1.0) : vec4(2.0, 0.0, 0.0, 1.0);
 }

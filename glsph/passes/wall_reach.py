@@ -5,8 +5,8 @@ the liquid is nowhere near costs no sprites.
 
 Two draws: each face's particles within h of it, in a cell from which its solid cells are in
 reach (glsph.model.reach.reach_map), mark the blocks their kernels overlap along the face:
-depth 0 in the block map, one texel per block, one point per corner of that span. Then one point per block tests its texel
-under the block's occlusion query. Liquid reaches a solid cell only from within h of it, so
+depth 0 in the block map, one texel per block, one point per corner of that span. Then one
+point per block tests its texel under the block's occlusion query. Liquid reaches a solid cell only from within h of it, so
 the pass drops only cells the solid pass would give no weight (the twin is
 glsph.reference.solid.reached)."""
 import moderngl
