@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 from glsph.model.obstacles import cup
-from glsph.model.reach import box_face, reach_blocks
 from glsph.model.walls import cell_centres
 from glsph.passes import step
 from glsph.reference import oracle
@@ -48,18 +47,15 @@ def run_reach(x, obstacles):
 
 
 def drawn_cells(pipe):
-    """(i, j, k) of the solid pass's cells, in its order, and each one's block."""
+    """The centres of the solid pass's cells and each one's block, as its draws name them."""
     cells = np.frombuffer(pipe.solid_cells.read(), np.float32).reshape(-1, 4)
-    ijk = cells[:, :3].astype(int)
-    nx, ny, _ = pipe.params.field_grid
-    used = np.zeros(len(ijk), bool)
+    block = np.full(len(cells), -1)
     for runs in pipe.solid_ranges:
-        for first, n, _ in runs:
-            used[first:first + n] = True
-    ijk = ijk[used]
-    centres = cell_centres(pipe.params)[(ijk[:, 2] * ny + ijk[:, 1]) * nx + ijk[:, 0]]
-    _, block = reach_blocks(pipe.params, box_face(pipe.params, centres), ijk)
-    return centres, block
+        for first, n, b in runs:
+            block[first:first + n] = b
+    ijk = cells[block >= 0, :3].astype(int)
+    nx, ny, _ = pipe.params.field_grid
+    return cell_centres(pipe.params)[(ijk[:, 2] * ny + ijk[:, 1]) * nx + ijk[:, 0]], block[block >= 0]
 
 
 @pytest.mark.parametrize("case", range(3))
