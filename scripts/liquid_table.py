@@ -7,6 +7,11 @@ simulated second (glsph.tools.validation.liquid), on the GPU and by the direct s
                                     [--direct] [--out liquid.json]
     python3 scripts/liquid_table.py --ring [--t-end 1.5] [--direct]
 
+A second table follows the first: what the paired particles have that the others lack (how
+many are under rest density, where the clamped pressure is 0; their neighbours within h).
+--set FIELD=VALUE (repeatable) overrides a Params field in every run, e.g. --set
+clamp_pressure=false.
+
 --ring instead runs the tank with a ring standing through its pool (liquid.ring_in_tank): the
 kinetic energy, fastest particle, top and pairing every 0.25 s, whether an obstacle's walls keep
 the liquid's energy.
@@ -36,7 +41,10 @@ def main():
     ap.add_argument("--direct", action="store_true", help="also run each scene by the direct sums")
     ap.add_argument("--out", help="write the rows as JSON here as well")
     ap.add_argument("--ring", action="store_true", help="the tank with a ring standing in its pool instead")
+    ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                    help="override a Params field in every run (a TOML value: false, 1e-3, [64, 64, 64])")
     args = ap.parse_args()
+    overrides = parse_overrides(args.set)
     if args.ring:
         return ring(args, 1.5 if args.t_end is None else args.t_end)
     t_end = 2.0 if args.t_end is None else args.t_end
@@ -44,11 +52,28 @@ def main():
     for name in args.scenes:
         scene = paper_tank_spec() if name == "paper-tank" else name
         for method in ("gpu", "direct") if args.direct else ("gpu",):
-            rows.append(liquid.measure(scene, t_end, method, log=lambda m: print(m, file=sys.stderr)))
+            rows.append(liquid.measure(scene, t_end, method, log=lambda m: print(m, file=sys.stderr), **overrides))
             print("\n".join(liquid.table(rows[-1:])[2:]), flush=True)
     print("\n".join(liquid.table(rows)))
+    print()
+    print("\n".join(liquid.cause_table(rows)))
     if args.out:
         write_atomic(Path(args.out), json.dumps(rows, indent=1, default=str).encode())
+
+
+def parse_overrides(items) -> dict:
+    """{"clamp_pressure": False, ...} from ["clamp_pressure=false", ...], each value read as TOML."""
+    import tomllib
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise SystemExit(f"--set {item!r}: write FIELD=VALUE, e.g. clamp_pressure=false")
+        try:
+            out[key.strip()] = tomllib.loads(f"v = {value.strip()}")["v"]
+        except tomllib.TOMLDecodeError as e:
+            raise SystemExit(f"--set {item!r}: {value!r} is not a TOML value ({e})")
+    return out
 
 
 def ring(args, t_end):

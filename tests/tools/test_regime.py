@@ -5,10 +5,11 @@ import math
 import numpy as np
 import pytest
 
+from glsph.model.params import Params
 from glsph.sim import timestep
 from glsph.sim.scenes import build_scene
 from glsph.tools.validation import regime as R
-from glsph.tools.validation.rest import paired
+from glsph.tools.validation.rest import paired, pairing_cause
 
 
 def lattice(n=5, s=0.01):
@@ -25,6 +26,36 @@ def test_a_lattice_pairs_nobody_and_a_doubled_one_everybody():
     # 0.6 s apart along each axis (1.04 s): no longer a pair
     apart = np.concatenate([x, x + 0.6 * s])
     assert paired(apart, np.ones(len(apart), bool), s) == 0.0
+
+
+def test_pairing_cause_tells_the_paired_from_the_others():
+    """Stacked twins (0.17 s) on a thin lattice's corner, loose twins (0.35 s) elsewhere, each
+    given a density: the fractions under rho_0, the medians and the neighbour counts are of
+    the right particles."""
+    s = 0.01
+    x = lattice(6, s)
+    params = Params(h=2.4 * s, rest_density=1.0, domain=(0.08, 0.08, 0.08), grid=(32, 32, 32))
+    first, second = np.arange(4), np.arange(4, 8)                  # twins of these
+    pos = np.concatenate([x, x[first] + 0.1 * s, x[second] + 0.2 * s])
+    n = len(x)
+    rho = np.full(len(pos), 1.01)
+    rho[n:] = 0.9                                                  # the twins under rho_0 ...
+    rho[np.r_[first, second]] = 0.95                               # ... and their partners too
+    rho[8:12] = 0.98                                               # four unpaired under rho_0
+    c = pairing_cause(pos, np.ones(len(pos), bool), rho * params.rest_density, params, s)
+    paired_ids = np.r_[first, second, np.arange(n, len(pos))]
+    assert c["paired"] == pytest.approx(len(paired_ids) / len(pos))
+    assert c["stacked"] == pytest.approx(0.5)                      # the 0.1 s twins and partners
+    assert c["of_paired"]["under_rest"] == 1.0 and c["of_paired"]["rho"] == pytest.approx(0.925)
+    assert c["of_others"]["under_rest"] == pytest.approx(4 / (n - 8))
+    assert c["of_others"]["rho"] == pytest.approx(1.01)
+    d = np.linalg.norm(pos[:, None] - pos[None], axis=-1)
+    within_h = (d < params.h).sum(axis=1) - 1                     # by brute force, itself left out
+    others = np.setdiff1d(np.arange(len(pos)), paired_ids)
+    assert c["of_paired"]["neighbours"] == np.median(within_h[paired_ids])
+    assert c["of_others"]["neighbours"] == np.median(within_h[others])
+    lone = pairing_cause(x, np.ones(n, bool), np.ones(n), params, s)
+    assert lone["paired"] == 0.0 and np.isnan(lone["stacked"]) and np.isnan(lone["of_paired"]["rho"])
 
 
 def test_pairing_onset_is_the_smallest_h_over_the_threshold():

@@ -15,7 +15,10 @@ at the end and over its last second:
   (scenes with a block), a pool that sinks or swells;
 - the stand-off from the walls in spacings: the box's faces (rest.stand_off)
   and, for a cup, its inner wall and base (rest.cup_stand_off);
-- ms per step and wall-clock seconds per simulated second.
+- ms per step and wall-clock seconds per simulated second;
+- and what the paired particles have that the others lack (rest.pairing_cause):
+  how many are under rest density, where the clamped pressure is 0, and how
+  many neighbours they have within h (`cause_table`).
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ import numpy as np
 from ...model.resolution import spacing_of
 from ...sim.scenes import build_scene, load_scene
 from ..accuracy import direct_step
-from .rest import cup_stand_off, kinetic_energy, paired, stand_off
+from .rest import cup_stand_off, kinetic_energy, paired, pairing_cause, stand_off
 
 METHODS = ("gpu", "direct")
 
@@ -109,6 +112,7 @@ def measure(name, t_end, method="gpu", every=0.05, log=None, **overrides) -> dic
            "fastest": float(vmax[last].max() / np.sqrt(2 * g * height)),
            "top_drift": float(np.percentile(y, 99) / y_start - 1.0) if np.isfinite(y_start) else float("nan"),
            "stand_off": stand_off(st["position"], alive, p, s),
+           "pairing": pairing_cause(st["position"], alive, st["density"], p, s),
            "ms_per_step": 1e3 * seconds / max(steps, 1), "seconds_per_second": seconds / t_end}
     if len(scene.obstacles) == 2:           # a cup: its wall and base (obstacles.cup)
         out["cup"] = cup_stand_off(st["position"], alive, st["density"], p.rest_density, *scene.obstacles, s)
@@ -184,5 +188,21 @@ def table(rows) -> list:
                   f"{cup['wall']:.2f} / {cup['base']:.2f}" if cup else "-"]
         cells += [f"{r['left_cup']:.1%}" if "left_cup" in r else "-"]
         cells += [_cell(fmt, r[k]) for k, fmt in COLUMNS[4:]]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def cause_table(rows) -> list:
+    """Markdown lines: per run, the paired particles against the others (rest.pairing_cause)."""
+    head = ["scene", "method", "t (s)", "paired", "of them within s / 4", "under rho_0: paired / others",
+            "median rho / rho_0: paired / others", "median neighbours within h: paired / others"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        c = r["pairing"]
+        a, b = c["of_paired"], c["of_others"]
+        cells = [r["scene"], r["method"], f"{r['t_end']:g}", f"{c['paired']:.1%}", _cell("{:.0%}", c["stacked"]),
+                 f"{_cell('{:.0%}', a['under_rest'])} / {_cell('{:.0%}', b['under_rest'])}",
+                 f"{_cell('{:.3f}', a['rho'])} / {_cell('{:.3f}', b['rho'])}",
+                 f"{_cell('{:.0f}', a['neighbours'])} / {_cell('{:.0f}', b['neighbours'])}"]
         lines.append("| " + " | ".join(cells) + " |")
     return lines

@@ -101,6 +101,30 @@ def paired(position, alive, spacing, within=0.5):
     return float(np.mean(neighbour_counts(np.asarray(position)[:, :3], within * spacing, alive) > 0))
 
 
+def pairing_cause(position, alive, density, params, spacing, within=0.5):
+    """What the paired particles (another within `within` spacings, as `paired`) have that the
+    others do not: the fraction of each under rho_0, where a clamped pressure is 0 and nothing
+    holds two particles apart; their median rho_i / rho_0; their median count of neighbours
+    within h (about 58 inside a liquid at 2.4 spacings per h, fewer in a thin sheet or a
+    drop); and the fraction of the paired with a partner within a quarter spacing (stacked,
+    not only close). Rows "paired" and "others" of NaN where there are none."""
+    alive = np.asarray(alive, bool)
+    x = np.asarray(position)[alive, :3]
+    rho = np.asarray(density, np.float64)[alive] / params.rest_density
+    close = neighbour_counts(x, within * spacing) > 0
+    tight = neighbour_counts(x, 0.25 * spacing) > 0
+    nb = neighbour_counts(x, params.h)
+
+    def row(sel):
+        if not sel.any():
+            return {"under_rest": float("nan"), "rho": float("nan"), "neighbours": float("nan")}
+        return {"under_rest": float(np.mean(rho[sel] < 1.0)), "rho": float(np.median(rho[sel])),
+                "neighbours": float(np.median(nb[sel]))}
+    return {"paired": float(close.mean()) if len(x) else 0.0,
+            "stacked": float(tight[close].mean()) if close.any() else float("nan"),
+            "of_paired": row(close), "of_others": row(~close)}
+
+
 def kinetic_energy(velocity, alive):
     """Kinetic energy per unit mass, 0.5 <|v|^2> over the alive particles."""
     v = np.asarray(velocity)[np.asarray(alive, bool), :3]
