@@ -5,7 +5,7 @@
 // Macros: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND, PRESSURE_POLY6 (pressure_kernel)
 // Macros: DENSITY_WENDLAND (density_kernel)
 // Macros: SPLAT_FILTER (splat_filter), SPLAT_DEGREE (required with it: K's Chebyshev degree)
-// Macros: CLAMP_PRESSURE (clamp_pressure); the stencil size is derived here, not injected
+// Macros: CLAMP_PRESSURE (clamp_pressure), HAS_REPULSION (repulsion > 0); the stencil size is derived here, not injected
 
 uniform float u_h;             // kernel radius
 uniform float u_h2;            // h^2
@@ -135,6 +135,23 @@ float pressure_of(float density) {
 #else
     return u_gas_constant * (density - u_rest_density);
 #endif
+}
+
+// A pair's pressure at r^2: Müller's (p_a + p_b) / 2 plus the short-range part
+// p_r (W_rho(r) / W_rho(s))^4, s the spacing, which keeps particles apart where
+// the clamped pressure is 0 (Params.repulsion; glsph/model/kernels.py)
+#if defined(HAS_REPULSION)
+uniform float u_repulsion;          // p_r = repulsion k rho_0
+uniform float u_inv_w_spacing;      // 1 / W_rho(s)
+#endif
+float pair_pressure(float p_a, float p_b, float r2) {
+    float p = 0.5 * (p_a + p_b);
+#if defined(HAS_REPULSION)
+    float f = w_density(r2) * u_inv_w_spacing;
+    f *= f;
+    p += u_repulsion * f * f;
+#endif
+    return p;
 }
 
 // ---- atlas addressing: slice k is attachment k % 4, tile k / 4 ----

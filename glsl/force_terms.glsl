@@ -1,6 +1,7 @@
 // The force field's summand of particle j at the fragment's cells:
-//   xyz: -m (p_c + p_j)/(2 rho_j) grad W_p + mu m v_j/rho_j lapl W_visc
+//   xyz: -m ((p_c + p_j)/2 + p_r(r))/rho_j grad W_p + mu m v_j/rho_j lapl W_visc
 //   w:    m/rho_j lapl W_visc
+// p_r(r) is the pair pressure's short-range part (common.glsl's short_range_pressure).
 // p_c is p(x_c), the pressure at the cell; with SPLIT_PRESSURE it is 0 and
 // the particle's own p_i joins at the particle instead, through the pressure
 // weights A = m/(2 rho_j) grad W_p (pressure_weight below).
@@ -22,7 +23,7 @@ vec4 force_term(SplatCells s, int a, float cell_pressure) {
     float visc = 0.0;   // no viscosity: F.w is never read
 #endif
 #if !defined(FORCE_VISCOSITY_ONLY)
-    f -= (0.5 * v_mass_over_rho * (cell_pressure + v_pressure)) * grad_pressure(r, len);
+    f -= (v_mass_over_rho * pair_pressure(cell_pressure, v_pressure, len * len)) * grad_pressure(r, len);
 #endif
 #if !defined(FORCE_PRESSURE_ONLY) && defined(HAS_VISCOSITY)
     f += (u_viscosity * visc) * v_velocity;

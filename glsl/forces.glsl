@@ -81,7 +81,7 @@ void remove_own_splat(vec3 p, float rho, float pressure_i, inout vec4 F, inout v
         float w = stencil_weight(t, c);
         vec3 r = cell_center(cell) - p;
         float r2 = dot(r, r);
-        F.xyz += w * (0.5 * m_rho * (own_splat_pressure(cell, pressure_i) + pressure_i)) * grad_pressure(r, sqrt(r2));
+        F.xyz += w * (m_rho * pair_pressure(own_splat_pressure(cell, pressure_i), pressure_i, r2)) * grad_pressure(r, sqrt(r2));
         C -= w * m_rho * vec4(grad_poly6(r, r2), lapl_poly6(r2));
     }
     C.w += m_rho * lapl_poly6(0.0);

@@ -114,3 +114,16 @@ def plane_integral(name, kc, h, d):
 def cumulative_trapezoid(y, x):
     """int_x[0]^x[i] y dx by the trapezoid rule, for every i (0 at i = 0)."""
     return np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(x))])
+
+
+def repulsion_constants(params):
+    """(p_r, 1 / W_rho(s)) of Params.repulsion: its pressure p_r = repulsion k rho_0 and the
+    density kernel's inverse at the spacing s = (m / rho_0)^(1/3), so that the pair pressure's
+    short-range part p_r (W_rho(r) / W_rho(s))^4 is p_r at one spacing (CONVENTIONS.md)."""
+    from .errors import ParameterError
+    s = (params.mass / params.rest_density) ** (1.0 / 3.0)
+    w_s = float(w_of(params.density_kernel, kernel_constants(params.h), s))
+    if params.repulsion > 0 and not w_s > 0:
+        raise ParameterError(f"repulsion = {params.repulsion:g} needs h = {params.h:g} wider than the particles' "
+                             f"spacing {s:.4g} (set repulsion = 0 or a larger h)", key="repulsion")
+    return params.repulsion * params.gas_constant * params.rest_density, (1.0 / w_s if w_s > 0 else 0.0)

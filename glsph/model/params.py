@@ -36,7 +36,12 @@ SCHEMES = ("glsph", "paper")
 # Müller's model with nothing added: poly6's density, no walls, negative pressure kept (the
 # defaults before the liquid model above). The tests of one pass or one term, and states
 # recorded on it, name it; no built-in scene runs on it.
-PLAIN_MODEL = {"density_kernel": "poly6", "walls": False, "clamp_pressure": False, "wall_force": "gradient"}
+PLAIN_MODEL = {"density_kernel": "poly6", "walls": False, "clamp_pressure": False, "wall_force": "gradient",
+               "repulsion": 0.0}
+
+# The short-range repulsion's upper bound: at 1e-3 of k rho_0 it already holds the dam break's
+# column standing like a solid (docs/validation.md, "What pairs a flowing liquid")
+MAX_REPULSION = 1e-2
 
 
 def scheme_name(scheme) -> str:
@@ -80,6 +85,9 @@ class Params:
     splat_filter: bool = False          # splat the density kernel compensated for the sampling's smoothing
                                         # (glsph/model/splat_filter.py): a pair reads W on average
     clamp_pressure: bool = True         # p = k max(rho - rho_0, 0): no suction at the free surface
+    repulsion: float = 1e-5             # p_r / (k rho_0): a pair's pressure gains p_r (W_rho(r) / W_rho(s))^4,
+                                        # s the spacing, so that particles keep apart where the clamped
+                                        # pressure is 0 (a thin sheet, a drop); 0 is Müller's pair force
     walls: bool = True                  # solids count as liquid at rest (glsph/model/walls.py)
     wall_force: str = "solid"           # solid: the box's half of grad D_w plus the solid's own pressure,
                                         # which keeps the energy (glsph/model/walls.py); gradient:
@@ -120,6 +128,7 @@ class Params:
                      "skin_friction"):
             if getattr(self, name) < 0:
                 raise ParameterError(f"{name} = {getattr(self, name)} must be >= 0")
+        set_("repulsion", inputs.number("repulsion", self.repulsion, 0.0, MAX_REPULSION))
         if not 0.0 <= self.restitution <= 1.0:
             raise ParameterError(f"restitution = {self.restitution} must lie in [0, 1]")
         if self.adaptive_dt is True and self.integrator == "verlet":

@@ -18,7 +18,7 @@ from ..gpu.atlas import FusedAtlases, SliceAtlas, TileLayout
 from ..gpu.context import park_framebuffer
 from ..gpu.shaders import build_program, set_uniforms
 from ..model.errors import GlsphError
-from ..model.kernels import kernel_constants
+from ..model.kernels import kernel_constants, repulsion_constants
 from ..model.obstacles import MAX_OBSTACLES
 from ..model.params import scheme_name
 from ..model.splat_filter import SPLAT_DEGREE, splat_polynomial
@@ -182,7 +182,7 @@ class Pipeline:
         flags = {"SAMPLING_HARDWARE": p.sampling == "hardware", "SAMPLING_CUBIC": p.sampling == "cubic",
                  "PRESSURE_WENDLAND": p.pressure_kernel == "wendland", "PRESSURE_POLY6": p.pressure_kernel == "poly6",
                  "DENSITY_WENDLAND": p.density_kernel == "wendland", "SPLAT_FILTER": p.splat_filter,
-                 "SELF_CORRECTION": p.self_correction, "CLAMP_PRESSURE": p.clamp_pressure,
+                 "SELF_CORRECTION": p.self_correction, "CLAMP_PRESSURE": p.clamp_pressure, "HAS_REPULSION": p.repulsion > 0,
                  "HAS_VISCOSITY": p.viscosity > 0.0, "HAS_WALLS": p.walls,
                  "WALL_NO_SLIP": p.walls and p.no_slip != "none", "WALL_SKIN_FRICTION": p.walls and p.skin_friction > 0,
                  "WALL_SOLID": self.has_solid}
@@ -207,6 +207,9 @@ class Pipeline:
         }
         if p.splat_filter:
             values.update(u_splat_cheb=splat_polynomial(p))
+        if p.repulsion > 0:
+            p_r, inv_ws = repulsion_constants(p)
+            values.update(u_repulsion=p_r, u_inv_w_spacing=inv_ws)
         if self.has_solid:
             values.update(u_solid_width=self.solid_cells.width, u_solid_mass=p.solid_cell_mass)
         if self.reach_map is not None:

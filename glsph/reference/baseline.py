@@ -35,8 +35,8 @@ from ..model.kernels import kernel_constants
 from .motion import integrate
 from .sampling import sample
 from .solid import solid_force
-from .sph import (alive_mask, density_kernel, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pressure,
-                  surface, wall_forces, xyz)
+from .sph import (alive_mask, density_kernel, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack, pair_pressure,
+                  pressure, short_range, surface, wall_forces, xyz)
 
 CANDIDATE_BUDGET = 4_000_000     # candidate pairs expanded at once (~200 MB of temporaries)
 KEEP_BUDGET = 30_000_000         # pairs kept between the density and the force sweep (~1.4 GB)
@@ -137,13 +137,13 @@ def evaluate(positions, velocities, params, alive=None, walls=None):
 
     fp, fv, cn = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
     surf = params.surface_tension > 0
-    grad_p = grad_pressure(params)
+    grad_p, rep = grad_pressure(params), short_range(params)
     cl = m * inv * lapl_poly6(kc, 0.0) if surf else None      # the self term
     for i, j, d, r2 in (kept if kept is not None else cells.chunks()):
         r = np.sqrt(r2)
         ri, rj = inv.take(i), inv.take(j)
-        # pressure: A = -m (p_i + p_j)/2 grad W_p(r_ij); i gets A/rho_j, j gets -A/rho_i
-        s = -m * 0.5 * (p.take(i) + p.take(j)) * grad_p(kc, r)
+        # pressure: A = -m p_ij grad W_p(r_ij); i gets A/rho_j, j gets -A/rho_i
+        s = -m * pair_pressure(p.take(i), p.take(j), rep, kc, r2) * grad_p(kc, r)
         lv = params.viscosity * m * lapl_visc(kc, r)
         for a in range(3):
             A = s * d[a]

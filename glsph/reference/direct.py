@@ -9,7 +9,7 @@ from .pairs import accumulate, direct_pairs
 from .sampling import sample
 from .solid import solid_force
 from .sph import (alive_mask, along, density_kernel, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack,
-                  pressure, surface, wall_forces, xyz)
+                  pair_pressure, pressure, short_range, surface, wall_forces, xyz)
 
 
 def evaluate(positions, velocities, params, alive=None, walls=None):
@@ -30,12 +30,12 @@ def evaluate(positions, velocities, params, alive=None, walls=None):
     if walls is not None:
         rho += sample(walls[..., 3], x, params)
     p = pressure(rho, params)
-    grad_p = grad_pressure(params)
+    grad_p, rep = grad_pressure(params), short_range(params)
 
     fp, fv, cn, cl = (np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n))
     for i, j, rvec, r2 in direct_pairs(x, params.h):
         r = np.sqrt(r2)
-        coef = -m * (p[i] + p[j]) / (2 * rho[j])
+        coef = -m * pair_pressure(p[i], p[j], rep, kc, r2) / rho[j]
         accumulate(i, coef[:, None] * along(grad_p(kc, r), rvec), n, fp)
         coef = params.viscosity * m * lapl_visc(kc, r) / rho[j]
         accumulate(i, coef[:, None] * (v[j] - v[i]), n, fv)

@@ -22,7 +22,7 @@ from .pairs import accumulate, grid_pairs
 from .sampling import gather, own_splat, sample
 from .solid import solid_force
 from .sph import (alive_mask, along, density_kernel, grad_poly6, grad_pressure, lapl_poly6, lapl_visc, pack,
-                  pressure, surface, wall_forces, xyz)
+                  pair_pressure, pressure, short_range, surface, wall_forces, xyz)
 
 def _split(scheme):
     """True for the split form (p_i at the particle, through A)."""
@@ -84,13 +84,13 @@ def _force_parts(positions, velocities, alive, D, params, scheme):
     p_cell = pressure(np.asarray(D).reshape(-1), params)     # raw cell value, never corrected
     kc, shape, m = kernel_constants(params.h), _shape(params), params.mass
     out = np.zeros((int(np.prod(shape)), 10))
-    grad_p = grad_pressure(params)
+    grad_p, rep = grad_pressure(params), short_range(params)
     for p, flat, rvec, r2 in grid_pairs(x, params):
         r = np.sqrt(r2)
         grad = along(grad_p(kc, r), rvec)
         half = m / (2 * rho[p])
-        # the split form applies p_i at the particle, through A
-        coef = -half * (p_part[p] if split else p_cell[flat] + p_part[p])
+        # the split form applies p_i at the particle, through A: p(c) is 0 here
+        coef = -(m / rho[p]) * pair_pressure(0.0 if split else p_cell[flat], p_part[p], rep, kc, r2)
         lv = m / rho[p] * lapl_visc(kc, r)
         weights = half[:, None] * grad if split else np.zeros_like(grad)
         vals = np.concatenate([coef[:, None] * grad, params.viscosity * lv[:, None] * v[p], lv[:, None],
@@ -158,7 +158,8 @@ def particle_forces(parts, D, positions, velocities, rho, params, scheme="glsph"
             p_cell = p_i[:, None]                 # the own splat, as F and A hold it
         else:
             p_cell = pressure(gather(np.asarray(D, dtype=np.float64), idx), params)   # (N, S^3), raw
-        coef = -params.mass * (p_cell + p_i[:, None]) / (2 * rho[:, None])
+        coef = -params.mass * pair_pressure(p_cell, p_i[:, None], short_range(params), kc,
+                                            r2.reshape(w.shape)) / rho[:, None]
         grad = along(grad_pressure(params)(kc, np.sqrt(r2)), rvec).reshape(w.shape + (3,))
         fp -= ((w * coef)[..., None] * grad).sum(axis=1)
     fv = fs[:, 3:6] - params.viscosity * v * fs[:, 6:7]

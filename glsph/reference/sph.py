@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.kernels import (grad_poly6, grad_spiky, grad_wendland, grad_wendland_r2,  # noqa: F401
-                              lapl_poly6, lapl_visc, w_poly6, w_wendland)
+                              lapl_poly6, lapl_visc, repulsion_constants, w_poly6, w_wendland)
 from .sampling import sample
 
 
@@ -47,6 +47,23 @@ def pressure(rho, params):
     pressure_of(), for p_i, p_j and the cell value p(c) alike."""
     p = params.gas_constant * (np.asarray(rho, dtype=np.float64) - params.rest_density)
     return np.maximum(p, 0.0) if params.clamp_pressure else p
+
+
+def short_range(params):
+    """The pair pressure's short-range part p_r (W_rho(r) / W_rho(s))^4 as a function of
+    (kc, r^2) (Params.repulsion; glsph.model.kernels.repulsion_constants), or None at 0."""
+    p_r, inv_ws = repulsion_constants(params)
+    if p_r == 0:
+        return None
+    w_rho = density_kernel(params)[0]
+    return lambda kc, r2: p_r * (w_rho(kc, r2) * inv_ws) ** 4
+
+
+def pair_pressure(p_i, p_j, rep, kc, r2):
+    """The pressure of a pair at r^2: Müller's (p_i + p_j) / 2 plus the short range's (rep,
+    from `short_range`; None adds nothing)."""
+    mean = 0.5 * (p_i + p_j)
+    return mean if rep is None else mean + rep(kc, r2)
 
 
 def internal_energy(rho, params):

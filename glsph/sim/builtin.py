@@ -18,8 +18,9 @@ from __future__ import annotations
 FLOOR_FRICTION = {"no_slip": "floor", "skin_friction": 0.004}
 # Kolb & Cuntz's cup as published: Müller's poly6 density at h = 6.25 spacings, the walls'
 # whole gradient force, a numerical viscosity (about 0.025 h c) that keeps the large
-# kernel from churning; in the liquid model's terms, the paper's own choices
-PAPER_MODEL = {"density_kernel": "poly6", "wall_force": "gradient"}
+# kernel from churning, and Müller's pair force with no short-range repulsion; in the liquid
+# model's terms, the paper's own choices
+PAPER_MODEL = {"density_kernel": "poly6", "wall_force": "gradient", "repulsion": 0.0}
 
 
 def _paper_cup_spec() -> dict:

@@ -32,8 +32,9 @@ from .health import HealthCheck, HealthError, HealthReport, describe_failure
 ADAPT_EVERY = 10   # steps between dt updates with adaptive_dt
 
 # 2: the scheme is saved, and Params lost the retired speed-up switches; 3: Params lost solid_mass and
-# the mirror wall force, and its defaults became the liquid model
-CHECKPOINT_VERSION = 3
+# the mirror wall force, and its defaults became the liquid model; 4: Params gained the pair
+# pressure's short-range repulsion, on by default (a version-3 state ran without it)
+CHECKPOINT_VERSION = 4
 # a position within this fraction of L beyond an upper face is on it: float32(L) may round past L
 ON_FACE = 4 * float(np.finfo(np.float32).eps)
 

@@ -48,7 +48,10 @@ def test_evaluate_matches_grid_and_direct_oracle(ctx, rng, n):
                                 {"scheme": "paper"}, {"scheme": "paper", "self_correction": False},
                                 {"splat_filter": True}, {"splat_filter": True, "scheme": "paper"},
                                 {"splat_filter": True, "sampling": "cubic", "density_kernel": "wendland",
-                                 "pressure_kernel": "wendland"}])
+                                 "pressure_kernel": "wendland"},
+                                {"repulsion": 1e-3}, {"repulsion": 1e-3, "scheme": "paper"},
+                                {"repulsion": 1e-3, "density_kernel": "wendland", "pressure_kernel": "wendland",
+                                 "clamp_pressure": True}])
 def test_evaluate_variants_match_grid_oracle(ctx, rng, kw):
     kw = dict(kw)
     scheme = kw.pop("scheme", "glsph")
@@ -92,6 +95,30 @@ def test_two_particles_hand_worked(ctx):
     assert got["pressure_force"][0, 0] == pytest.approx(f, rel=0.05)
     assert got["pressure_force"][1, 0] == pytest.approx(-f, rel=0.05)
     assert np.abs(got["pressure_force"][:, 1:]).max() < 0.02 * abs(f)
+
+
+def test_repulsion_parts_a_pair_the_clamped_pressure_leaves(ctx):
+    """Two particles 0.06 apart, far under rho_0 with the pressure clamped: Müller's force is 0,
+    the short-range part alone pushes them apart, by hand -m p_r (W(r)/W(s))^4 / rho grad W_spiky
+    (p_r = repulsion k rho_0, s = (m / rho_0)^(1/3) the spacing, W = W_poly6)."""
+    h, m, k, rho0, beta = 0.2, 2e-3, 10.0, 1.0, 1e-3
+    params = cloud_params(n=64, h=h, mass=m, gas_constant=k, rest_density=rho0, viscosity=0.0,
+                          surface_tension=0.0, self_correction=True, gravity=(0, 0, 0),
+                          pressure_kernel="spiky", clamp_pressure=True, repulsion=beta)
+    x = np.array([[0.47, 0.5, 0.5], [0.53, 0.5, 0.5]])
+    w = lambda r: 315 / (64 * np.pi * h ** 9) * (h * h - r * r) ** 3  # noqa: E731
+    r, s = 0.06, (m / rho0) ** (1 / 3)
+    rho = m * (w(0.0) + w(r))
+    assert rho < rho0                               # so p_i = p_j = 0
+    f = -m * beta * k * rho0 * (w(r) / w(s)) ** 4 / rho * (-45 / (np.pi * h ** 6) * (h - r) ** 2) * -1.0
+    got = make_sim(params, x, np.zeros((2, 3))).evaluate()
+    assert f < 0                                    # particle 0, on the left, is pushed left
+    assert got["pressure_force"][0, 0] == pytest.approx(f, rel=0.05)
+    assert got["pressure_force"][1, 0] == pytest.approx(-f, rel=0.05)
+    want = oracle.evaluate(x, np.zeros((2, 3)), params)["pressure_force"]
+    np.testing.assert_allclose(want[:, 0], [f, -f], rtol=1e-9)     # the direct sums, exactly
+    off = make_sim(params.replace(repulsion=0.0), x, np.zeros((2, 3))).evaluate()
+    assert np.abs(off["pressure_force"]).max() < 1e-3 * abs(f)   # without it nothing parts them
 
 
 def run_one_step(params, x, v, obstacles=(), emit=None, alive=None):

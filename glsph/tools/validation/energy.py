@@ -66,7 +66,7 @@ class EnergyLab:
         # density is poly6's, so the walls' D_w must be too; its solid is the continuum the
         # account was made for (the scene's layers, Params.wall_layers, came after it)
         sc = build_scene(rest_column_spec(width), **{"wall_force": "gradient", "density_kernel": "poly6",
-                                                     "wall_layers": False, **overrides})
+                                                     "wall_layers": False, "repulsion": 0.0, **overrides})
         self.p = p = sc.params
         self.x = np.array(sc.position[:, :3], np.float64)
         self.v = np.array(sc.velocity[:, :3], np.float64)

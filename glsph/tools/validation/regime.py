@@ -48,7 +48,8 @@ def regime_spec(h_over_s, cells_per_h=PAIRING_CELLS, column=COLUMN, box_height=3
     """The dam break's model for a column `column` = (nx, ny, nz) spacings in a closed box of
     its own width and depth, `box_height` widths high, at h = h_over_s spacings; the grid has
     the multiple of 4 cells across the width that comes nearest `cells_per_h` per h (the depth
-    must then be a multiple of 4 cells too), the viscosity is alpha h c / 8 and dt
+    must then be a multiple of 4 cells too), the viscosity is alpha h c / 8, the pair force
+    Müller's (Params.repulsion = 0), and dt
     DT_FRACTION of the acoustic bound (glsph.sim.timestep.scene_bound)."""
     spec = dambreak_spec()
     block = spec["block"][0]
@@ -63,7 +64,9 @@ def regime_spec(h_over_s, cells_per_h=PAIRING_CELLS, column=COLUMN, box_height=3
         raise ValueError(f"column {column}: the depth is {nz:g} cells of {dx:g}, not a multiple of 4")
     ny = 4 * math.ceil(box_height * width / dx / 4 - 1e-9)
     c = math.sqrt(p["gas_constant"])
-    p.update(grid=[nx, ny, round(nz)], domain=[width, ny * dx, depth], h=h, viscosity=ALPHA * h * c / 8)
+    # Müller's pair force, without the short-range repulsion: where his model pairs is the question
+    p.update(grid=[nx, ny, round(nz)], domain=[width, ny * dx, depth], h=h, viscosity=ALPHA * h * c / 8,
+             repulsion=0.0)
     block.update(lo=[0.0, 0.0, 0.0], hi=[width, column[1] * spacing, depth], spacing=spacing)
     probe = build_scene(spec)
     bound, _ = timestep.scene_bound(probe.params, probe.velocity[:, :3])

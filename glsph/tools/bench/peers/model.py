@@ -50,7 +50,7 @@ class PeerModel:
 def peer_model(params) -> PeerModel:
     """The numbers a peer needs; ParameterError for anything the peers do not implement."""
     unsupported = [name for name, off in (("surface_tension", params.surface_tension == 0),
-                                          ("walls", not params.walls),
+                                          ("walls", not params.walls), ("repulsion", params.repulsion == 0),
                                           ("integrator", params.integrator == "symplectic_euler"),
                                           ("adaptive_dt", not params.adaptive_dt))
                    if not off]
