@@ -39,8 +39,9 @@ SCHEMES = ("glsph", "paper")
 PLAIN_MODEL = {"density_kernel": "poly6", "walls": False, "clamp_pressure": False, "wall_force": "gradient",
                "repulsion": 0.0}
 
-# The short-range repulsion's upper bound: at 1e-3 of k rho_0 it already holds the dam break's
-# column standing like a solid (docs/validation.md, "What pairs a flowing liquid")
+# The short-range repulsion's upper bound: at 1e-3 of k rho_0 it is already a pressure of its
+# own, the dam break's surge running 2.3 a ahead of the data (docs/validation.md, "What pairs a
+# flowing liquid")
 MAX_REPULSION = 1e-2
 
 
