@@ -1,7 +1,7 @@
 // The force field's summand of particle j at the fragment's cells:
 //   xyz: -m ((p_c + p_j)/2 + p_r(r))/rho_j grad W_p + mu m v_j/rho_j lapl W_visc
 //   w:    m/rho_j lapl W_visc
-// p_r(r) is the pair pressure's short-range part (common.glsl's short_range_pressure).
+// p_r(r) is the pair pressure's short-range part (common.glsl's pair_pressure).
 // p_c is p(x_c), the pressure at the cell; with SPLIT_PRESSURE it is 0 and
 // the particle's own p_i joins at the particle instead, through the pressure
 // weights A = m/(2 rho_j) grad W_p (pressure_weight below).
