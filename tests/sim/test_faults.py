@@ -130,9 +130,11 @@ def test_a_checkpoint_with_wrong_contents_is_refused(ctx, tmp_path):
                           (lambda d: d.update(scheme="fast"), "scheme = 'fast'"),
                           (lambda d: d.pop("scheme"), "no scheme"),
                           # an older version: named as one, not as a file missing what came later
-                          (lambda d: (d.update(version=1), d.pop("scheme")), "checkpoint version 1 is not 3"),
-                          (lambda d: d.update(version=4), r"version 4 is not 3, .*written by a newer glsph"),
-                          (lambda d: d.update(version="3"), "its version is .*not an integer"),
+                          (lambda d: (d.update(version=1), d.pop("scheme")), "checkpoint version 1 is not 4"),
+                          # version 3 ran without the pair pressure's short-range part
+                          (lambda d: d.update(version=3), r"version 3 is not 4, .*written by an older glsph"),
+                          (lambda d: d.update(version=5), r"version 5 is not 4, .*written by a newer glsph"),
+                          (lambda d: d.update(version="4"), "its version is .*not an integer"),
                           # a field that is gone, in a file of this version: named, not a TypeError
                           (lambda d: d.update(params=repr({**ast.literal_eval(d["params"]), "solid_mass": 1.0})),
                            "its params hold solid_mass, which Params does not have")):
@@ -149,7 +151,7 @@ def test_a_version_2_checkpoint_is_refused_as_older(ctx, tmp_path):
     data = glsph.Simulation.from_scene("tank", n=16).checkpoint()
     old = {**ast.literal_eval(data["params"]), "solid_mass": 1.0, "wall_force": "mirror"}
     np.savez(tmp_path / "v2.npz", **{**data, "version": 2, "params": repr(old)})
-    with pytest.raises(CheckpointError, match=r"v2\.npz: checkpoint version 2 is not 3, the one this glsph reads "
+    with pytest.raises(CheckpointError, match=r"v2\.npz: checkpoint version 2 is not 4, the one this glsph reads "
                                               r"\(written by an older glsph: start the run again\)$"):
         glsph.Simulation.load_checkpoint(tmp_path / "v2.npz")
 
