@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import ParameterError
+
 
 @dataclass(frozen=True)
 class KernelConstants:
@@ -120,7 +122,6 @@ def repulsion_constants(params):
     """(p_r, 1 / W_rho(s)) of Params.repulsion: its pressure p_r = repulsion k rho_0 and the
     density kernel's inverse at the spacing s = (m / rho_0)^(1/3), so that the pair pressure's
     short-range part p_r (W_rho(r) / W_rho(s))^4 is p_r at one spacing (CONVENTIONS.md)."""
-    from .errors import ParameterError
     s = (params.mass / params.rest_density) ** (1.0 / 3.0)
     w_s = float(w_of(params.density_kernel, kernel_constants(params.h), s))
     if params.repulsion > 0 and not w_s > 0:

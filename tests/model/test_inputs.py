@@ -220,3 +220,13 @@ def test_context_limits_refuse_with_the_numbers():
     assert resources.parse_size("1.5G") == int(1.5 * 2 ** 30)
     with pytest.raises(ParameterError, match="--max-memory"):
         resources.parse_size("lots")
+
+
+def test_repulsion_is_refused_by_name_out_of_range_or_without_a_kernel_to_reach_a_spacing():
+    from glsph.model.kernels import repulsion_constants
+    with pytest.raises(ParameterError, match=r"repulsion = 0.5: expected a finite number in \[0, 0.01\]"):
+        Params.create(n=32, repulsion=0.5)
+    wide = Params.create(n=32, h=0.08, mass=0.001)              # spacing 0.1, wider than h
+    with pytest.raises(ParameterError, match="repulsion = 1e-05 needs h = 0.08 wider than the particles' spacing"):
+        repulsion_constants(wide)
+    assert repulsion_constants(wide.replace(repulsion=0.0))[0] == 0.0   # Müller's pair force needs no spacing
