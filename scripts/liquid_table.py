@@ -30,6 +30,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from glsph.model.files import write_atomic  # noqa: E402
+from glsph.model.errors import ParameterError  # noqa: E402
+from glsph.model.inputs import parse_override  # noqa: E402
 from glsph.tools.accuracy import paper_tank_spec  # noqa: E402
 from glsph.tools.validation import liquid  # noqa: E402
 
@@ -44,7 +46,10 @@ def main():
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                     help="override a Params field in every run (a TOML value: false, 1e-3, [64, 64, 64])")
     args = ap.parse_args()
-    overrides = parse_overrides(args.set)
+    try:
+        overrides = dict(parse_override(text) for text in args.set)
+    except ParameterError as e:
+        raise SystemExit(f"liquid_table.py: {e}")
     if args.ring:
         return ring(args, 1.5 if args.t_end is None else args.t_end)
     t_end = 2.0 if args.t_end is None else args.t_end
@@ -59,21 +64,6 @@ def main():
     print("\n".join(liquid.cause_table(rows)))
     if args.out:
         write_atomic(Path(args.out), json.dumps(rows, indent=1, default=str).encode())
-
-
-def parse_overrides(items) -> dict:
-    """{"clamp_pressure": False, ...} from ["clamp_pressure=false", ...], each value read as TOML."""
-    import tomllib
-    out = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise SystemExit(f"--set {item!r}: write FIELD=VALUE, e.g. clamp_pressure=false")
-        try:
-            out[key.strip()] = tomllib.loads(f"v = {value.strip()}")["v"]
-        except tomllib.TOMLDecodeError as e:
-            raise SystemExit(f"--set {item!r}: {value!r} is not a TOML value ({e})")
-    return out
 
 
 def ring(args, t_end):
