@@ -86,9 +86,11 @@ class Params:
     splat_filter: bool = False          # splat the density kernel compensated for the sampling's smoothing
                                         # (glsph/model/splat_filter.py): a pair reads W on average
     clamp_pressure: bool = True         # p = k max(rho - rho_0, 0): no suction at the free surface
-    repulsion: float = 1e-5             # p_r / (k rho_0): a pair's pressure gains p_r (W_rho(r) / W_rho(s))^4,
+    repulsion: float = 1e-4             # p_r / (k rho_0): a pair's pressure gains p_r (W_rho(r) / W_rho(s))^4,
                                         # s the spacing, so that particles keep apart where the clamped
-                                        # pressure is 0 (a thin sheet, a drop); 0 is Müller's pair force
+                                        # pressure is 0 (a thin sheet, a drop); 0 is Müller's pair force.
+                                        # 1e-5 is enough for the direct sums, not for a grid that sees
+                                        # the part smoothed (the dam break's surge pairs 14% at it)
     walls: bool = True                  # solids count as liquid at rest (glsph/model/walls.py)
     wall_force: str = "solid"           # solid: the box's half of grad D_w plus the solid's own pressure,
                                         # which keeps the energy (glsph/model/walls.py); gradient:

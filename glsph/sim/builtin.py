@@ -56,9 +56,10 @@ def _tank_spec() -> dict:
         # spacing. gas_constant 400 is a sound speed of 20 m/s, eight times sqrt(2 g H), the
         # fastest a collapse of the pool could move; nu = 1e-3 m^2/s, 1000 x water's.
         "params": {"domain": [0.6, 0.6, 0.6], "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3},
-        # It starts where the lattice settled, damped for 5 s, under its weight (scripts/settle_tank.py):
-        # a lattice rings with its compression of 0.7% at the floor for seconds, and after 1 s of
-        # damping it still crept (its top sank 2.9% in 2 s at rest).
+        # It starts where the lattice settled under its weight, damped in stages (scripts/settle_tank.py):
+        # a lattice rings with its compression of 0.7% at the floor for seconds; after 1 s of damping
+        # it still crept (its top sank 2.9% in 2 s at rest), and a damping strong throughout left a
+        # slow mode that, released, rose to 1.3e-4 g H.
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [0.6, 0.3, 0.6], "spacing": 0.05, "settled": "tank_settled.npz"}],
         "camera": {"eye": [0.3, 0.6, 1.4], "target": [0.3, 0.12, 0.3], "fov": 40.0},
     }
