@@ -22,7 +22,8 @@ same state (`glsph.reference.baseline.evaluate`, the cell-list twin of
 
 The states are none of them the equilibrium of the configuration measured:
 the cup and the tank settled by the direct sums (glsph.reference.baseline.step with the
-scene's wall field, exact neighbours), the cup mid-pour from the same run, a
+scene's wall field, exact neighbours), the pool (the built-in tank, on the liquid model) settled
+by them from its lattice (1.5 s damped, 0.1 s free), the cup mid-pour from the same run, a
 seeded random cloud, the dam break at T = 1 by the direct sums, and a stiff
 lattice block (rho_0 = 1000, k = 1000) after 5 direct-sum steps. The direct
 runs take minutes (the cup: 900 steps), so their results are cached as .npz,
@@ -52,12 +53,15 @@ FORCE_TERMS = (("pressure", "pressure_force"), ("viscosity", "viscosity_force"),
 GPU_ONLY = frozenset({"precision", "sampling", "self_correction", "splat_filter", "adaptive_dt"})
 SEED = 20050104
 # direct-sum steps: the cup pours for about 1.3 s (870 steps); at 900 steps its liquid still
-# moves at 1.1 m/s RMS, at 1800 (2.7 s) at 0.08 m/s; the tank starts as a lattice at rest
+# moves at 1.1 m/s RMS, at 1800 (2.7 s) at 0.08 m/s; the tank starts as a lattice at rest.
+# The pool starts as a lattice too; undamped, its low viscosity lets it ring (0.23 m/s RMS
+# after 0.3 s), so 1.5 s of its 1 ms steps are damped at tau = 0.05 s, then 0.1 s run free
 CUP_SETTLE, CUP_POUR, TANK_SETTLE = 1800, 400, 300
+POOL_DAMPED, POOL_SETTLE, POOL_TAU = 1500, 1600, 0.05
 DAMBREAK_T = 1.0
 STIFF_STEPS = 5
 SETTLED = ("cup", "tank")                              # the states near rest: the Pareto axis
-STATES = ("cup", "tank", "cup_pour", "cloud", "dambreak", "stiff_block")
+STATES = ("cup", "tank", "pool", "cup_pour", "cloud", "dambreak", "stiff_block")
 
 
 @dataclass
@@ -235,10 +239,11 @@ def direct_step(scene, x, v, alive, t, walls):
     return x, v, alive, np.zeros(len(x))
 
 
-def direct_run(scene, steps, snapshots=(), log=None):
+def direct_run(scene, steps, snapshots=(), log=None, damped=0, tau=0.05):
     """Step a scene by the direct sums (glsph.reference.baseline.step: emission, obstacles and the
-    scene's wall field as on the GPU). Returns {step: (position, velocity, alive)} at
-    each step of `snapshots` and at `steps`."""
+    scene's wall field as on the GPU), the first `damped` steps' velocities damped as
+    exp(-t / tau). Returns {step: (position, velocity, alive)} at each step of `snapshots`
+    and at `steps`."""
     p = scene.params
     x, v = np.array(scene.position, np.float64), np.array(scene.velocity, np.float64)
     alive = np.array(scene.alive, bool)
@@ -246,6 +251,8 @@ def direct_run(scene, steps, snapshots=(), log=None):
     out, t0 = {}, time.perf_counter()
     for k in range(1, steps + 1):
         x, v, alive, _ = direct_step(scene, x, v, alive, (k - 1) * p.dt, walls)
+        if k <= damped:
+            v = v * math.exp(-p.dt / tau)
         if k in snapshots or k == steps:
             out[k] = (x.copy(), v.copy(), alive.copy())
         if log and (k % 100 == 0 or k == steps):
@@ -276,22 +283,32 @@ def paper_tank_spec() -> dict:
 
 def state_scene(name):
     """The scene behind an accuracy state: the paper's cup and tank for "cup" and "tank" (the
-    study's Pareto axis and Figure 4 stand on the paper's regime), else the built-in scene."""
+    study's Pareto axis and Figure 4 stand on the paper's regime); "pool", the built-in tank (the
+    liquid model at 2.4 spacings) from its lattice, not the start the GPU settled; else the
+    built-in scene."""
+    from ..sim.builtin import SCENES
     from ..sim.scenes import build_scene, load_scene
     if name == "tank":
         return build_scene(paper_tank_spec())
+    if name == "pool":
+        spec = SCENES["tank"]()
+        spec["name"] = "pool"
+        for block in spec["block"]:
+            block.pop("settled", None)
+        return build_scene(spec)
     return load_scene("paper-cup" if name == "cup" else name)
 
 
-def _scene_state(name, steps, snapshot, cache, log):
-    """A built-in scene after `snapshot` direct-sum steps of a run of `steps`, cached."""
+def _scene_state(name, steps, snapshot, cache, log, damped=0, tau=POOL_TAU):
+    """A built-in scene after `snapshot` direct-sum steps of a run of `steps` (the first
+    `damped` of them damped at tau), cached."""
     scene = state_scene(name)
-    start = start_key(scene)
+    start = start_key(scene) + (f"|damped {damped} at {tau:g}" if damped else "")
     key = physics_key(scene.params, f"{name}|{steps}|{snapshot}|{len(scene.position)}{start}")
     path = cache_dir(cache) / f"{name}_direct_{snapshot}.npz"
     data = _cached(path, key)
     if data is None:
-        runs = direct_run(scene, steps, {snapshot} | ({CUP_POUR} if name == "cup" else set()), log)
+        runs = direct_run(scene, steps, {snapshot} | ({CUP_POUR} if name == "cup" else set()), log, damped, tau)
         for k, (x, v, a) in runs.items():
             kk = physics_key(scene.params, f"{name}|{steps}|{k}|{len(scene.position)}{start}")
             _save(cache_dir(cache) / f"{name}_direct_{k}.npz", key=kk, position=x, velocity=v, alive=a)
@@ -376,6 +393,8 @@ def load_state(name: str, cache=None, log=None) -> State:
         return state
     if name == "tank":
         return _scene_state("tank", TANK_SETTLE, TANK_SETTLE, cache, log)
+    if name == "pool":
+        return _scene_state("pool", POOL_SETTLE, POOL_SETTLE, cache, log, damped=POOL_DAMPED)
     if name == "cloud":
         return cloud_state()
     if name == "dambreak":
