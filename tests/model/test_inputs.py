@@ -227,6 +227,6 @@ def test_repulsion_is_refused_by_name_out_of_range_or_without_a_kernel_to_reach_
     with pytest.raises(ParameterError, match=r"repulsion = 0.5: expected a finite number in \[0, 0.01\]"):
         Params.create(n=32, repulsion=0.5)
     wide = Params.create(n=32, h=0.08, mass=0.001)              # spacing 0.1, wider than h
-    with pytest.raises(ParameterError, match="repulsion = 1e-05 needs h = 0.08 wider than the particles' spacing"):
+    with pytest.raises(ParameterError, match="repulsion = 0.0001 needs h = 0.08 wider than the particles' spacing"):
         repulsion_constants(wide)
     assert repulsion_constants(wide.replace(repulsion=0.0))[0] == 0.0   # Müller's pair force needs no spacing
