@@ -26,6 +26,7 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
+from glsph.model.files import write_atomic  # noqa: E402
 from glsph.tools.validation.dambreak import dambreak_spec, settle_dambreak  # noqa: E402
 
 
@@ -38,10 +39,11 @@ def main():
     args = ap.parse_args()
     spec = dambreak_spec()
     start = time.perf_counter()
-    position = settle_dambreak(spec, args.method, args.t_settle, args.tau)
-    np.savez_compressed(args.out, position=position.astype(np.float32),
-                        note=np.array(f"dambreak column settled behind the gate: method {args.method}, "
-                                      f"t_settle {args.t_settle} s, tau {args.tau} s, params {spec['params']}"))
+    position = settle_dambreak(spec, args.method, args.t_settle, args.tau, log=lambda line: print(line, flush=True))
+    note = (f"dambreak column settled behind the gate: method {args.method}, t_settle {args.t_settle} s, "
+            f"tau {args.tau} s, params {spec['params']}")
+    write_atomic(Path(args.out), write=lambda f: np.savez_compressed(f, position=position.astype(np.float32),
+                                                                     note=np.array(note)))
     print(f"{len(position)} particles settled in {time.perf_counter() - start:.0f} s -> {args.out}")
 
 

@@ -150,28 +150,29 @@ def first_density(scene, method="direct"):
     return st["density"][st["alive"]] / scene.params.rest_density
 
 
-def settle(run, t_settle, tau=0.01, every=10):
+def settle(run, t_settle, tau=0.01, every=10, log=None):
     """Step `run` for t_settle with its velocities damped as exp(-t / tau) (every `every`
     steps): the lattice start's compression waves are taken out, the liquid finds the
     positions its own forces, walls included, hold at rest. Returns (position, zero velocity)."""
-    return settle_stages(run, [(t_settle, tau)], every)
+    return settle_stages(run, [(t_settle, tau)], every, log)
 
 
 def settle_stages(run, stages, every=10, log=None):
     """`settle` through stages of (seconds, tau), one after the other: a strong damping takes
     out the start's acoustic ringing but overdamps the pool's slow modes into a creep that
-    outlasts it; a lighter one after it lets them run out. `log` takes a line per simulated
-    second."""
+    outlasts it; a lighter one after it lets them run out. `log` takes a line about every
+    twentieth of the whole."""
     p = run.params
-    end, second = run.steps, int(round(1.0 / p.dt))
+    end = run.steps
+    report = max(every, sum(int(round(t / p.dt)) for t, _ in stages) // 20)
     for stage, (t_stage, tau) in enumerate(stages):
         end += int(round(t_stage / p.dt))
         factor = float(np.exp(-every * p.dt / tau))
         while run.steps < end:
             run.advance(min(every, end - run.steps))
             run.damp(factor)
-            if log is not None and run.steps % second < every:
-                log(f"  stage {stage + 1}/{len(stages)} (tau {tau:g} s): t = {run.steps * p.dt:.1f} s, "
+            if log is not None and run.steps % report < every:
+                log(f"  stage {stage + 1}/{len(stages)} (tau {tau:g} s): t = {run.steps * p.dt:.2f} s, "
                     f"{run.seconds:.0f} s of wall time")
     st = run.state()
     # float32 positions on a face may round a hair beyond it
