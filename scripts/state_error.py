@@ -3,8 +3,8 @@
     python3 scripts/state_error.py [--state dambreak] [--grids 32 64] [--cache DIR]
 
 A state is one of glsph.tools.accuracy.STATES (the direct-sum runs are cached in DIR);
-a grid n is glsph.tools.accuracy.grid_at's (the dam break: 240x40x12 at 32, 3.2 cells per
-h, its scene's own; 480x80x24 at 64, 6.4 cells per h, the default resolution). Force per
+a grid n is glsph.tools.accuracy.grid_at's (the dam break: its scene's own 480x80x24 at 32,
+6.4 cells per h; 240x40x12 at 16, 3.2 cells per h). Force per
 mass in g, density against rho_0, overall and at the walls (glsph.tools.accuracy.metrics).
 """
 from __future__ import annotations

@@ -88,29 +88,24 @@ def _dambreak_spec() -> dict:
     return {
         "name": "dambreak",
         "description": "a water column 0.1 m wide and 0.2 m high, settled behind a gate, collapsing along "
-                       "a tank 1.5 m long (Martin & Moyce 1952), 2592 particles, 240x40x12 grid",
+                       "a tank 1.5 m long (Martin & Moyce 1952), 2592 particles, 480x80x24 grid",
         # The column is 12 particles wide, 24 high and 9 deep (the tank is 0.75 a
-        # deep in z; the flow runs along x), h = 2.4 spacings = 3.2 cells. gas_constant
-        # 400 is a sound speed of 20 m/s, ten times sqrt(2 g 2a); viscosity 1e-3
-        # (nu = 1e-3 m^2/s, Monaghan's alpha h c / 8 with alpha = 0.02) damps the
-        # grid's noise. dt 1.5e-4 s is inside the acoustic bound (1.57e-4 s at
-        # h / c = 1e-3 s). Walls on; the floor pulls by a skin friction (FLOOR_FRICTION).
+        # deep in z; the flow runs along x); h = 2.4 spacings and the 480x80x24 grid
+        # (6.4 cells per h) follow from the spacing, dt from the stability bound. On
+        # half that grid, where the scene ran before, the GPU's force on the flowing
+        # column was 9.1-17 g rms from the direct sums' (1.3 g here, docs/accuracy.md).
+        # gas_constant 400 is a sound speed of 20 m/s, ten times sqrt(2 g 2a);
+        # viscosity 1e-3 (nu = 1e-3 m^2/s, 1000 x water's; Monaghan's alpha h c / 8
+        # with alpha = 0.02). Walls on; the floor pulls by a skin friction (FLOOR_FRICTION).
         # The solid is layers of the particles' spacing (wall_layers): a continuum
         # reads a lattice's layer next to a face 3.2% over its interior, and with it
-        # the column's first layer settled 0.14-0.22 spacings off the faces (0.24-0.43
-        # with the layers; half a spacing wants a finer grid, docs/validation.md).
-        # The density is splatted compensated for the sampling (splat_filter): at
-        # h = 3.2 cells a neighbour's plain splat reads 2% high on average, and the
-        # GPU's force error on the flowing column is 9.1 g rms with it against 16.6 g
-        # without (scripts/grid_bias.py).
+        # the column's first layer settled 0.14-0.22 spacings off the faces on half this
+        # grid (0.24-0.43 with the layers there, 0.39-0.47 here; docs/validation.md).
         # The particles start where the column settled behind the gate, walls on,
         # not on the lattice (3.7% over rest density at the walls); the tank is
         # long enough for the data's last point (Z = 14 at T = 9.2).
-        # Its mass is rho_0 s^3, at which a lattice reads 1.7% over rho_0 (the column settled, and
-        # every dam-break run in docs/ was measured, at it); its grid is the one those ran on.
-        "params": {"grid": [240, 40, 12], "domain": [15 * a, 2.5 * a, 0.75 * a], "h": 0.2 * a,
-                   "mass": (a / 12) ** 3, "rest_density": 1.0, "gas_constant": 400.0, "viscosity": 1e-3, "dt": 1.5e-4,
-                   "restitution": 0.0, "wall_layers": True, "splat_filter": True, **FLOOR_FRICTION},
+        "params": {"domain": [15 * a, 2.5 * a, 0.75 * a], "rest_density": 1.0, "gas_constant": 400.0,
+                   "viscosity": 1e-3, "restitution": 0.0, "wall_layers": True, **FLOOR_FRICTION},
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12,
                    "settled": "dambreak_settled.npz"}],
         "camera": {"eye": [0.75, 0.3, 1.9], "target": [0.75, 0.06, 0.0375], "fov": 40.0},

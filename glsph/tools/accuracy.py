@@ -56,8 +56,7 @@ SEED = 20050104
 # moves at 1.1 m/s RMS, at 1800 (2.7 s) at 0.08 m/s; the tank starts as a lattice at rest.
 # The pool starts as a lattice too; undamped, its low viscosity lets it ring (0.23 m/s RMS
 # after 0.3 s), so 1.5 s of its 1 ms steps are damped at tau = 0.05 s, then 0.1 s run free
-CUP_SETTLE, CUP_POUR, TANK_SETTLE = 1800, 400, 300
-POOL_DAMPED, POOL_SETTLE, POOL_TAU = 1500, 1600, 0.05
+CUP_SETTLE, CUP_POUR, TANK_SETTLE, POOL_DAMPED, POOL_SETTLE, POOL_TAU = 1800, 400, 300, 1500, 1600, 0.05
 DAMBREAK_T = 1.0
 STIFF_STEPS = 5
 SETTLED = ("cup", "tank")                              # the states near rest: the Pareto axis
@@ -152,7 +151,7 @@ def metrics(got: dict, ref: dict, params, alive, near=None) -> dict:
 
 def grid_at(params, n: int) -> tuple:
     """The grid "n" names for a state: n^3 on a cubic domain; otherwise the state's own
-    grid scaled by n / 32 (the dam break: 128x40x12 at 32, 256x80x24 at 64)."""
+    grid scaled by n / 32 (the dam break: its own 480x80x24 at 32, 240x40x12 at 16)."""
     if len(set(params.domain)) == 1:
         return (n, n, n)
     grid = [max(4, round(c * n / 32)) for c in params.grid]
@@ -292,16 +291,13 @@ def state_scene(name):
         return build_scene(paper_tank_spec())
     if name == "pool":
         spec = SCENES["tank"]()
-        spec["name"] = "pool"
-        for block in spec["block"]:
-            block.pop("settled", None)
-        return build_scene(spec)
+        spec["block"][0].pop("settled")
+        return build_scene({**spec, "name": "pool"})
     return load_scene("paper-cup" if name == "cup" else name)
 
 
 def _scene_state(name, steps, snapshot, cache, log, damped=0, tau=POOL_TAU):
-    """A built-in scene after `snapshot` direct-sum steps of a run of `steps` (the first
-    `damped` of them damped at tau), cached."""
+    """A built-in scene after `snapshot` of `steps` direct-sum steps (`damped` damped at tau), cached."""
     scene = state_scene(name)
     start = start_key(scene) + (f"|damped {damped} at {tau:g}" if damped else "")
     key = physics_key(scene.params, f"{name}|{steps}|{snapshot}|{len(scene.position)}{start}")

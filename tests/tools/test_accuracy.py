@@ -142,8 +142,8 @@ def test_wall_distance_box_and_cup():
 def test_grid_at_scales_non_cubic_scenes():
     from glsph.sim.scenes import load_scene
     dam = load_scene("dambreak").params
-    assert dam.grid == (240, 40, 12)      # the scene's own grid is its "32"
-    assert A.grid_at(dam, 32) == tuple(dam.grid) and A.grid_at(dam, 64) == (480, 80, 24)
+    assert dam.grid == (480, 80, 24)      # the scene's own grid is its "32"
+    assert A.grid_at(dam, 32) == tuple(dam.grid) and A.grid_at(dam, 16) == (240, 40, 12)
     assert A.grid_at(Params(), 64) == (64, 64, 64)
 
 

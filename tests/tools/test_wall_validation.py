@@ -119,7 +119,7 @@ def test_column_at_rest_stays_at_rest(ctx):
     solid being layers of the spacing (wall_layers; 0.34, 0.38 and 0.25 with the plain
     splat); with the continuum wall the column settled 0.22, 0.21 and 0.14 off, which
     the bounds 0.3 and 0.2 fail. Under 5% of the particles are paired (measured 2.7%)."""
-    _, x = shipped()
+    x = build_scene(rest_column_spec()).position[:, :3]      # the column settled on the grid before
     r = run_rest(0.1, "gpu", every=0.02, state=(np.clip(x, 0, [0.1, 0.25, 0.075]), np.zeros_like(x)))
     assert r["kinetic"][-1] < 5e-4, r["kinetic"]
     assert np.all(np.abs(r["rho_wall"] - 1.0) < 0.02), r["rho_wall"]
@@ -213,11 +213,11 @@ def test_rest_column_box_is_the_column():
 
 
 def test_the_gate_box_takes_the_tank_grid():
-    """gate_spec cuts the whole tank's grid at the gate (the finer grid's 480 cells over
+    """gate_spec cuts the whole tank's grid at the gate (the scene grid's 480 cells over
     15 a are 32 behind it), and a grid that puts no whole multiple of 4 cells behind the
     gate is refused by name (320 cells: 21.3)."""
     spec = V.dambreak_spec(16)
-    gate = gate_spec(spec, grid=list(V.DAMBREAK_FINE_GRID))
+    gate = gate_spec(spec, grid=list(V.DAMBREAK_GRID))
     assert gate["params"]["grid"] == [32, 80, 24] and gate["params"]["domain"][0] == pytest.approx(0.1)
     assert build_scene(gate).params.grid == (32, 80, 24)
     with pytest.raises(ParameterError, match="grid nx = 320"):

@@ -19,7 +19,8 @@ def dambreak_geometry(scene):
     return a, float(block["spacing"]), scene.params.domain[0]
 
 
-DAMBREAK_FINE_GRID = (480, 80, 24)     # the dambreak scene's grid (240, 40, 12) refined twice
+DAMBREAK_GRID = (480, 80, 24)          # the dambreak scene's grid: 6.4 cells per h, from its spacing
+DAMBREAK_COARSE_GRID = (240, 40, 12)   # half of it, 3.2 cells per h: the scene's own grid before
 
 
 def dambreak_spec(spacing_per_a=None, **params):
@@ -34,8 +35,9 @@ def dambreak_spec(spacing_per_a=None, **params):
         old = float(block["spacing"])
         s = a / spacing_per_a
         block["spacing"] = s
-        spec["params"]["h"] = spec["params"]["h"] * s / old
-        spec["params"]["dt"] = spec["params"]["dt"] * s / old
+        for key in ("h", "dt"):                 # where given; else they follow the spacing
+            if key in spec["params"]:
+                spec["params"][key] = spec["params"][key] * s / old
         spec["name"] = f"dambreak-a/{spacing_per_a}"
     spec["params"].update(params)
     return spec
@@ -60,6 +62,8 @@ def gate_spec(spec, **params):
     spec = copy.deepcopy(spec)
     spec["params"].update(params)
     spec["block"][0].pop("settled", None)
+    if "grid" not in spec["params"]:        # the whole tank's grid, from its h (glsph.model.resolution)
+        spec["params"]["grid"] = list(build_scene(spec).params.grid)
     a = float(spec["block"][0]["hi"][0])
     cells = spec["params"]["grid"][0] * a / spec["params"]["domain"][0]
     nx = round(cells)
@@ -73,16 +77,16 @@ def gate_spec(spec, **params):
     return spec
 
 
-def settle_dambreak(spec=None, method="gpu", t_settle=0.2, tau=0.01, **overrides):
+def settle_dambreak(spec=None, method="gpu", t_settle=0.2, tau=0.01, log=None, **overrides):
     """The column settled behind the gate, as the experimenters started: the lattice in
     gate_spec(spec), walls as the spec and overrides say, damped for t_settle (glsph.
-    validation.core.settle). A grid or domain among the overrides is the whole tank's,
-    as run_dambreak takes them. Returns the positions (N, 3)."""
+    validation.core.settle; `log` takes its progress). A grid or domain among the overrides
+    is the whole tank's, as run_dambreak takes them. Returns the positions (N, 3)."""
     tank = {k: overrides.pop(k) for k in ("grid", "domain") if k in overrides}
     sc = build_scene(gate_spec(spec or dambreak_spec(), **tank), **overrides)
     run = Run(sc, method)
     try:
-        position, _ = settle(run, t_settle, tau)
+        position, _ = settle(run, t_settle, tau, log=log)
     finally:
         run.release()
     return position
@@ -92,7 +96,7 @@ def run_dambreak(T_end=5.5, method="gpu", dT=0.05, spacing_per_a=None, start=Non
     """Run the dam break to T = T_end; sample the front every dT (dimensionless).
 
     `spacing_per_a` refines the particles (dambreak_spec); `overrides` are Params
-    fields (grid=DAMBREAK_FINE_GRID for the finer grid). `start`: "shipped" (the
+    fields (grid=DAMBREAK_COARSE_GRID for the coarser grid). `start`: "shipped" (the
     scene's settled state, the default at a / 12), "settle" (settled now behind the
     gate with this method and overrides, the default otherwise), "lattice", or the
     positions (N, 3) of a column settled elsewhere (settle_dambreak), at rest.

@@ -25,10 +25,10 @@ def dambreak_discussion(db):
     side = lambda x: "ahead of" if x > 0 else "behind"      # noqa: E731 (the sign of a front error)
     model = e["direct"]
     out = ["**Where glsph and the data disagree, and why.**", "",
-           f"- At the scene's grid (h = {c['h_over_dx']:.1f} dx) glsph's front is {vd['coarse']['rms']:.2f} a rms "
+           f"- On half the scene's grid (h = {c['h_over_dx']:.1f} dx) glsph's front is {vd['coarse']['rms']:.2f} a rms "
            f"from the direct sums of the same scene and {side(e['coarse']['mean'])} the data by "
-           f"{abs(e['coarse']['mean']):.2f} a on average; at twice the resolution (h = "
-           f"{runs['fine']['h_over_dx']:.1f} dx) it is {vd['fine']['rms']:.2f} a rms from the direct sums. Where that "
+           f"{abs(e['coarse']['mean']):.2f} a on average; on the scene's, twice the resolution (h = "
+           f"{runs['fine']['h_over_dx']:.1f} dx), it is {vd['fine']['rms']:.2f} a rms from the direct sums. Where that "
            "is small against the error to the data, what is left is the model's, not the grid's.",
            f"- The model (direct sums) runs {side(model['mean'])} the data by {abs(model['mean']):.2f} a on "
            f"average ({model['err'][-1]:+.2f} a at T = {model['T'][-1]:.1f})"

@@ -15,17 +15,25 @@ from ...reference.baseline import neighbour_counts
 from ...sim.scenes import build_scene
 from ...sim.simulation import ON_FACE
 from .core import Run, _info, first_density, settle
-from .dambreak import dambreak_spec
+from .dambreak import DAMBREAK_COARSE_GRID, dambreak_spec
+
+# The column at rest stands on the dam break's grid before, 3.2 cells per h, where its studies and
+# bounds were measured: that scene's h, mass and dt, its splat filter and its settled column, and
+# Müller's pair force: that grid does not resolve the short-range part, which at 1e-4 took the
+# column from 2.3e-4 g a of kinetic energy after 0.1 s (at 1e-5) to 7.5e-3
+COLUMN_PARAMS = {"h": 0.02, "mass": (0.1 / 12) ** 3, "dt": 1.5e-4, "splat_filter": True, "repulsion": 0.0}
 
 
 def rest_column_spec(width=0.1, **params):
     """The dam break's column, `width` wide (a multiple of a / 6 = 0.0167) and twice as
-    high, in a closed box `width` x 2.5 `width` x 0.75 a (0.75 a deep as the tank is);
-    it starts from the dam break's shipped settled state at width 0.1, else from the lattice."""
+    high, in a closed box `width` x 2.5 `width` x 0.75 a (0.75 a deep as the tank is), on
+    the dam break's grid before (COLUMN_PARAMS); it starts from that scene's settled column
+    at width 0.1, else from the lattice."""
     spec = dambreak_spec()
     block = spec["block"][0]
+    block["settled"] = "column_settled.npz"
     s = float(block["spacing"])
-    dx = spec["params"]["domain"][0] / spec["params"]["grid"][0]
+    dx = spec["params"]["domain"][0] / DAMBREAK_COARSE_GRID[0]
     depth = float(block["hi"][2])
     if width > 0.1 + 1e-12:
         depth = round(0.75 * width / s) * s
@@ -33,7 +41,7 @@ def rest_column_spec(width=0.1, **params):
     grid = [round(L / dx) for L in domain]
     if any(abs(g * dx - L) > 1e-9 or g % 4 for g, L in zip(grid, domain)):
         raise ValueError(f"width {width}: the box {domain} must be a multiple of 4 cells of {dx:g}")
-    spec["params"].update(grid=grid, domain=domain, **params)
+    spec["params"].update(grid=grid, domain=domain, **{**COLUMN_PARAMS, **params})
     block["hi"] = [width, 2 * width, depth]
     if abs(width - 0.1) > 1e-12:
         block.pop("settled", None)      # the shipped settled state is the 0.1 m column's: a lattice

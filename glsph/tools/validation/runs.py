@@ -37,8 +37,8 @@ def dambreak_runs(quick, log):
     (finer particles too unless quick), the oracle check, and the front errors of every run."""
     T_end, T_short = (2.6, 2.6) if quick else (5.5, 4.5)
     runs = {
-        "coarse": timed(log, "dam break, scene grid", D.run_dambreak, T_end),
-        "fine": timed(log, "dam break, finer grid", D.run_dambreak, T_end, grid=D.DAMBREAK_FINE_GRID),
+        "coarse": timed(log, "dam break, half the scene's grid", D.run_dambreak, T_end, grid=D.DAMBREAK_COARSE_GRID),
+        "fine": timed(log, "dam break, scene grid", D.run_dambreak, T_end),
         "direct": timed(log, "dam break, direct sums", D.run_dambreak, T_end, method="direct"),
     }
     if not quick:
@@ -82,7 +82,7 @@ WALL_LABELS = {"gpu": "glsph, the scene (floor skin friction c_f = 0.004)", "gpu
                "gpu_poly6": "glsph, solid walls, poly6 density and gradient (before)",
                "direct_small": "direct sums, column a/2 wide", "gpu_visc": "glsph, viscosity 0.01 (10x)",
                "direct_own": "direct sums, from the column they settled",
-               "direct_a16": "direct sums, 16 particles across (settled on the finer grid)"}
+               "direct_a16": "direct sums, 16 particles across (settled on the scene's grid)"}
 # the model before the solid's own pressure: the whole -(p_i/rho_i^2) grad D_w, poly6 density, Wendland's gradient
 PREVIOUS_WALLS = {"wall_force": "gradient", "density_kernel": "poly6", "pressure_kernel": "wendland"}
 # the solid walls with poly6 for the density and its gradient: energy-consistent, but it pairs particles
@@ -135,12 +135,12 @@ def starts_runs(quick, log):
     """The dam break's start and resolution: the scene on the GPU and by the direct sums from
     the shipped column (which the GPU settled: the sums read it under rest density), the
     direct sums from the column they settle themselves (as scripts/settle_dambreak.py
-    does), and with 16 particles across the column, settled on the finer grid."""
+    does), and with 16 particles across the column, settled on the scene's grid."""
     T, t_own, t_fine = (2.6, 0.1, 0.05) if quick else (5.5, 1.0, 0.5)
     own = timed(log, "starts: settling by the direct sums", D.settle_dambreak, D.dambreak_spec(), "direct",
                 t_settle=t_own, tau=0.03)
-    fine = timed(log, "starts: settling a/16 on the finer grid", D.settle_dambreak, D.dambreak_spec(16), "gpu",
-                 t_settle=t_fine, tau=0.02, grid=D.DAMBREAK_FINE_GRID)
+    fine = timed(log, "starts: settling a/16 on the scene's grid", D.settle_dambreak, D.dambreak_spec(16), "gpu",
+                 t_settle=t_fine, tau=0.02, grid=D.DAMBREAK_GRID)
     return {"gpu": timed(log, "starts: gpu", D.run_dambreak, T),
             "direct": timed(log, "starts: direct sums", D.run_dambreak, T, method="direct"),
             "direct_own": timed(log, "starts: direct sums, own column", D.run_dambreak, T, method="direct",
