@@ -28,8 +28,8 @@ pressure of 1 is 1 kPa and a surface tension of 1e-3 is 1 N/m).
 """
 
 from .core import KOSHIZUKA_OKA_MPS, MARTIN_MOYCE, METHODS, Run, koshizuka_oka_mps, martin_moyce  # noqa: F401
-from .dambreak import (DAMBREAK_COARSE_GRID, DAMBREAK_GRID, column_at_rest, dambreak_front, dambreak_geometry,  # noqa: F401
-                       dambreak_spec, front_difference, front_error, initial_density, oracle_check,
+from .dambreak import (DAMBREAK_COARSE_GRID, DAMBREAK_GRID, column_at_rest, dambreak_front,  # noqa: F401
+                       dambreak_geometry, dambreak_spec, front_difference, front_error, initial_density, oracle_check,
                        release_delay, run_dambreak, time_scale)
 from .tank import hydrostatic_errors, hydrostatic_profile, run_tank, tank_spec  # noqa: F401
 from .drop import (K4_MEAN_SQUARE, cubic_harmonic, drop_shape, fibonacci_directions,  # noqa: F401
