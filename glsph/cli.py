@@ -24,11 +24,12 @@ from .tools.commands import Parser
 from .model.inputs import parse_override
 from .model.errors import GlsphError, ParameterError
 
-# Default length of `glsph render`: frames 1/20 s of simulated time apart (33 steps at
-# the cup's dt = 0.0015), so the GIF plays in real time at 20 fps, and 80 of them: 4 s,
-# which covers the cup's ~1.3 s pour, the fall into the cup and the sloshing that
-# follows. That is 2640 steps, a few minutes on llvmpipe at 32^3 (see the README).
-DEFAULT_FRAMES = 80
+# Default length of `glsph render`: frames 1/20 s of simulated time apart, so the GIF
+# plays in real time at 20 fps, and 60 of them: 3 s, the cup's 1.3 s pour, its fall into
+# the cup and the slosh after it. The cup's kinetic energy per mass decays smoothly from
+# 5.7 J/kg in the falling jet (0.25 s) to 0.12 at 2.5 s, 0.080 at 3 s and 0.052 at 4 s: a
+# fourth second shows more of the same slosh for a third more of the main job's time.
+DEFAULT_FRAMES = 60
 DEFAULT_FRAME_INTERVAL = 0.05       # simulated seconds between frames
 DEFAULT_SIZE = (640, 480)
 DEFAULT_CHECKPOINT_EVERY = 10
