@@ -145,9 +145,10 @@ def test_hydrostatic_tank(ctx):
 
 def rayleigh_a4_bound(r, t):
     """|a4(t)| / |a4(0)| at most: the l = 4 mode a4(0) cos(2 pi t / T) exp(-t / tau)
-    with Rayleigh's damped period T within 10% (the drop's measured period is
-    1.03x on the GPU, docs/validation.md) and Lamb's decay time tau, plus the lattice
-    ball's own |a4| < 0.08 (test_shape_measures_on_lattice_shapes)."""
+    with Rayleigh's damped period T within 10% and Lamb's decay time tau, plus the
+    lattice ball's own |a4| < 0.08 (test_shape_measures_on_lattice_shapes). The first
+    swing passes it; the ringing after it is slower on the liquid model, 1.29x
+    Rayleigh's on the GPU and 1.43x by the direct sums (docs/validation.md, "Drop")."""
     ray = r["rayleigh"][4]
     worst = max(abs(math.cos(2 * math.pi * t / (f * ray["damped_period"]))) for f in np.linspace(0.9, 1.1, 41))
     return worst * math.exp(-t / ray["decay_time"]) + 0.08 / abs(r["a4"][0])
