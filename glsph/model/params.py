@@ -95,8 +95,8 @@ class Params:
     wall_force: str = "solid"           # solid: the box's half of grad D_w plus the solid's own pressure,
                                         # which keeps the energy (glsph/model/walls.py); gradient:
                                         # -(p_i/rho_i) grad D_w
-    wall_layers: bool = False           # the box's solid as layers of the particles' spacing, not a
-                                        # continuum: a lattice reads at a face what it reads inside
+    wall_layers: bool = False           # the solid (the box's and the obstacles') as layers of the particles'
+                                        # spacing, not a continuum: a lattice reads at a face what it reads inside
     no_slip: str = "none"               # walls with friction (-mu v_i L_w): none, floor (y = 0) or all
     skin_friction: float = 0.0          # c_f > 0: the no-slip walls' friction is the stress rho c_f |v| v
                                         # of a boundary layer thinner than h (glsph/model/walls.py)

@@ -34,16 +34,32 @@ def layer_profile(params, d, samples=20001):
     return layers - continuum
 
 
+def _tables(params):
+    """layer_profile and its slope tabulated from a margin cell's depth beyond a face to h."""
+    reach = params.h + (params.field_margin + 1) * params.dx
+    dd = np.linspace(-reach, params.h, 2001)
+    prof = layer_profile(params, dd)
+    return dd, prof, np.gradient(prof, dd)
+
+
 def layer_correction(params, out, centres):
     """Add layer_profile's Delta D to D_w (out[..., 3]) and its gradient to G (out[..., 0:3])
     at every cell, for each of the box's six faces along its normal (an edge or a corner
     gets the sum of its faces')."""
-    reach = params.h + (params.field_margin + 1) * params.dx
-    dd = np.linspace(-reach, params.h, 2001)
-    prof = layer_profile(params, dd)
-    slope = np.gradient(prof, dd)
+    dd, prof, slope = _tables(params)
     shape = out.shape[:3]
     for axis, L in enumerate(params.domain):
         for d, sign in ((centres[:, axis], 1.0), (L - centres[:, axis], -1.0)):
             out[..., 3] += np.interp(d, dd, prof, right=0.0).reshape(shape)
             out[..., axis] += sign * np.interp(d, dd, slope, right=0.0).reshape(shape)
+
+
+def obstacle_layers(params, signed, normal) -> np.ndarray:
+    """(N, 5) the same correction for an obstacle's nearest face: Delta D at the signed
+    distances (N,) from it (negative inside the solid) and its gradient along the face's
+    outward normals (N, 3), in obstacle_field's columns (G, D_w, L_w)."""
+    dd, prof, slope = _tables(params)
+    out = np.zeros((len(signed), 5))
+    out[:, :3] = np.interp(signed, dd, slope, right=0.0)[:, None] * normal
+    out[:, 3] = np.interp(signed, dd, prof, right=0.0)
+    return out

@@ -103,7 +103,7 @@ import numpy as np
 
 from .kernels import (cumulative_trapezoid, grad_poly6, grad_wendland, kernel_constants, lapl_visc, plane_integral,
                       w_of)
-from .wall_layers import layer_correction
+from .wall_layers import layer_correction, obstacle_layers
 
 
 def half_space_profiles(params, samples=4001):
@@ -191,6 +191,8 @@ def obstacle_field(params, obstacles, centres) -> np.ndarray:
         out[near, :3] += g[near, None] * normal[near]
         out[near, 3] += f[near]
         out[near, 4] += lw[near]
+        if params.wall_layers:                      # the face as the liquid's own layers too
+            out[near] += obstacle_layers(params, np.where(inside, -dist, dist)[near], normal[near])
         # a top face's half-space reaches below the floor, a bottom face's above the
         # ceiling: the box's own field counts those already
         y, Ly = centres[:, 1], params.domain[1]

@@ -14,6 +14,7 @@ import pytest
 
 from glsph import ParameterError, Params
 from glsph.model.wall_layers import layer_profile
+from glsph.model import obstacles
 from glsph.model.walls import cell_centres, wall_field
 from glsph.reference import baseline
 
@@ -66,3 +67,21 @@ def test_the_correction_is_the_layers_less_the_continuum_and_g_its_gradient():
 def test_wall_layers_need_the_walls_it_corrects():
     with pytest.raises(ParameterError, match="wall_layers"):
         Params(walls=False, wall_layers=True)
+
+
+
+def test_an_obstacles_face_reads_as_layers_too():
+    """A lattice standing half a spacing over a cup's base, no box face within h of it, by
+    the direct sums: with the continuum its first layer reads 3% over its third, as at a
+    box face; with the layers within 1%. The cup's wall is further than h from it."""
+    base = dict(grid=(24, 16, 24), domain=(0.15, 0.1, 0.15), h=2.4 * S, mass=S ** 3, rest_density=1.0, walls=True,
+                wall_force="solid", density_kernel="wendland", pressure_kernel="wendland")
+    cup = obstacles.cup(center=(0.075, 0.075), r_in=0.072, r_out=0.074, height=0.09, base=0.03)
+    i, j = np.arange(12), np.arange(5)
+    g = np.stack(np.meshgrid(i, j, i, indexing="ij"), -1).reshape(-1, 3)
+    x = np.column_stack([0.075 + (g[:, 0] - 5.5) * S, 0.03 + (g[:, 1] + 0.5) * S, 0.075 + (g[:, 2] - 5.5) * S])
+    mid = (g[:, 0] >= 4) & (g[:, 0] <= 7) & (g[:, 2] >= 4) & (g[:, 2] <= 7)
+    for more, near in (({}, lambda r: r > 0.02), ({"wall_layers": True}, lambda r: abs(r) < 0.01)):
+        p = Params(**base, **more)
+        rho = baseline.evaluate(x, np.zeros_like(x), p, walls=wall_field(p, cup))["density"]
+        assert near(rho[mid & (g[:, 1] == 0)].mean() / rho[mid & (g[:, 1] == 2)].mean() - 1)
