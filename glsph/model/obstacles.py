@@ -54,13 +54,13 @@ class Annulus:
         """Two vec4 uniforms per obstacle: (cx, cz, r_in, r_out), (y0, y1, 0, 0)."""
         return (self.center[0], self.center[1], self.r_in, self.r_out), (self.y0, self.y1, 0.0, 0.0)
 
-    def contains(self, points):
-        """Boolean mask of points strictly inside the solid (numpy (N, 3))."""
+    def contains(self, points, depth=0.0):
+        """Boolean mask of points (numpy (N, 3)) inside the solid by more than depth."""
         import numpy as np
         p = np.asarray(points, dtype=np.float64)
         rho = np.hypot(p[:, 0] - self.center[0], p[:, 2] - self.center[1])
-        radial = ((rho > self.r_in) | (self.r_in == 0.0)) & (rho < self.r_out)
-        return radial & (p[:, 1] > self.y0) & (p[:, 1] < self.y1)
+        radial = ((rho > self.r_in + depth) | (self.r_in == 0.0)) & (rho < self.r_out - depth)
+        return radial & (p[:, 1] > self.y0 + depth) & (p[:, 1] < self.y1 - depth)
 
 
 def cup(center=(0.5, 0.5), r_in=0.26, r_out=0.32, height=0.5, base=0.05, floor=0.0):

@@ -145,8 +145,11 @@ class Simulation:
         warnings.warn(message, GlsphWarning, stacklevel=3)
 
     def _warn_inside_obstacles(self, positions):
+        # a particle the collision put on a face is stored in float32 (a checkpoint): within
+        # that rounding of the face it is on it, not inside
+        depth = 4.0 * float(np.finfo(np.float32).eps) * max(self.params.domain)
         for o, obstacle in enumerate(self.obstacles):
-            inside = obstacle.contains(positions)
+            inside = obstacle.contains(positions, depth)
             if inside.any():
                 i = int(np.flatnonzero(inside)[0])
                 self._warn(f"{int(inside.sum())} particle(s) start inside obstacle {o + 1} (first: particle {i} "

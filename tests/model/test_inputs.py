@@ -230,3 +230,14 @@ def test_repulsion_is_refused_by_name_out_of_range_or_without_a_kernel_to_reach_
     with pytest.raises(ParameterError, match="repulsion = 0.0001 needs h = 0.08 wider than the particles' spacing"):
         repulsion_constants(wide)
     assert repulsion_constants(wide.replace(repulsion=0.0))[0] == 0.0   # Müller's pair force needs no spacing
+
+
+def test_a_particle_on_an_obstacles_face_is_not_inside_it():
+    """The collision puts a particle on a face and a checkpoint stores it in float32, a few
+    1e-9 on either side: loading it back must not warn that it starts inside (the cup's
+    resume did); a particle a spacing's hundredth inside is still reported."""
+    from glsph.model.obstacles import Annulus
+    wall = Annulus((0.5, 0.5), 0.26, 0.32, 0.0, 0.5)
+    on = np.array([[0.5, 0.25, 0.5 + 0.26 + 4e-9], [0.5, 0.25, 0.5 + 0.32 - 4e-9], [0.5, 0.5 - 4e-9, 0.8]])
+    assert wall.contains(on).all() and not wall.contains(on, 5e-7).any()
+    assert wall.contains(np.array([[0.5, 0.25, 0.5 + 0.26 + 4e-4]]), 5e-7).all()
