@@ -43,19 +43,22 @@ def main():
     ap.add_argument("--t-settle", type=float, default=0.05)
     ap.add_argument("--h", type=float, nargs="*", default=list(R.H_OVER_S), help="h in spacings")
     ap.add_argument("--no-accuracy", action="store_true", help="study 1 only (no figure)")
+    ap.add_argument("--repulsion", type=float, default=0.0,
+                    help="study 1's short-range part (Params.repulsion; default 0, Müller's pair force)")
+    ap.add_argument("--methods", nargs="+", default=["gpu", "direct"], choices=["gpu", "direct"])
     ap.add_argument("--out", default=str(ROOT / "docs" / "images" / "regime.png"))
     args = ap.parse_args()
 
     rows = []
     for method, t_free in (("gpu", args.t_free), ("direct", args.t_free_direct)):
-        if t_free <= 0:
+        if t_free <= 0 or method not in args.methods:
             continue
         for k in args.h:
-            r = R.run_pairing(k, method, t_settle=args.t_settle, t_free=t_free)
+            r = R.run_pairing(k, method, t_settle=args.t_settle, t_free=t_free, repulsion=args.repulsion)
             log(f"  {method} h = {k:g} s: paired {r['paired']:.3f}, {r['ms_per_step']:.0f} ms/step")
             rows.append(r)
     print(f"Study 1: a {R.COLUMN} column at rest, settled {args.t_settle:g} s, then free "
-          f"({args.t_free:g} s GPU, {args.t_free_direct:g} s direct sums)\n")
+          f"({args.t_free:g} s GPU, {args.t_free_direct:g} s direct sums), repulsion {args.repulsion:g}\n")
     print("| h / s | method | cells per h | grid | dt (ms) | paired (settled) | paired (end) | KE (g a) | "
           "top drift (s) | stand-off x / z / floor (s) | on a face | ms/step | paired at the direct sums' end |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")

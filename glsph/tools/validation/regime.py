@@ -44,12 +44,12 @@ ACCURACY_SETTLE_CELLS = 4.8             # the grid of the direct sums' wall fiel
 DT_FRACTION = 0.95                      # of the acoustic bound (the dam break runs at 0.955)
 
 
-def regime_spec(h_over_s, cells_per_h=PAIRING_CELLS, column=COLUMN, box_height=3.0, spacing=SPACING):
+def regime_spec(h_over_s, cells_per_h=PAIRING_CELLS, column=COLUMN, box_height=3.0, spacing=SPACING, repulsion=0.0):
     """The dam break's model for a column `column` = (nx, ny, nz) spacings in a closed box of
     its own width and depth, `box_height` widths high, at h = h_over_s spacings; the grid has
     the multiple of 4 cells across the width that comes nearest `cells_per_h` per h (the depth
     must then be a multiple of 4 cells too), the viscosity is alpha h c / 8, the pair force
-    Müller's (Params.repulsion = 0), and dt
+    Müller's unless `repulsion` (Params.repulsion) is given, and dt
     DT_FRACTION of the acoustic bound (glsph.sim.timestep.scene_bound)."""
     spec = dambreak_spec()
     block = spec["block"][0]
@@ -64,9 +64,9 @@ def regime_spec(h_over_s, cells_per_h=PAIRING_CELLS, column=COLUMN, box_height=3
         raise ValueError(f"column {column}: the depth is {nz:g} cells of {dx:g}, not a multiple of 4")
     ny = 4 * math.ceil(box_height * width / dx / 4 - 1e-9)
     c = math.sqrt(p["gas_constant"])
-    # Müller's pair force, without the short-range repulsion: where his model pairs is the question
+    # Müller's pair force by default, without the short-range part: where his model pairs is the question
     p.update(grid=[nx, ny, round(nz)], domain=[width, ny * dx, depth], h=h, viscosity=ALPHA * h * c / 8,
-             repulsion=0.0)
+             repulsion=repulsion)
     block.update(lo=[0.0, 0.0, 0.0], hi=[width, column[1] * spacing, depth], spacing=spacing)
     probe = build_scene(spec)
     bound, _ = timestep.scene_bound(probe.params, probe.velocity[:, :3])
@@ -88,14 +88,14 @@ def pairing_onset(h_over_s, fractions, threshold=PAIRED_ONSET):
 
 
 def run_pairing(h_over_s, method="gpu", cells_per_h=PAIRING_CELLS, t_settle=0.05, t_free=0.3, every=0.01,
-                column=COLUMN, tau=0.01):
+                column=COLUMN, tau=0.01, repulsion=0.0):
     """The column at rest at h = h_over_s spacings: settled for t_settle (core.settle, damping
     time tau) from the lattice, then free for t_free, sampled every `every` s. Returns the
     curves t, kinetic (0.5 <v^2> over g a, a the column's width), paired and top (its drift
     from the free run's start, in spacings), the end's paired fraction, kinetic energy (mean
     over the last fifth), top drift, stand-off (rest.stand_off, in spacings), the settled
     start's paired fraction, and the median ms per step of the free run."""
-    sc = build_scene(regime_spec(h_over_s, cells_per_h, column))
+    sc = build_scene(regime_spec(h_over_s, cells_per_h, column, repulsion=repulsion))
     p, s = sc.params, SPACING
     g, a = float(np.linalg.norm(p.gravity)), column[0] * SPACING
     pre = Run(sc, method)
