@@ -25,9 +25,12 @@ from .kernels import kernel_constants, w_of
 
 H_PER_SPACING = 2.4
 CELLS_PER_H = 6.4
-# h / s from which a column at rest pairs (scripts/regime.py: none of its particles at 2.0 and
-# 2.4 spacings, 7.8% at 3 within 0.2 s, GPU and direct sums alike, 25% at 4)
+# h / s from which a column at rest pairs (scripts/regime.py). With Müller's pair force: none of
+# its particles at 2.0 and 2.4 spacings, 7.8% at 3 within 0.2 s, GPU and direct sums alike, 25%
+# at 4. With the default short-range part (repulsion 1e-4, --repulsion 1e-4): 0.8% on the GPU
+# and none by the direct sums at 3 and 3.5, 22% and 6.2% at 4; less of it is taken as none.
 PAIRING_ONSET = 3.0
+PAIRING_ONSET_REPULSION = (1e-4, 4.0)       # (repulsion at least, onset)
 # Grids tried above the nearest one before a domain counts as having no cubic grid near h
 _MAX_TRIES = 64
 
@@ -78,12 +81,18 @@ def grid_from_h(domain, h: float, cells_per_h: float = CELLS_PER_H) -> tuple:
         f"with every axis a multiple of 4 cells up to 1024; give grid (or n) explicitly", key="grid")
 
 
-def pairing_warning(h: float, spacing: float) -> str | None:
+def pairing_onset(repulsion: float = 0.0) -> float:
+    """h / s from which the model pairs, for its short-range part (Params.repulsion)."""
+    least, onset = PAIRING_ONSET_REPULSION
+    return onset if repulsion >= least * (1 - 1e-9) else PAIRING_ONSET
+
+
+def pairing_warning(h: float, spacing: float, repulsion: float = 0.0) -> str | None:
     """The regime warning for a kernel this many spacings wide, or None below the onset."""
-    ratio = h / spacing
-    if ratio < PAIRING_ONSET * (1 - 1e-9):
+    ratio, onset = h / spacing, pairing_onset(repulsion)
+    if ratio < onset * (1 - 1e-9):
         return None
-    return (f"h = {h:g} is {ratio:.2f} particle spacings (s = {spacing:.4g}): from {PAIRING_ONSET:g} spacings "
+    return (f"h = {h:g} is {ratio:.2f} particle spacings (s = {spacing:.4g}): from {onset:g} spacings "
             f"Müller's model pairs its particles (the liquid beads and churns; docs/scenes.md, "
             f"\"Where particles pair\"); h = {H_PER_SPACING:g} s = {h_from_spacing(spacing):.4g} is a liquid")
 

@@ -136,7 +136,8 @@ class Simulation:
             self._warn(f"dt = {params.dt:g} exceeds the stability bound {self.dt_bound:.3g} s "
                        f"({', '.join(f'{k} {v:.3g}' for k, v in self.dt_limits.items())}); "
                        "expect trouble, or set adaptive_dt")
-        regime = resolution.pairing_warning(params.h, resolution.spacing_of(params.mass, params.rest_density))
+        regime = resolution.pairing_warning(params.h, resolution.spacing_of(params.mass, params.rest_density),
+                                            params.repulsion)
         if regime is not None and warn_dt:      # a checkpoint's run said so when it started
             self._warn(regime)
 

@@ -70,6 +70,10 @@ def test_the_pairing_regime_warns_in_the_log_and_in_the_run(ctx):
     assert resolution.pairing_warning(0.1, 0.1 / resolution.PAIRING_ONSET) is not None
     text = resolution.pairing_warning(0.2, 0.032)
     assert "6.25 particle spacings" in text and "Where particles pair" in text
+    # the default short-range part holds the column to 3.5 spacings; from 4 it pairs as well
+    assert resolution.pairing_warning(0.1, 0.1 / 3.5, 1e-4) is None
+    assert resolution.pairing_warning(0.1, 0.1 / 3.5, 1e-5) is not None
+    assert "from 4 spacings" in resolution.pairing_warning(0.1, 0.1 / 4.0, 1e-4)
     scene = pool(h=0.15, grid=[32, 32, 32], domain=[0.5, 0.5, 0.5])            # 6 spacings
     with pytest.warns(GlsphWarning, match=r"6\.00 particle spacings"):
         sim = glsph.Simulation.from_scene(scene)
@@ -77,3 +81,8 @@ def test_the_pairing_regime_warns_in_the_log_and_in_the_run(ctx):
         assert any("particle spacings" in w for w in sim.warnings)
     finally:
         sim.release()
+    calm = glsph.Simulation.from_scene(pool(h=3.5 * 0.025))          # the default repulsion, 1e-4
+    try:
+        assert not any("particle spacings" in w for w in calm.warnings)
+    finally:
+        calm.release()
