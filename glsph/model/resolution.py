@@ -11,8 +11,8 @@ the scene gives them:
                                           axis a multiple of 4 cells, cubic cells
     dt   = the stability bound            (glsph/sim/timestep.py, with the start's speeds)
 
-From PAIRING_ONSET spacings per h the model pairs its particles: a run there
-warns (docs/scenes.md, "Where particles pair").
+From pairing_onset(repulsion) spacings per h the model pairs its particles: a run
+there warns (docs/scenes.md, "Where particles pair").
 """
 from __future__ import annotations
 
