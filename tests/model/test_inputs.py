@@ -235,7 +235,7 @@ def test_repulsion_is_refused_by_name_out_of_range_or_without_a_kernel_to_reach_
 def test_a_particle_on_an_obstacles_face_is_not_inside_it():
     """The collision puts a particle on a face and a checkpoint stores it in float32, a few
     1e-9 on either side: loading it back must not warn that it starts inside (the cup's
-    resume did); a particle a spacing's hundredth inside is still reported."""
+    resume did); a particle 4e-4 inside is still reported."""
     from glsph.model.obstacles import Annulus
     wall = Annulus((0.5, 0.5), 0.26, 0.32, 0.0, 0.5)
     on = np.array([[0.5, 0.25, 0.5 + 0.26 + 4e-9], [0.5, 0.25, 0.5 + 0.32 - 4e-9], [0.5, 0.5 - 4e-9, 0.8]])

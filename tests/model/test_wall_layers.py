@@ -69,11 +69,11 @@ def test_wall_layers_need_the_walls_it_corrects():
         Params(walls=False, wall_layers=True)
 
 
-
 def test_an_obstacles_face_reads_as_layers_too():
     """A lattice standing half a spacing over a cup's base, no box face within h of it, by
     the direct sums: with the continuum its first layer reads 3% over its third, as at a
-    box face; with the layers within 1%. The cup's wall is further than h from it."""
+    box face; with the layers within 1%. The columns read are further than h from the cup's
+    wall."""
     base = dict(grid=(24, 16, 24), domain=(0.15, 0.1, 0.15), h=2.4 * S, mass=S ** 3, rest_density=1.0, walls=True,
                 wall_force="solid", density_kernel="wendland", pressure_kernel="wendland")
     cup = obstacles.cup(center=(0.075, 0.075), r_in=0.072, r_out=0.074, height=0.09, base=0.03)

@@ -44,7 +44,8 @@ ACCURACY_SETTLE_CELLS = 4.8             # the grid of the direct sums' wall fiel
 DT_FRACTION = 0.95                      # of the acoustic bound (the dam break runs at 0.955)
 
 
-def regime_spec(h_over_s, cells_per_h=PAIRING_CELLS, column=COLUMN, box_height=3.0, spacing=SPACING, repulsion=0.0):
+def regime_spec(h_over_s, cells_per_h=PAIRING_CELLS, column=COLUMN, box_height=3.0, spacing=SPACING,
+                repulsion=0.0):
     """The dam break's model for a column `column` = (nx, ny, nz) spacings in a closed box of
     its own width and depth, `box_height` widths high, at h = h_over_s spacings; the grid has
     the multiple of 4 cells across the width that comes nearest `cells_per_h` per h (the depth
