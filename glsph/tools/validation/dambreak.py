@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ...model import resolution
 from ...model.errors import ParameterError
 from ...sim.builtin import SCENES
 from ...sim.scenes import build_scene
@@ -19,14 +20,10 @@ def dambreak_geometry(scene):
     return a, float(block["spacing"]), scene.params.domain[0]
 
 
-DAMBREAK_GRID = (480, 80, 24)          # the dambreak scene's grid: 6.4 cells per h, from its spacing
-DAMBREAK_COARSE_GRID = (240, 40, 12)   # half of it, 3.2 cells per h: the scene's own grid before
-
-
 def dambreak_spec(spacing_per_a=None, **params):
     """The `dambreak` scene's description, optionally with `spacing_per_a` particles
-    across the column (12 in the scene) at the same h / spacing (2.4), a dt scaled
-    with h, and [params] entries changed."""
+    across the column (12 in the scene) at the same h / spacing (2.4; h and dt scaled
+    where the scene gives them), and [params] entries changed."""
     spec = SCENES["dambreak"]()
     if spacing_per_a is not None:
         block = spec["block"][0]
@@ -41,6 +38,16 @@ def dambreak_spec(spacing_per_a=None, **params):
         spec["name"] = f"dambreak-a/{spacing_per_a}"
     spec["params"].update(params)
     return spec
+
+
+def _scene_grid() -> tuple:
+    spec = dambreak_spec()
+    h = resolution.h_from_spacing(float(spec["block"][0]["spacing"]))
+    return tuple(resolution.grid_from_h(spec["params"]["domain"], h))
+
+
+DAMBREAK_GRID = _scene_grid()           # the dambreak scene's grid from its spacing: 480x80x24, 6.4 cells per h
+DAMBREAK_COARSE_GRID = tuple(n // 2 for n in DAMBREAK_GRID)   # 3.2 cells per h: the scene's own grid before
 
 
 def time_scale(g, a):

@@ -114,7 +114,8 @@ def pairing_cause(position, alive, density, params, spacing, within=0.5):
     others do not: the fraction of each under rho_0, where a clamped pressure is 0 and nothing
     holds two particles apart; their median rho_i / rho_0; their median count of neighbours
     within h (56 inside a lattice at 2.4 spacings per h, fewer in a thin sheet or a drop); and
-    the fraction of the paired with a partner within a quarter spacing (stacked, not only close). Rows "paired" and "others" of NaN where there are none."""
+    the fraction of the paired with a partner within a quarter spacing (stacked, not only
+    close). Rows "paired" and "others" of NaN where there are none."""
     alive = np.asarray(alive, bool)
     x = np.asarray(position)[alive, :3]
     rho = np.asarray(density, np.float64)[alive] / params.rest_density
