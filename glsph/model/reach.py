@@ -100,3 +100,22 @@ def tile_span(params, along) -> tuple:
     lo = np.floor((u - params.h / params.dx) / b).astype(int)
     hi = np.floor((u + params.h / params.dx) / b).astype(int)
     return np.clip(lo, 0, tiles(params) - 1), np.clip(hi, 0, tiles(params) - 1)
+
+
+def group_runs(k, block, n_blocks, slices_per_group, groups, reach) -> list:
+    """Per slice group, the runs (first, count, block) of the cells (sorted by block, then by
+    slice k) whose slice is within `reach` slices of the group's: the others' sprites would be
+    clipped whole. Cells of block n_blocks (the obstacles', in no reach query) run as None."""
+    starts = np.searchsorted(block, np.arange(n_blocks + 2))
+    out = []
+    for g in range(groups):
+        lo = g * slices_per_group - reach
+        hi = lo + slices_per_group - 1 + 2 * reach
+        runs = []
+        for b, (s, e) in enumerate(zip(starts[:-1], starts[1:])):
+            first = s + np.searchsorted(k[s:e], lo, side="left")
+            end = s + np.searchsorted(k[s:e], hi, side="right")
+            if end > first:
+                runs.append((int(first), int(end - first), b if b < n_blocks else None))
+        out.append(runs)
+    return out

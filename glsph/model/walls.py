@@ -54,13 +54,11 @@ Wendland's peaks at h / 4. The field margin is then at least h deep
 (Params.field_margin), so the solid reaches as far as any kernel does, and
 each of its cells holds rho_0 dx^3 of liquid at rest; with the margin's two cells
 of before, a kernel 6.4 cells wide lost its floor layer onto the floor
-(docs/validation.md). An obstacle takes the same energy-consistent half of
-its G but has no frozen solid of its own: its wall may be thinner than h with
-air behind, and cells inside it could not hold the density a thick solid's
-would (its half-space D_w is a model of the liquid's side only). The half
-keeps the obstacles' account the box's: in the liquid cup's pour the liquid's
-kinetic and potential energy per mass falls steadily once the jet stops (6.2
-to 2.1 J/kg from 1.25 to 2.75 s; docs/validation.md, "Is it a liquid").
+(docs/validation.md). An obstacle takes the same half of its G, and the cells
+inside it are solid cells too: a wall thinner than h holds fewer of them than a
+box face's margin, but any fixed set of cells keeps the energy. With only the
+half and no cells of its own the cup's liquid stood 0.11 spacings off its inner
+wall and 0.05 off its base; with the cells, 0.27 and 0.24 (docs/walls.md).
 
 All are fixed once the domain and the obstacles are, so they are computed
 here once, in float64 on the CPU, and sampled on the GPU like the other
@@ -362,8 +360,8 @@ def cell_centres(params) -> np.ndarray:
 
 
 def solid_cells(params, centres=None) -> np.ndarray:
-    """(nz, ny, nx) bool: the field margin's cells beyond the box's faces, the frozen liquid of
-    `wall_force = "solid"` (an obstacle, as thin as h or less with air behind, has none)."""
+    """(nz, ny, nx) bool: the field margin's cells beyond the box's faces, the box's frozen
+    liquid with `wall_force = "solid"` (wall_field adds the cells inside obstacles)."""
     c = cell_centres(params) if centres is None else centres
     nx, ny, nz = params.field_grid
     return ((c < 0) | (c > np.asarray(params.domain))).any(axis=1).reshape(nz, ny, nx)
@@ -372,7 +370,8 @@ def solid_cells(params, centres=None) -> np.ndarray:
 def wall_field(params, obstacles=()) -> np.ndarray:
     """(nz, ny, nx, 6) at the field grid's cell centres (margin included):
     [0:3] = G (the box's half of it with wall_force = "solid"), [3] = D_w, [4] = L_w,
-    [5] = 1 in a solid cell (solid_cells, less those an obstacle's field reaches), else 0."""
+    [5] = 1 in a solid cell (solid_cells less those an obstacle's field reaches, and the cells
+    inside an obstacle), else 0."""
     box = np.moveaxis(_box_field(params), 0, -1)                       # [z, y, x, channel]
     out = np.zeros(box.shape[:3] + (6,))
     out[..., :5] = box
@@ -386,7 +385,7 @@ def wall_field(params, obstacles=()) -> np.ndarray:
     if obstacles:
         extra = obstacle_field(params, obstacles, centres).reshape(box.shape)
         if params.wall_force == "solid":
-            extra[..., 0:3] *= 0.5                  # the obstacles' too: no solid of theirs makes up the rest
+            extra[..., 0:3] *= 0.5                  # the obstacles' too: their cells make up the rest
         if params.no_slip == "floor":
             extra[..., 4] = 0.0                     # friction on the box's floor alone
         elif params.skin_friction > 0:
@@ -394,7 +393,8 @@ def wall_field(params, obstacles=()) -> np.ndarray:
         out[..., :5] += extra
     out[..., 5] = solid_cells(params, centres)
     if obstacles:
-        # a margin cell an obstacle's half-space reaches (under a cup's base) would count
-        # solid there that is not: it is left out, the obstacle's own G holds the liquid
-        out[..., 5] *= extra[..., 3] == 0.0
+        # a margin cell an obstacle's half-space reaches (under a cup's base) would count solid
+        # there that is not: it is left out; the cells inside an obstacle are solid cells
+        inside = (_inside_owner(params, obstacles, centres) >= 0).reshape(box.shape[:3])
+        out[..., 5] = np.maximum(out[..., 5] * (extra[..., 3] == 0.0), inside)
     return out

@@ -22,7 +22,7 @@ from ..model.kernels import kernel_constants, repulsion_constants
 from ..model.obstacles import MAX_OBSTACLES
 from ..model.params import scheme_name
 from ..model.splat_filter import SPLAT_DEGREE, splat_polynomial
-from ..model.reach import block_cells, block_order, box_face, reach_blocks, reach_map, tiles
+from ..model.reach import block_cells, block_order, box_face, group_runs, reach_blocks, reach_map, tiles
 from ..model.walls import cell_centres
 from .declare import SCHEMES, Scheme
 
@@ -125,13 +125,20 @@ class Pipeline:
         solid = self.walls[..., 5] > 0
         # a cell more than h beyond the box is out of every particle's reach: never drawn
         centres = cell_centres(p).reshape(solid.shape + (3,))
-        beyond = np.maximum(np.maximum(-centres, centres - np.asarray(p.domain)), 0.0)
-        k, j, i = np.nonzero(solid & (np.linalg.norm(beyond, axis=-1) < p.h))
-        # block by block, each in k order
+        beyond = np.linalg.norm(np.maximum(np.maximum(-centres, centres - np.asarray(p.domain)), 0.0), axis=-1)
+        k, j, i = np.nonzero(solid & (beyond < p.h) & (beyond > 0))
+        # the box's cells block by block, each in k order
         face = box_face(p, centres[k, j, i])
         order = block_order(p, face, np.column_stack([i, j, k]))
         k, j, i, face = k[order], j[order], i[order], face[order]
         self.solid_blocks, block = reach_blocks(p, face, np.column_stack([i, j, k]))
+        # then the obstacles' cells, in k order, always drawn: liquid anywhere in the box may be
+        # beside an obstacle, far from every face (block len(solid_blocks): in no reach query)
+        inner = np.nonzero(solid & (beyond == 0))
+        inner = [a[np.argsort(inner[0], kind="stable")] for a in inner]
+        box_cells = np.column_stack([i, j, k])
+        k, j, i = (np.concatenate([a, b]) for a, b in zip((k, j, i), inner))
+        block = np.concatenate([block, np.full(len(inner[0]), len(self.solid_blocks))])
         dw = self.walls[k, j, i, 3].astype(self.dtype).astype("f4")
         cells = np.column_stack([i, j, k, dw]).astype("f4")
         width = max(1, min(len(cells), 4096))     # a texture of at least one texel
@@ -141,24 +148,12 @@ class Pipeline:
         self.solid_cells = self.ctx.texture((width, rows), 4, padded.tobytes(), dtype="f4")
         self.solid_cells.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.solid_atlas = self.atlas(4, "solid", masked=True)
-        # Each slice group draws, block by block, the run of cells within h of its slices:
-        # the others' sprites would be clipped whole.
-        layout, reach = self.solid_atlas.layout, math.ceil(p.h / p.dx)
-        starts = np.searchsorted(block, np.arange(len(self.solid_blocks) + 1))
-        self.solid_ranges = []
-        for g in range(layout.tiles):
-            lo = g * layout.slices_per_tile - reach
-            hi = lo + layout.slices_per_tile - 1 + 2 * reach
-            runs = []
-            for b, (s, e) in enumerate(zip(starts[:-1], starts[1:])):
-                first = s + np.searchsorted(k[s:e], lo, side="left")
-                end = s + np.searchsorted(k[s:e], hi, side="right")
-                if end > first:
-                    runs.append((int(first), int(end - first), b))
-            self.solid_ranges.append(runs)
+        layout = self.solid_atlas.layout
+        self.solid_ranges = group_runs(k, block, len(self.solid_blocks), layout.slices_per_tile, layout.tiles,
+                                       math.ceil(p.h / p.dx))
         # the wall reach pass's map of where each face is in reach, its block map and queries
         if self.scheme.cull_empty_slabs:
-            self.reach_map = reach_map(p, face, np.column_stack([i, j, k]))
+            self.reach_map = reach_map(p, face, box_cells)
             n = self.reach_map.shape[1]
             # face f's map is rows f n .. f n + n - 1, texel (u, f n + v)
             texels = np.ascontiguousarray(np.swapaxes(self.reach_map, 1, 2)).reshape(6 * n, n)
@@ -327,7 +322,7 @@ class Pipeline:
     def splat(self, program, atlas, slabs: str | None = None, ranges: list | None = None, reached=None):
         """One draw of all particles per slice group, additively into its slices; or, per
         group, one draw of each (first, count, block) of `ranges` (the solid cells), under
-        reached[block] if given.
+        reached[block] if given and block is not None.
 
         slabs="record": each draw counts its fragments in an occlusion query;
         slabs="skip": a group is drawn only if the recorded draw that covered its
@@ -356,7 +351,7 @@ class Pipeline:
             program["u_tile_origin"].value = (x0, y0)
             if ranges is not None:
                 for first, count, block in ranges[group]:
-                    if reached is None:
+                    if reached is None or block is None:
                         vao.render(moderngl.POINTS, vertices=count, first=first)
                         continue
                     with reached[block].crender:

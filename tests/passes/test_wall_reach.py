@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from glsph.model.obstacles import cup
-from glsph.model.walls import cell_centres
+from glsph.model.walls import cell_centres, solid_cells
 from glsph.passes import step
 from glsph.reference import oracle
 from tests.helpers import cloud_params, make_sim
@@ -52,7 +52,7 @@ def drawn_cells(pipe):
     block = np.full(len(cells), -1)
     for runs in pipe.solid_ranges:
         for first, n, b in runs:
-            block[first:first + n] = b
+            block[first:first + n] = -2 if b is None else b      # None: an obstacle's, always drawn
     ijk = cells[block >= 0, :3].astype(int)
     nx, ny, _ = pipe.params.field_grid
     return cell_centres(pipe.params)[(ijk[:, 2] * ny + ijk[:, 1]) * nx + ijk[:, 0]], block[block >= 0]
@@ -89,3 +89,25 @@ def test_the_culled_solid_field_is_the_whole_field_to_the_bit(ctx, rng):
         assert ("wall_reach" in ran) == cull, ran
     assert np.abs(fields[1]).max() > 0, "no solid cell carried a weight: the case tests nothing"
     assert np.array_equal(fields[0], fields[1])
+
+
+def test_the_cells_inside_an_obstacle_push_as_the_boxs_do(ctx, rng):
+    """The cup's own cells are solid cells (glsph/model/walls.py): the solid field of liquid in
+    the cup matches its twin to 2e-5 of its largest value, and the twin without those cells
+    differs by far more, so a pass that dropped them (or their always-drawn runs) fails."""
+    _, x, obstacles = cases(rng)[2]
+    sim = make_sim(cloud_params(n=32, **SOLID), x, np.zeros_like(x), obstacles=obstacles)
+    pipe, p = sim.pipeline, sim.params
+    pipe.masking = False                      # the whole field, as the twin gives it
+    step.run_fields(pipe)
+    got = pipe.solid_atlas.read().copy()
+    walls = pipe.walls
+    sim.release()
+    D = oracle.density(x, np.ones(len(x), bool), p) + walls[..., 3]
+    want = oracle.solid(D, walls, p)
+    box_only = walls.copy()
+    box_only[..., 5] = solid_cells(p)
+    without = oracle.solid(D, box_only, p)
+    scale = np.abs(want).max()
+    assert np.abs(got - want).max() < 2e-5 * scale
+    assert np.abs(want - without).max() > 0.1 * scale, "the cup's cells carry no weight: the case tests nothing"

@@ -44,8 +44,8 @@ def test_the_tank_holds_at_rest_the_paper_regime_does_not(ctx):
 @pytest.mark.slow
 def test_an_obstacle_standing_in_the_tank_lets_the_liquid_calm(ctx):
     """The tank with a ring standing through its pool (liquid.ring_in_tank, 1.5 s, 2 min): the
-    liquid starts disturbed (none within 0.02 of the ring) and calms, 0.097 to 0.043 J/kg from
-    0.5 to 1.5 s, its top at 0.26-0.29 m. With the cells inside the ring's wall pushing straight
+    liquid starts disturbed (none within 0.02 of the ring) and calms, 0.054 to 0.029 J/kg from
+    0.5 to 1.5 s, its top at 0.27-0.28 m (the ring's cells solid cells). With the cells inside the ring's wall pushing straight
     up, the energy rose to 0.97 J/kg and the pool climbed the ring to 0.57 m."""
     rows = liquid.ring_in_tank(1.5)
     kinetic = [r["kinetic"] for r in rows]
