@@ -124,12 +124,14 @@ def _drop_spec() -> dict:
         # Water's surface tension 0.0728 N/m is 7.28e-5 in these units (density
         # in 1000 kg/m^3). 12^3 particles, h = 2.4 spacings = 4 cells; the
         # threshold eps = 0.3 / h keeps the surface force on the outer layer.
-        # gas_constant 10 (c = 3.2 m/s) holds the Laplace pressure 2 sigma / R to
-        # 0.2% compression; viscosity 3e-5, 30 times water's (Ohnesorge number
-        # 0.05), damps the lattice's noise. No wall is within h of the drop.
+        # gas_constant 55 (c = 7.4 m/s) holds the Laplace pressure 2 sigma / R to
+        # 0.04% compression and keeps the particles apart (1.4% paired at 0.1 s;
+        # 8.0% at c = 3.2 m/s, which rang slower: docs/validation.md); dt follows
+        # from the stability bound. Viscosity 3e-5, 30 times water's (Ohnesorge
+        # number 0.05), damps the lattice's noise. No wall is within h of the drop.
         "params": {"n": 48, "domain": [2.4 * edge] * 3, "h": h, "rest_density": 1.0,
-                   "gas_constant": 10.0, "viscosity": 3e-5, "surface_tension": 7.28e-5,
-                   "surface_threshold": 0.3 / h, "gravity": [0.0, 0.0, 0.0], "dt": 1e-4,
+                   "gas_constant": 55.0, "viscosity": 3e-5, "surface_tension": 7.28e-5,
+                   "surface_threshold": 0.3 / h, "gravity": [0.0, 0.0, 0.0],
                    "clamp_pressure": True},
         "block": [{"lo": [0.7 * edge] * 3, "hi": [1.7 * edge] * 3, "spacing": edge / 12}],
         "camera": {"eye": [0.012, 0.02, 0.05], "target": [0.012, 0.012, 0.012], "fov": 40.0},

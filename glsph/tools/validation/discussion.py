@@ -106,8 +106,10 @@ def drop_discussion(dr):
         f = r.get(key) or {}
         return "-" if not f.get("period") else f"{f['period'] / ray:.2f} (r2 {f['r2']:.2f})"
 
+    rounded = 1e3 * g["t"][int(np.argmax(g["sphericity"]))]
+    further = "further than" if g["a4"].max() > d["a4"].max() else "less far than"
     out = ["**Where glsph and the theory disagree, and why.**", "",
-           f"- Surface tension rounds the cube within about 13 ms (sphericity {g['sphericity'][0]:.2f} to "
+           f"- Surface tension rounds the cube within about {rounded:.0f} ms (sphericity {g['sphericity'][0]:.2f} to "
            f"{g['sphericity'].max():.2f}); without it the sphericity only creeps from {s['sphericity'][0]:.3f} to "
            f"{s['sphericity'][-1]:.3f} in {1e3 * s['t'][-1]:.0f} ms (the lattice's outer layer relaxes). The drop "
            "then rings in l = 4: a4 changes sign each half period.",
@@ -118,9 +120,9 @@ def drop_discussion(dr):
            "ringing after it is small, and there the model's period is the test of Müller's surface force "
            "-sigma lapl(c) n/|n|, a curvature estimate with a kernel a third of the drop's radius acting on "
            "the outer layer only (|n| > eps)" + _late_verdict(d, ray) + ".",
-           "- glsph's first swing overshoots far past the sphere (a4 up to "
-           f"{g['a4'].max():+.2f} against {d['a4'].max():+.2f} with direct sums; sphericity down to "
-           f"{g['sphericity'][g['t'] > 0.02].min():.2f}) and takes longer: the colour field's Laplacian is the "
+           f"- glsph's first swing goes {further} the direct sums' (a4 up to "
+           f"{g['a4'].max():+.2f} against {d['a4'].max():+.2f}; sphericity down to "
+           f"{g['sphericity'][g['t'] > 0.02].min():.2f}): the colour field's Laplacian is the "
            f"most grid-sensitive term (h = {g['h_over_dx']:.0f} dx here)." + _after_swing(g, d),
            f"- Up to {int(g['spray'].max())} particles ({100 * g['spray'].max() / g['count']:.0f}%; direct sums "
            f"{int(d['spray'].max())}) are flung off the corners and edges as spray in the first collapse; "
