@@ -34,7 +34,8 @@ from .compare_report import plot, write_csvs
 from ..model.errors import ParameterError
 
 SCENES = ("cup", "tank", "dambreak", "drop")
-DEFAULT_STEPS = {"cup": 1800, "tank": 1000, "dambreak": 2450, "drop": 1500}
+# the drop's 2830 steps of 5.3e-5 s are 0.15 s, three of its l = 4 periods
+DEFAULT_STEPS = {"cup": 1800, "tank": 1000, "dambreak": 2450, "drop": 2830}
 FILL_LEVEL = 0.5             # the fill fraction that marks the liquid's surface
 
 
