@@ -149,8 +149,8 @@ def _cup_spec() -> dict:
         # fill 81%: its liquid held only because it compresses, pairing 87%). Filled to 81%, the
         # liquid cup's splash threw 6.7% of its particles over the rim within 3 s, at 59% 3.8%
         # (during the pour; none after 1.75 s), 6.0% by 4 s once the cup's own cells were solid
-        # cells. 12 across the cup where the paper has 16. h = 0.1 and
-        # the 64^3 grid (6.4 cells per h) follow from the spacing, dt from the stability bound.
+        # cells. 12 across the cup where the paper has 16. h = 0.1 and the 64^3 grid (6.4 cells
+        # per h) follow from the spacing, dt from the stability bound.
         # c = 20 m/s (gas_constant 400) is 4.5 times the jet's 4.4 m/s at the cup's floor; at c = 45
         # m/s (twice the steps) the splash was not calmer (docs/validation.md, "Is it a liquid").
         # nu = 1e-3 m^2/s, 1000 x water's; the paper's cup needs 0.1 to keep its 6.25-spacing

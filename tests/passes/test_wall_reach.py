@@ -8,6 +8,8 @@ cells only where the liquid came within h of it.
   (float64 distances, every cell against every particle).
 - The solid field it lets through is the whole field's, to the bit: the culled draws are
   sprites of no weight.
+- The cells inside an obstacle push too: the cup's solid field matches its twin, and its twin
+  without those cells differs.
 Mutation caught: the reach at h/2 (the cloud at 0.6 h from its face reaches nothing), a
 reach map read on the wrong axes (the cup's liquid reaches the floor's blocks), a block's
 corner left unmarked (the corner's cloud spans two blocks per axis).
