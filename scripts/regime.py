@@ -71,7 +71,7 @@ def main():
     for method in ("gpu", "direct"):
         sel = [r for r in rows if r["method"] == method]
         if sel:
-            onset = R.pairing_onset([r["h_over_s"] for r in sel], [r["paired"] for r in sel])
+            onset = R.measured_onset([r["h_over_s"] for r in sel], [r["paired"] for r in sel])
             where = f"h = {onset:g} s" if onset is not None else f"not within h = {min(args.h):g}-{max(args.h):g} s"
             print(f"\npairing begins ({method}, over {100 * R.PAIRED_ONSET:g}% paired at the end): {where}")
 

@@ -58,10 +58,10 @@ def test_pairing_cause_tells_the_paired_from_the_others():
     assert lone["paired"] == 0.0 and np.isnan(lone["stacked"]) and np.isnan(lone["of_paired"]["rho"])
 
 
-def test_pairing_onset_is_the_smallest_h_over_the_threshold():
+def test_the_measured_onset_is_the_smallest_h_over_the_threshold():
     hs = (4.0, 2.0, 3.0, 2.4)
-    assert R.pairing_onset(hs, (0.5, 0.0, 0.04, 0.02)) == 3.0
-    assert R.pairing_onset(hs, (0.01, 0.0, 0.02, 0.03)) is None     # 3% is not over 3%
+    assert R.measured_onset(hs, (0.5, 0.0, 0.04, 0.02)) == 3.0
+    assert R.measured_onset(hs, (0.01, 0.0, 0.02, 0.03)) is None     # 3% is not over 3%
 
 
 @pytest.mark.parametrize("h_over_s", R.H_OVER_S)

@@ -82,8 +82,9 @@ def top(position, alive):
     return float(np.percentile(np.asarray(position)[np.asarray(alive, bool), 1], 99))
 
 
-def pairing_onset(h_over_s, fractions, threshold=PAIRED_ONSET):
-    """The smallest h / s whose paired fraction exceeds `threshold`; None if none does."""
+def measured_onset(h_over_s, fractions, threshold=PAIRED_ONSET):
+    """The smallest h / s of a run whose paired fraction exceeds `threshold`; None if none does
+    (glsph.model.resolution.pairing_onset is the onset the model is known by)."""
     over = [h for h, f in sorted(zip(h_over_s, fractions)) if f > threshold]
     return over[0] if over else None
 
