@@ -147,12 +147,13 @@ def cylinder_profiles(params, R, concave, samples=65, Q=64):
     return d, out[0], out[1], out[2]
 
 
-def obstacle_field(params, obstacles, centres) -> np.ndarray:
+def obstacle_field(params, obstacles, centres, owner=None) -> np.ndarray:
     """(N, 5) wall terms (G, D_w, L_w) of the obstacles at points (N, 3): each face as a
-    half-space, a radial face as the cylinder it is (cylinder_profiles)."""
+    half-space, a radial face as the cylinder it is (cylinder_profiles); `owner` is
+    _inside_owner's for the points, if the caller has it already."""
     d_tab, f_tab, g_tab, l_tab = half_space_profiles(params)
     out = np.zeros((len(centres), 5))
-    owner = _inside_owner(params, obstacles, centres)
+    owner = _inside_owner(params, obstacles, centres) if owner is None else owner
     for n_ob, o in enumerate(obstacles):
         ox, oz = centres[:, 0] - o.center[0], centres[:, 2] - o.center[1]
         rho = np.hypot(ox, oz)
@@ -382,8 +383,10 @@ def wall_field(params, obstacles=()) -> np.ndarray:
         layer_correction(params, out, centres)
     if params.wall_force == "solid":
         out[..., 0:3] *= 0.5                        # the box's energy-consistent half
+    out[..., 5] = solid_cells(params, centres)
     if obstacles:
-        extra = obstacle_field(params, obstacles, centres).reshape(box.shape)
+        owner = _inside_owner(params, obstacles, centres)
+        extra = obstacle_field(params, obstacles, centres, owner).reshape(box.shape)
         if params.wall_force == "solid":
             extra[..., 0:3] *= 0.5                  # the obstacles' too: their cells make up the rest
         if params.no_slip == "floor":
@@ -391,10 +394,7 @@ def wall_field(params, obstacles=()) -> np.ndarray:
         elif params.skin_friction > 0:
             extra[..., 4] = _wall_area(params, extra)
         out[..., :5] += extra
-    out[..., 5] = solid_cells(params, centres)
-    if obstacles:
         # a margin cell an obstacle's half-space reaches (under a cup's base) would count solid
         # there that is not: it is left out; the cells inside an obstacle are solid cells
-        inside = (_inside_owner(params, obstacles, centres) >= 0).reshape(box.shape[:3])
-        out[..., 5] = np.maximum(out[..., 5] * (extra[..., 3] == 0.0), inside)
+        out[..., 5] = np.maximum(out[..., 5] * (extra[..., 3] == 0.0), (owner >= 0).reshape(box.shape[:3]))
     return out

@@ -131,12 +131,12 @@ class Pipeline:
         face = box_face(p, centres[k, j, i])
         order = block_order(p, face, np.column_stack([i, j, k]))
         k, j, i, face = k[order], j[order], i[order], face[order]
-        self.solid_blocks, block = reach_blocks(p, face, np.column_stack([i, j, k]))
+        box_cells = np.column_stack([i, j, k])
+        self.solid_blocks, block = reach_blocks(p, face, box_cells)
         # then the obstacles' cells, in k order, always drawn: liquid anywhere in the box may be
         # beside an obstacle, far from every face (block len(solid_blocks): in no reach query)
         inner = np.nonzero(solid & (beyond == 0))
         inner = [a[np.argsort(inner[0], kind="stable")] for a in inner]
-        box_cells = np.column_stack([i, j, k])
         k, j, i = (np.concatenate([a, b]) for a, b in zip((k, j, i), inner))
         block = np.concatenate([block, np.full(len(inner[0]), len(self.solid_blocks))])
         dw = self.walls[k, j, i, 3].astype(self.dtype).astype("f4")
