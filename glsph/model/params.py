@@ -37,7 +37,7 @@ SCHEMES = ("glsph", "paper")
 # defaults before the liquid model above). The tests of one pass or one term, and states
 # recorded on it, name it; no built-in scene runs on it.
 PLAIN_MODEL = {"density_kernel": "poly6", "walls": False, "clamp_pressure": False, "wall_force": "gradient",
-               "repulsion": 0.0}
+               "repulsion": 0.0, "wall_layers": False}
 
 # The short-range repulsion's upper bound: at 1e-3 of k rho_0 it is already a pressure of its
 # own, the dam break's surge running 2.3 a ahead of the data (docs/validation.md, "What pairs a
@@ -95,8 +95,9 @@ class Params:
     wall_force: str = "solid"           # solid: the box's half of grad D_w plus the solid's own pressure,
                                         # which keeps the energy (glsph/model/walls.py); gradient:
                                         # -(p_i/rho_i) grad D_w
-    wall_layers: bool = False           # the solid (the box's and the obstacles') as layers of the particles'
-                                        # spacing, not a continuum: a lattice reads at a face what it reads inside
+    wall_layers: bool | None = None     # the solid (the box's and the obstacles') as layers of the particles'
+                                        # spacing, not a continuum: a lattice reads at a face what it reads
+                                        # inside; None: on wherever the walls are
     no_slip: str = "none"               # walls with friction (-mu v_i L_w): none, floor (y = 0) or all
     skin_friction: float = 0.0          # c_f > 0: the no-slip walls' friction is the stress rho c_f |v| v
                                         # of a boundary layer thinner than h (glsph/model/walls.py)
@@ -148,6 +149,8 @@ class Params:
                               ("density_kernel", DENSITY_KERNELS),
                               ("wall_force", WALL_FORCES), ("no_slip", NO_SLIP)):
             inputs.choice(name, getattr(self, name), allowed)
+        if self.wall_layers is None:
+            set_("wall_layers", self.walls)
         for name in ("self_correction", "splat_filter", "clamp_pressure", "walls", "adaptive_dt", "wall_layers"):
             inputs.boolean(name, getattr(self, name))
         if self.wall_layers and not self.walls:
@@ -178,6 +181,8 @@ class Params:
         current = dataclasses.asdict(self)
         if "n" in changes:
             current.pop("grid")
+        if "walls" in changes and "wall_layers" not in changes:
+            current.pop("wall_layers")          # it follows the walls unless given
         current.update(changes)
         return Params.create(**current)
 

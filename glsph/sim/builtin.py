@@ -6,7 +6,10 @@ from __future__ import annotations
 
 # Every scene runs on one model, Params' defaults (glsph/model/params.py): Wendland C2 for
 # the density and its pressure gradient, walls that keep the energy, no suction at the free
-# surface. A scene states its physics: geometry, the particles' spacing, the liquid's rest
+# surface. The walls' solid is layers of the particles' spacing (wall_layers): a continuum reads
+# a lattice's layer next to a face 3.2% over its interior, and the liquid stood nearer the walls
+# (the tank 0.24-0.31 spacings off them, the cup 0.27 off its wall; with the layers 0.41-0.44
+# and 0.41, docs/walls.md). A scene states its physics: geometry, the particles' spacing, the liquid's rest
 # density, sound speed (gas_constant = c^2), viscosity and surface tension, and gravity;
 # h, the grid and dt follow from the spacing unless given (glsph/model/resolution.py).
 # Viscosities are kinematic in m^2/s (rest_density 1): water's is 1e-6.
@@ -17,10 +20,10 @@ from __future__ import annotations
 # (h = 20 mm), so the floor takes the law, not the viscosity, and the side walls slip.
 FLOOR_FRICTION = {"no_slip": "floor", "skin_friction": 0.004}
 # Kolb & Cuntz's cup as published: Müller's poly6 density at h = 6.25 spacings, the walls'
-# whole gradient force, a numerical viscosity (about 0.025 h c) that keeps the large
+# whole gradient force from a continuous solid, a numerical viscosity (about 0.025 h c) that keeps the large
 # kernel from churning, and Müller's pair force with no short-range repulsion; in the liquid
 # model's terms, the paper's own choices
-PAPER_MODEL = {"density_kernel": "poly6", "wall_force": "gradient", "repulsion": 0.0}
+PAPER_MODEL = {"density_kernel": "poly6", "wall_force": "gradient", "repulsion": 0.0, "wall_layers": False}
 
 
 def _paper_cup_spec() -> dict:
@@ -98,15 +101,11 @@ def _dambreak_spec() -> dict:
         # gas_constant 400 is a sound speed of 20 m/s, ten times sqrt(2 g 2a);
         # viscosity 1e-3 (nu = 1e-3 m^2/s, 1000 x water's; Monaghan's alpha h c / 8
         # with alpha = 0.02). Walls on; the floor pulls by a skin friction (FLOOR_FRICTION).
-        # The solid is layers of the particles' spacing (wall_layers): a continuum
-        # reads a lattice's layer next to a face 3.2% over its interior, and with it
-        # the column's first layer settled 0.14-0.22 spacings off the faces on half this
-        # grid (0.24-0.43 with the layers there, 0.39-0.47 here; docs/validation.md).
         # The particles start where the column settled behind the gate, walls on,
         # not on the lattice (3.7% over rest density at the walls); the tank is
         # long enough for the data's last point (Z = 14 at T = 9.2).
         "params": {"domain": [15 * a, 2.5 * a, 0.75 * a], "rest_density": 1.0, "gas_constant": 400.0,
-                   "viscosity": 1e-3, "restitution": 0.0, "wall_layers": True, **FLOOR_FRICTION},
+                   "viscosity": 1e-3, "restitution": 0.0, **FLOOR_FRICTION},
         "block": [{"lo": [0.0, 0.0, 0.0], "hi": [a, 2 * a, 0.75 * a], "spacing": a / 12,
                    "settled": "dambreak_settled.npz"}],
         "camera": {"eye": [0.75, 0.3, 1.9], "target": [0.75, 0.06, 0.0375], "fov": 40.0},

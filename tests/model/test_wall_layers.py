@@ -38,14 +38,14 @@ def lattice_layers(p):
 
 
 def test_the_layers_make_a_lattice_read_at_a_face_what_it_reads_inside():
-    first, second, inner = lattice_layers(params())
+    first, second, inner = lattice_layers(params(wall_layers=False))
     assert first / inner - 1 > 0.02                  # the continuum: 3.2% over
-    first, second, inner = lattice_layers(params(wall_layers=True))
+    first, second, inner = lattice_layers(params())
     assert abs(first / inner - 1) < 0.01 and abs(second / inner - 1) < 0.01
 
 
 def test_the_correction_is_the_layers_less_the_continuum_and_g_its_gradient():
-    p, q = params(), params(wall_layers=True)
+    p, q = params(wall_layers=False), params()
     d = wall_field(q) - wall_field(p)
     c = cell_centres(p).reshape(d.shape[:3] + (3,))
     L = np.asarray(p.domain)
@@ -64,7 +64,10 @@ def test_the_correction_is_the_layers_less_the_continuum_and_g_its_gradient():
     assert layer_profile(p, np.array([0.5 * S]))[0] < 0   # the continuum overcounts the first layer
 
 
-def test_wall_layers_need_the_walls_it_corrects():
+def test_wall_layers_follow_the_walls_unless_given_and_need_them():
+    assert Params().wall_layers and not Params(walls=False).wall_layers
+    assert not Params(wall_layers=False).wall_layers
+    assert not Params().replace(walls=False).wall_layers
     with pytest.raises(ParameterError, match="wall_layers"):
         Params(walls=False, wall_layers=True)
 
@@ -81,7 +84,7 @@ def test_an_obstacles_face_reads_as_layers_too():
     g = np.stack(np.meshgrid(i, j, i, indexing="ij"), -1).reshape(-1, 3)
     x = np.column_stack([0.075 + (g[:, 0] - 5.5) * S, 0.03 + (g[:, 1] + 0.5) * S, 0.075 + (g[:, 2] - 5.5) * S])
     mid = (g[:, 0] >= 4) & (g[:, 0] <= 7) & (g[:, 2] >= 4) & (g[:, 2] <= 7)
-    for more, near in (({}, lambda r: r > 0.02), ({"wall_layers": True}, lambda r: abs(r) < 0.01)):
+    for more, near in (({"wall_layers": False}, lambda r: r > 0.02), ({}, lambda r: abs(r) < 0.01)):
         p = Params(**base, **more)
         rho = baseline.evaluate(x, np.zeros_like(x), p, walls=wall_field(p, cup))["density"]
         assert near(rho[mid & (g[:, 1] == 0)].mean() / rho[mid & (g[:, 1] == 2)].mean() - 1)

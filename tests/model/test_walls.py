@@ -6,6 +6,8 @@ kernels summed by the midpoint rule over the solid within h of the cell: a cube
 of Q^3 points around it, the solid tested point by point. Nothing of
 glsph.model.walls is used but the field itself. Field cell (i, j, k) has its centre at
 ((i, j, k) - FIELD_MARGIN + 0.5) dx (walls without the solid: the least margin).
+The solid is the continuum here (wall_layers = False); tests/model/test_wall_layers.py
+checks the layers' correction on top of it.
 """
 import numpy as np
 import pytest
@@ -82,7 +84,7 @@ def wall_scale(p):
 
 @pytest.mark.parametrize("density", ["poly6", "wendland"])
 def test_box_floor_edge_corner_and_margin_match_the_quadrature(density):
-    p = Params.create(n=32, h=0.2, walls=True, wall_force="gradient", density_kernel=density)
+    p = Params.create(n=32, h=0.2, walls=True, wall_layers=False, wall_force="gradient", density_kernel=density)
     W = wall_field(p)
     scale = wall_scale(p)
     solid = outside_box(p)
@@ -102,7 +104,7 @@ def test_cup_floor_and_wall_match_the_quadrature(density):
     way behind its face (a liquid inside the cup sees no air through it), so the
     solid for a cell inside is the box's outside, the base and everything beyond
     the inner face up to the rim."""
-    p = Params.create(n=32, h=0.2, walls=True, wall_force="gradient", density_kernel=density)
+    p = Params.create(n=32, h=0.2, walls=True, wall_layers=False, wall_force="gradient", density_kernel=density)
     wall, base = cup()
     W = wall_field(p, (wall, base))
     scale = wall_scale(p)
@@ -151,7 +153,7 @@ def test_the_frozen_solid_is_as_deep_as_a_kernel_reaches(h_cells, margin):
 def test_solid_walls_push_with_half_of_every_walls_gradient():
     """With wall_force = "solid" the box's and the obstacles' G are both half of grad D_w,
     the energy-consistent half of Müller's pair form; D_w and L_w are the gradient walls'."""
-    p = Params.create(n=32, h=0.2, walls=True, wall_force="gradient", density_kernel="wendland")
+    p = Params.create(n=32, h=0.2, walls=True, wall_layers=False, wall_force="gradient", density_kernel="wendland")
     full = wall_field(p, cup())
     q = p.replace(wall_force="solid")
     half = wall_field(q, cup())
@@ -181,7 +183,7 @@ def test_inside_a_thin_wall_each_cell_carries_its_nearest_faces_push(density):
     the solid: G along that face's normal, no vertical part at mid height (the full push
     straight up that such cells held drove the liquid up the wall and over the rim), and D_w
     and G continuous across the face (within what one cell of the profile's slope allows)."""
-    p = Params.create(n=64, h=0.1, walls=True, wall_force="gradient", density_kernel=density)
+    p = Params.create(n=64, h=0.1, walls=True, wall_layers=False, wall_force="gradient", density_kernel=density)
     wall, base = cup()
     W = wall_field(p, (wall, base))
     c = 32 + M                                                     # z = 0.508, by the x axis

@@ -38,8 +38,8 @@ def _bounds(n):
 
 
 # The pool is the liquid model's tank at 2.4 spacings, settled by the direct sums. On its own 32^3
-# grid (6.4 cells per h) the GPU is 0.29 g RMS and 0.15% from them, over the goal (0.18 g and
-# 0.10% with the splat filter), so it is held only at 64^3 (12.8 cells per h: 0.020 g, 0.011%).
+# grid (6.4 cells per h) the GPU is 0.27 g RMS and 0.14% from them, over the goal (0.15 g and
+# 0.10% with the splat filter), so it is held only at 64^3 (12.8 cells per h: 0.019 g, 0.010%).
 BOUNDS = {(state, n): _bounds(n) for state in ("cup", "tank") for n in (32, 64)} | {("pool", 64): _bounds(64)}
 COUNTS = {"cup": 2400, "tank": 2400, "pool": 864}
 
