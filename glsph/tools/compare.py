@@ -4,7 +4,7 @@ The model's own truth is the same scene stepped by the float64 direct sums with
 exact neighbours (glsph.reference.baseline.step, the scene's wall field included, as in
 glsph.tools.validation's "direct" method). What is compared is what a user sees:
 
-- cup: the settled vertical profile (fill fraction: the particles' volume
+- cup and paper-cup: the settled vertical profile (fill fraction: the particles' volume
   m / rho_0 per 2 cm of height over the cup's inner cross-section) and the fill
   height over time (where that fraction first falls below 1/2);
 - tank: the pressure against depth after settling (glsph.tools.validation.run_tank:
@@ -22,6 +22,7 @@ value that can vanish).
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 from pathlib import Path
@@ -33,9 +34,10 @@ from .accuracy import direct_run, grid_at
 from .compare_report import plot, write_csvs
 from ..model.errors import ParameterError
 
-SCENES = ("cup", "tank", "dambreak", "drop")
+SCENES = ("cup", "paper-cup", "tank", "dambreak", "drop")
+# the cup's 3400 steps of 0.8 ms and paper-cup's 1800 of 1.5 ms are 2.7 s, the pour and its settling;
 # the drop's 2830 steps of 5.3e-5 s are 0.15 s, three of its l = 4 periods
-DEFAULT_STEPS = {"cup": 1800, "tank": 1000, "dambreak": 2450, "drop": 2830}
+DEFAULT_STEPS = {"cup": 3400, "paper-cup": 1800, "tank": 1000, "dambreak": 2450, "drop": 2830}
 FILL_LEVEL = 0.5             # the fill fraction that marks the liquid's surface
 
 
@@ -89,16 +91,16 @@ def fill_profile(position, alive, scene, step=0.005):
     return z, density * p.mass / p.rest_density / (math.pi * wall.r_in ** 2)
 
 
-def run_cup(steps, grid=None, every=10, log=None, start=None):
-    """The paper's cup (paper-cup, as docs/compare.md measured it) poured for `steps` steps on the
-    GPU and by the direct sums."""
+def run_cup(steps, grid=None, every=10, log=None, start=None, name="cup"):
+    """A cup scene (`cup`, or the paper's `paper-cup`) poured for `steps` steps on the GPU and by
+    the direct sums."""
     from ..sim.scenes import load_scene
     from ..sim.simulation import Simulation
     start = time.perf_counter() if start is None else start
-    overrides = {} if grid is None else {"grid": grid_at(load_scene("paper-cup").params, grid)}
-    scene = load_scene("paper-cup", **overrides)
+    overrides = {} if grid is None else {"grid": grid_at(load_scene(name).params, grid)}
+    scene = load_scene(name, **overrides)
     marks = list(range(every, steps + 1, every))
-    sim = Simulation.from_scene("paper-cup", **overrides)
+    sim = Simulation.from_scene(name, **overrides)
     gpu, t0 = [], time.perf_counter()
     try:
         for k in marks:
@@ -106,7 +108,7 @@ def run_cup(steps, grid=None, every=10, log=None, start=None):
             r = sim.read_particles()
             gpu.append((r["position"], r["alive"]))
             if k % 100 == 0 or k == steps:
-                _log(log, start, f"cup on the GPU: step {k}/{steps}")
+                _log(log, start, f"{name} on the GPU: step {k}/{steps}")
     finally:
         sim.release()
     gpu_ms = 1e3 * (time.perf_counter() - t0) / steps
@@ -128,9 +130,9 @@ def run_cup(steps, grid=None, every=10, log=None, start=None):
                "in_cup_direct": _count_in_cup(*direct[-1], scene),
                "gpu_ms_per_step": gpu_ms, "direct_ms_per_step": direct_ms}
     curves = {"fill height": (t, h_gpu, h_dir), "settled profile": (z, f_gpu, f_dir)}
-    panels = [dict(curve="fill height", title="cup: fill height above its floor", xlabel="t (s)",
+    panels = [dict(curve="fill height", title=f"{name}: fill height above its floor", xlabel="t (s)",
                    ylabel="height (m)"),
-              dict(curve="settled profile", title=f"cup at t = {t[-1]:.2f} s: fill fraction by height",
+              dict(curve="settled profile", title=f"{name} at t = {t[-1]:.2f} s: fill fraction by height",
                    xlabel="height above the floor (m)", ylabel="volume fraction at rho_0", flip=True)]
     return numbers, curves, panels
 
@@ -248,7 +250,8 @@ def run_drop(steps, grid=None, log=None, start=None):
     return numbers, curves, panels
 
 
-RUNNERS = {"cup": run_cup, "tank": run_tank, "dambreak": run_dambreak, "drop": run_drop}
+RUNNERS = {"cup": run_cup, "paper-cup": functools.partial(run_cup, name="paper-cup"), "tank": run_tank,
+           "dambreak": run_dambreak, "drop": run_drop}
 
 
 def run(scene: str, out, steps=None, grid=None, log=print) -> dict:

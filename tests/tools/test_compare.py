@@ -55,14 +55,15 @@ def test_fill_height_and_profile_of_a_column_at_rest():
 
 
 def test_compare_cup_short(tmp_path):
-    compare.run("cup", tmp_path, steps=CUP_STEPS, log=None)
-    n = _numbers(tmp_path / "cup_numbers.csv")
-    assert (tmp_path / "cup.png").stat().st_size > 0
+    """The paper's cup, whose 32^3 grid pours in a few hundred steps; `cup` runs the same code."""
+    compare.run("paper-cup", tmp_path, steps=CUP_STEPS, log=None)
+    n = _numbers(tmp_path / "paper-cup_numbers.csv")
+    assert (tmp_path / "paper-cup.png").stat().st_size > 0
     assert float(n["fill_height_direct_m"]) > 0.01, "the liquid has reached the floor"
     assert abs(float(n["fill_height_difference_m"])) < CUP_FILL_DIFFERENCE_M
     a, b = int(n["in_cup_gpu"]), int(n["in_cup_direct"])
     assert abs(a - b) <= CUP_IN_CUP_DIFFERENCE * b and b > 100
-    with open(tmp_path / "cup_curves.csv") as f:
+    with open(tmp_path / "paper-cup_curves.csv") as f:
         curves = {row["curve"] for row in csv.DictReader(f)}
     assert curves == {"fill height", "settled profile"}
 
