@@ -4,24 +4,24 @@ why its parameters are what they are."""
 from __future__ import annotations
 
 
-# Every scene runs on one model, Params' defaults (glsph/model/params.py): Wendland C2 for
-# the density and its pressure gradient, walls that keep the energy, no suction at the free
-# surface. The walls' solid is layers of the particles' spacing (wall_layers): a continuum reads
-# a lattice's layer next to a face 3.2% over its interior, and the liquid stood nearer the walls
-# (the tank 0.24-0.31 spacings off them, the cup 0.27 off its wall; with the layers 0.41-0.44
-# and 0.41, docs/walls.md). A scene states its physics: geometry, the particles' spacing, the liquid's rest
-# density, sound speed (gas_constant = c^2), viscosity and surface tension, and gravity;
-# h, the grid and dt follow from the spacing unless given (glsph/model/resolution.py).
-# Viscosities are kinematic in m^2/s (rest_density 1): water's is 1e-6.
+# Every scene runs on one model, Params' defaults (glsph/model/params.py): Wendland C2 for the
+# density and its pressure gradient, walls that keep the energy, no suction at the free surface.
+# The walls' solid is layers of the particles' spacing (wall_layers): a continuum reads a
+# lattice's layer next to a face 3.2% over its interior, and the liquid stood nearer the walls
+# (the tank 0.24-0.31 spacings off them, the cup 0.27 off its wall; with the layers 0.41-0.44 and
+# 0.41, docs/walls.md). A scene states its physics: geometry, the particles' spacing, the liquid's
+# rest density, sound speed (gas_constant = c^2), viscosity and surface tension, and gravity; h,
+# the grid and dt follow from the spacing unless given (glsph/model/resolution.py). Viscosities
+# are kinematic in m^2/s (rest_density 1): water's is 1e-6.
 
 # The dam break's floor: a turbulent boundary layer's skin friction on a smooth floor,
 # c_f = 0.0592 Re_x^(-1/5) at Re_x = U x / nu of 1e5 to 1e6 (the surge's 1-2 m/s over
 # 0.1-0.5 m of water), is 0.003 to 0.006; that layer is far thinner than the kernel
 # (h = 20 mm), so the floor takes the law, not the viscosity, and the side walls slip.
 FLOOR_FRICTION = {"no_slip": "floor", "skin_friction": 0.004}
-# Kolb & Cuntz's cup as published: Müller's poly6 density at h = 6.25 spacings, the walls'
-# whole gradient force from a continuous solid, a numerical viscosity (about 0.025 h c) that keeps the large
-# kernel from churning, and Müller's pair force with no short-range repulsion; in the liquid
+# Kolb & Cuntz's cup as published: Müller's poly6 density at h = 6.25 spacings, the walls' whole
+# gradient force from a continuous solid, a numerical viscosity (about 0.025 h c) that keeps the
+# large kernel from churning, and Müller's pair force with no short-range repulsion; in the liquid
 # model's terms, the paper's own choices
 PAPER_MODEL = {"density_kernel": "poly6", "wall_force": "gradient", "repulsion": 0.0, "wall_layers": False}
 
