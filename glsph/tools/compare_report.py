@@ -79,9 +79,9 @@ def plot(path: Path, curves: dict, panels: list):
 # ---------------------------------------------------------------- docs/compare.md
 
 WHAT = {"cup": "fill height over the pour and the settled fill profile",
-        "paper-cup": "fill height over the pour and the settled fill profile",
         "tank": "pressure p_i / 2 against depth after settling",
         "dambreak": "surge front z / a against T", "drop": "l = 4 amplitude and its period"}
+WHAT["paper-cup"] = WHAT["cup"]               # the same cup, the paper's regime
 
 
 def _value(v):
