@@ -334,7 +334,8 @@ def run_info(args) -> int:
     from .model import resolution
     from .sim.scenes import load_scene
     scene = load_scene(args.scene, **dict(parse_override(text) for text in args.set))
-    est = resources.estimate(scene.params, len(scene.position), scene.emit_time is not None)
+    est = resources.estimate(scene.params, len(scene.position), scene.emit_time is not None,
+                             positions=scene.position[scene.alive], obstacles=scene.obstacles)
     print(f"scene: {scene.name}")
     for line in resolution.describe(scene.params) + est.lines():
         print(line)

@@ -4,15 +4,19 @@
 slice atlases, the cell mask, the particle state sets), the host memory of
 the static wall field (the largest host allocation, glsph/model/walls.py)
 and the particle arrays, and predicts the time per step from the splatting
-work. `check(est, ctx)` refuses, with the numbers, a run that exceeds the
-context's texture or point-size limits or the memory allowed: on llvmpipe the
-textures live in host memory, so GPU and host bytes count against the
-memory available (MemAvailable) unless `max_memory` says otherwise.
+work: the particles' sprites and, given the start's positions, the solid
+cells within h of them, which the solid pass draws. `check(est, ctx)`
+refuses, with the numbers, a run that exceeds the context's texture or
+point-size limits or the memory allowed: on llvmpipe the textures live in
+host memory, so GPU and host bytes count against the memory available
+(MemAvailable) unless `max_memory` says otherwise.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from ..gpu.atlas import ATTACHMENTS, TileLayout
 from ..model.errors import ParameterError, ResourceError
@@ -22,25 +26,66 @@ from ..passes.pipeline import scheme_of
 FIELD_BYTES = {"float32": 4, "float16": 2}
 TEXEL = 16                           # RGBA32F state and wall textures
 
-# Time per step on llvmpipe, 2 cores, from the README's speed-up table (the
-# default column: cup and tank at 2400 particles, spray at 459, 32^3 and
-# 64^3): t = exp(A) W^P ms with W the splatting work in fragments; the fit is
-# within 0.83-1.27x of those six runs. Beyond the largest of them (W_FIT)
-# the estimate grows linearly: there the sized sprites save no more.
-FIT_A, FIT_P, W_FIT = -4.135, 0.524, 1.3e7
+# Time per step on llvmpipe, 2 cores, as ms = TIME_FIT . time_terms(): the fragments of the
+# particles' sprites (their area times the slice groups they reach), those of the solid pass's
+# sprites (one per solid cell within h of the liquid, cheaper: most of each is masked off),
+# the particles, the field's cells (the full-screen passes) and a constant. Fitted by
+# `python3 scripts/time_estimate.py` (2026-12-24) to ten runs of the built-in scenes, paper-cup
+# at 16^3 to 64^3 among them, within 0.69-1.37x of each; the same runs on the same machine an
+# hour apart differed by up to 1.7x (paper-cup at 64^3: 232 and 139 ms), so ~2x it is.
+TIME_TERMS = ("particle fragments", "solid fragments", "particles", "field cells", "1")
+TIME_FIT = (1.0e-5, 2.18e-6, 9.18e-3, 2.17e-5, 5.8)
+# Particles the reach count looks at, at most: a denser wall is reached by a sample as by all
+REACH_SAMPLE = 20000
 
 
-def splat_work(params, count) -> float:
-    """Fragments one step shades: sprite area times the slice groups a particle reaches."""
+def sprite_work(params) -> float:
+    """Fragments one sprite shades: its area times the slice groups it reaches."""
     q = params.h / params.dx
-    return count * (2 * q + 1) ** 2 * (q / 2 + 1)
+    return (2 * q + 1) ** 2 * (q / 2 + 1)
 
 
-def ms_per_step(params, count) -> float:
-    w = max(splat_work(params, count), 1.0)
-    if w <= W_FIT:
-        return math.exp(FIT_A) * w ** FIT_P
-    return math.exp(FIT_A) * W_FIT ** FIT_P * (w / W_FIT)
+def time_terms(params, count, solid_cells: int = 0) -> tuple:
+    """TIME_TERMS of a step with `count` particles and `solid_cells` solid sprites."""
+    work = sprite_work(params)
+    return (count * work, solid_cells * work, count, math.prod(params.field_grid), 1.0)
+
+
+def ms_per_step(params, count, solid_cells: int = 0) -> float:
+    return sum(c * t for c, t in zip(TIME_FIT, time_terms(params, count, solid_cells)))
+
+
+def reached_solid_cells(params, positions, obstacles=()) -> int:
+    """The solid cells (the field's margin beyond the box's faces and the cells inside the
+    obstacles) whose centres lie within h of a particle: the sprites the solid pass draws
+    for this state. With the walls' continuum (wall_layers off) fewer of them have a
+    pressure, so this is an upper bound there."""
+    p = np.asarray(positions, np.float64).reshape(-1, 3)
+    if not params.solid_walls or not len(p):
+        return 0
+    h, dx, m = params.h, params.dx, params.field_margin
+    grid, field_grid = np.asarray(params.grid), np.asarray(params.field_grid)
+    near = np.any((p < h) | (p > np.asarray(params.domain) - h), axis=1)
+    for ob in obstacles:
+        near |= ob.contains(p, depth=-h)
+    p = p[near]
+    if len(p) > REACH_SAMPLE:
+        p = p[np.random.default_rng(0).choice(len(p), REACH_SAMPLE, replace=False)]
+    r = math.ceil(h / dx) + 1
+    o = np.arange(-r, r + 1)
+    offsets = np.stack(np.meshgrid(o, o, o, indexing="ij"), axis=-1).reshape(-1, 3)
+    reached = []
+    for chunk in np.array_split(p, max(1, len(p) // 256)):
+        cells = (np.floor(chunk / dx).astype(np.int64) + m)[:, None, :] + offsets[None]
+        centres = (cells - m + 0.5) * dx
+        within = np.sum((centres - chunk[:, None, :]) ** 2, axis=-1) < h * h
+        cells, centres = cells[within], centres[within]
+        inside = np.all((cells >= m) & (cells < m + grid), axis=1)
+        solid = ~inside & np.all((cells >= 0) & (cells < field_grid), axis=1)
+        for ob in obstacles:
+            solid |= inside & ob.contains(centres)
+        reached.append(np.ravel_multi_index(cells[solid].T, field_grid))
+    return int(len(np.unique(np.concatenate(reached)))) if reached else 0
 
 
 def _atlas(grid, components, texel_bytes, pack=1):
@@ -70,6 +115,7 @@ class Estimate:
     point_size: float = 0.0
     dx: float = 0.0
     ms_per_step: float = 0.0
+    solid_sprites: int = 0                        # solid cells within h of the start's particles
 
     @property
     def gpu_bytes(self) -> int:
@@ -91,17 +137,25 @@ class Estimate:
 
     def lines(self) -> list:
         out = [f"particles: {self.particles}", f"point sprite: {self.point_size:.1f} px"]
+        if self.solid_sprites:
+            out.append(f"solid cells within h of the start's particles: {self.solid_sprites}")
         out += [f"texture {k}: {w}x{h}" for k, (w, h) in self.textures.items()]
         out += [f"GPU {k}: {size_text(v)}" for k, v in self.gpu.items()]
         out += [f"host {k}: {size_text(v)}" for k, v in self.host.items()]
         out += [f"GPU total: {size_text(self.gpu_bytes)}", f"host total: {size_text(self.host_bytes)}",
-                f"time per step (llvmpipe, 2 cores at a load of 1-2, within ~2x): {self.ms_per_step:.3g} ms"]
+                f"time per step at the start (llvmpipe, 2 cores at a load of 1-2, within ~2x): "
+                f"{self.ms_per_step:.3g} ms"]
         return out
 
 
-def estimate(params, count: int, has_emitter: bool = False, scheme="glsph") -> Estimate:
+def estimate(params, count: int, has_emitter: bool = False, scheme="glsph", positions=None,
+             obstacles=()) -> Estimate:
+    """The run's memory and time per step; `positions` (the particles alive at the start)
+    and `obstacles` add the solid pass's sprites to the time."""
     p, fb, scheme = params, FIELD_BYTES.get(params.precision, 4), scheme_of(scheme)
-    est = Estimate(particles=int(count), point_size=p.point_size, dx=p.dx, ms_per_step=ms_per_step(p, count))
+    solid = 0 if positions is None else reached_solid_cells(p, positions, obstacles)
+    est = Estimate(particles=int(count), point_size=p.point_size, dx=p.dx,
+                   ms_per_step=ms_per_step(p, count, solid), solid_sprites=solid)
     pack = 4 if scheme.packed_density else 1
     grid = p.field_grid                      # the fields carry a margin beyond every face
     est.textures["density atlas"], est.gpu["density atlas"] = _atlas(grid, 1, fb, pack)

@@ -204,11 +204,48 @@ def test_estimate_counts_what_the_pipeline_allocates(ctx, scene):
     sim.release()
 
 
-def test_time_estimate_against_the_readme_table():
-    """The fit reproduces the speed-up table it came from (now docs/architecture.md) within 2x
-    (the paper cup, 2400 particles: 32.4 ms at 32^3, 100.9 ms at 64^3)."""
-    for n, ms in ((32, 32.4), (64, 100.9)):
-        assert 0.5 < resources.ms_per_step(load_scene("paper-cup", n=n).params, 2400) / ms < 2
+def test_time_estimate_against_the_runs_it_was_fitted_to():
+    """The fit reproduces runs of `python3 scripts/time_estimate.py` (2026-12-24) within 1.5x:
+    paper-cup after 1500 steps (2400 particles) at 32^3 and 64^3, the tank (864 particles,
+    20 889 solid cells within h) and the cup after its pour (800, 19 234)."""
+    runs = ((load_scene("paper-cup").params, 2400, 0, 66.0), (load_scene("paper-cup", n=64).params, 2400, 0, 138.5),
+            (load_scene("tank").params, 864, 20889, 86.9), (load_scene("cup").params, 800, 19234, 46.8))
+    for params, count, cells, ms in runs:
+        assert 1 / 1.5 < resources.ms_per_step(params, count, cells) / ms < 1.5, (params.grid, count, cells)
+
+
+def _solid_cells_by_brute_force(params, positions, obstacles=()):
+    """Every field cell: solid (beyond a face or inside an obstacle) and within h of a particle."""
+    m, dx = params.field_margin, params.dx
+    idx = np.stack(np.meshgrid(*[np.arange(n) for n in params.field_grid], indexing="ij"), -1).reshape(-1, 3)
+    centres = (idx - m + 0.5) * dx
+    solid = ~np.all((idx >= m) & (idx < m + np.asarray(params.grid)), axis=1)
+    for ob in obstacles:
+        solid |= ~solid & ob.contains(centres)
+    near = np.zeros(len(idx), bool)
+    for p in np.asarray(positions, float):
+        near |= np.sum((centres - p) ** 2, axis=1) < params.h ** 2
+    return int(np.sum(solid & near))
+
+
+def test_the_time_estimate_counts_the_solid_cells_the_liquid_reaches():
+    """The solid pass draws a sprite per solid cell within h of the liquid, so a liquid on the
+    floor costs more than its particles: the count matches a brute-force one over the whole
+    field (a particle on the floor, one in a corner, one by a cup's wall, one in mid-box) and
+    is 0 where no particle comes within h of a solid, or without the solid walls."""
+    from glsph.model.obstacles import cup
+    p = Params.create(n=16, h=0.2)
+    obstacles = cup(center=(0.5, 0.5), r_in=0.2, r_out=0.26, height=0.5, base=0.05)
+    pts = np.array([[0.5, 0.03, 0.3], [0.05, 0.9, 0.04], [0.5, 0.3, 0.75], [0.45, 0.6, 0.5]])
+    for chosen in ([0], [1], [2], [0, 1, 2, 3]):
+        got = resources.reached_solid_cells(p, pts[chosen], obstacles)
+        assert got == _solid_cells_by_brute_force(p, pts[chosen], obstacles) > 0, chosen
+    assert resources.reached_solid_cells(p, pts[[3]], ()) == 0
+    assert resources.reached_solid_cells(p.replace(walls=False), pts, obstacles) == 0
+    tank = load_scene("tank")
+    est = resources.estimate(tank.params, len(tank.position), positions=tank.position)
+    assert est.solid_sprites > 5 * len(tank.position)
+    assert est.ms_per_step > 2 * resources.ms_per_step(tank.params, len(tank.position))
 
 
 def test_context_limits_refuse_with_the_numbers():
