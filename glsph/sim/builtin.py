@@ -75,8 +75,9 @@ def _spray_spec() -> dict:
         # 1200 particles 0.03 apart, three across the jet; h and the 92^3 grid follow from
         # the spacing. c = 24.5 m/s is 6.8 times the jet's 3.6 m/s: it meets no wall until it
         # lands; at c = 20 m/s 3.1% of it paired by 1 s, at 24.5 m/s 1.8%, and 3.6% once the walls'
-        # solid was layers (the landing's splash, 0.8-2.7% from 0.3 to 0.9 s; docs/validation.md);
-        # nu = 1e-3 m^2/s.
+        # solid was layers (the landing's splash, 0.8-2.7% from 0.3 to 0.9 s). At the end of its
+        # 3 s run 2.0% (the direct sums 1.6%), after 4-9% while it spreads over the floor
+        # (docs/validation.md); nu = 1e-3 m^2/s.
         "params": {"rest_density": 1.0, "gas_constant": 600.0, "viscosity": 1e-3},
         "emitter": {"center": [0.08, 0.35, 0.5], "radius": 0.045, "velocity": [3.0, 2.0, 0.0],
                     "spacing": 0.03, "count": 1200, "jitter": 0.05},
