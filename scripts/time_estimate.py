@@ -5,7 +5,7 @@
 A case is a built-in scene, a TOML file or a checkpoint (.npz), then @STEPS to run that
 many steps first (default 10; `cup@1500`: after its pour) and :KEY=VALUE,... Params
 overrides (`paper-cup@1500:n=64`). Each is timed by glsph.tools.bench.time_simulation
-(the median step, and each pass fenced). The table gives the particles alive, the solid
+(the median step). The table gives the particles alive, the solid
 cells within h of them (glsph.sim.resources.reached_solid_cells), the measured step,
 the estimate and their ratio; below it, the least-squares fit of the step to
 glsph.sim.resources.TIME_TERMS, weighted by 1 / step (relative errors), which is
