@@ -177,6 +177,8 @@ def test_max_memory_and_info(capsys, tmp_path):
     tank = load_scene("tank", n=16, h=0.2)
     est = resources.estimate(tank.params, len(tank.position))
     assert f"GPU total: {resources.size_text(est.gpu_bytes)}" in out and "fits: yes" in out
+    reached = resources.reached_solid_cells(tank.params, tank.position)
+    assert reached > 0 and f"solid cells within h of the start's particles: {reached}" in out
     line = one_error(capsys, "info", "tank", "--set", "n=16", "--set", "h=0.2", "--max-memory", "1K")
     assert "more than --max-memory" in line
 
