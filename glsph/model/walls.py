@@ -150,10 +150,10 @@ def cylinder_profiles(params, R, concave, samples=65, Q=64):
 def obstacle_field(params, obstacles, centres, owner=None) -> np.ndarray:
     """(N, 5) wall terms (G, D_w, L_w) of the obstacles at points (N, 3): each face as a
     half-space, a radial face as the cylinder it is (cylinder_profiles); `owner` is
-    _inside_owner's for the points, if the caller has it already."""
+    inside_owner's for the points, if the caller has it already."""
     d_tab, f_tab, g_tab, l_tab = half_space_profiles(params)
     out = np.zeros((len(centres), 5))
-    owner = _inside_owner(params, obstacles, centres) if owner is None else owner
+    owner = inside_owner(params, obstacles, centres) if owner is None else owner
     for n_ob, o in enumerate(obstacles):
         ox, oz = centres[:, 0] - o.center[0], centres[:, 2] - o.center[1]
         rho = np.hypot(ox, oz)
@@ -215,7 +215,7 @@ def _open_faces(params, o, rho, y):
     return np.take_along_axis(depths, face[None], 0)[0], face
 
 
-def _inside_owner(params, obstacles, centres):
+def inside_owner(params, obstacles, centres):
     """For each point, the obstacle whose solid holds it with the nearest open face (-1: in
     none), so that a point where two solids overlap (a cup's wall on its base) counts once."""
     best, owner = np.full(len(centres), np.inf), np.full(len(centres), -1)
@@ -385,7 +385,7 @@ def wall_field(params, obstacles=()) -> np.ndarray:
         out[..., 0:3] *= 0.5                        # the box's energy-consistent half
     out[..., 5] = solid_cells(params, centres)
     if obstacles:
-        owner = _inside_owner(params, obstacles, centres)
+        owner = inside_owner(params, obstacles, centres)
         extra = obstacle_field(params, obstacles, centres, owner).reshape(box.shape)
         if params.wall_force == "solid":
             extra[..., 0:3] *= 0.5                  # the obstacles' too: their cells make up the rest

@@ -21,6 +21,7 @@ import numpy as np
 from ..gpu.atlas import ATTACHMENTS, TileLayout
 from ..model.errors import ParameterError, ResourceError
 from ..model.reach import tiles
+from ..model.walls import inside_owner
 from ..passes.pipeline import scheme_of
 
 FIELD_BYTES = {"float32": 4, "float16": 2}
@@ -80,10 +81,11 @@ def reached_solid_cells(params, positions, obstacles=()) -> int:
         centres = (cells - m + 0.5) * dx
         within = np.sum((centres - chunk[:, None, :]) ** 2, axis=-1) < h * h
         cells, centres = cells[within], centres[within]
+        # solid as the wall field has it: beyond a face (walls.solid_cells), or held by an obstacle
         inside = np.all((cells >= m) & (cells < m + grid), axis=1)
         solid = ~inside & np.all((cells >= 0) & (cells < field_grid), axis=1)
-        for ob in obstacles:
-            solid |= inside & ob.contains(centres)
+        if obstacles:
+            solid |= inside & (inside_owner(params, obstacles, centres) >= 0)
         reached.append(np.ravel_multi_index(cells[solid].T, field_grid))
     return int(len(np.unique(np.concatenate(reached)))) if reached else 0
 
