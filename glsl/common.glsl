@@ -2,7 +2,7 @@
 // addressing and field sampling (CONVENTIONS.md). Constants arrive as
 // uniforms computed once on the CPU (glsph/model/kernels.py, glsph/passes/pipeline.py).
 //
-// Macros: SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND, PRESSURE_POLY6 (pressure_kernel)
+// Macros: SAMPLING_CUBIC6, SAMPLING_CUBIC, SAMPLING_HARDWARE (sampling), PRESSURE_WENDLAND, PRESSURE_POLY6 (pressure_kernel)
 // Macros: DENSITY_WENDLAND (density_kernel)
 // Macros: SPLAT_FILTER (splat_filter), SPLAT_DEGREE (required with it: K's Chebyshev degree)
 // Macros: CLAMP_PRESSURE (clamp_pressure), HAS_REPULSION (repulsion > 0); the stencil size is derived here, not injected
@@ -177,12 +177,17 @@ vec4 atlas_fetch(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, ivec3 c
 }
 
 // ---- sampling on cell centres: a stencil of STENCIL^3 cells ----
-// Trilinear (2 per axis) or Catmull-Rom (4 per axis: it reproduces quadratics,
-// so its error falls as dx^3 where trilinear's falls as dx^2).
+// Trilinear (2 per axis), Catmull-Rom (4 per axis: it reproduces quadratics,
+// so its error falls as dx^3 where trilinear's falls as dx^2) or Keys' six-point
+// cubic convolution (6 per axis: it reproduces cubics, error as dx^4; at 2.4
+// spacings per h Wendland's gradient peaks within 1.6 cells of a particle, finer
+// than Catmull-Rom follows on 6.4 cells per h).
 // The field's margin holds the whole stencil of any particle in the domain;
 // the clamps only guard a position outside it.
 
-#if defined(SAMPLING_CUBIC)
+#if defined(SAMPLING_CUBIC6)
+#define STENCIL 6
+#elif defined(SAMPLING_CUBIC)
 #define STENCIL 4
 #else
 #define STENCIL 2
@@ -190,16 +195,30 @@ vec4 atlas_fetch(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, ivec3 c
 #define STENCIL_CELLS (STENCIL * STENCIL * STENCIL)
 
 struct Stencil {
-    ivec3 base;      // lowest cell of the stencil
-    vec4 wx, wy, wz; // weights per axis (the first STENCIL used)
+    ivec3 base;                                  // lowest cell of the stencil
+    float wx[STENCIL], wy[STENCIL], wz[STENCIL]; // weights per axis
 };
 
-vec4 axis_weights(float f) {
-#if STENCIL == 4
+#if STENCIL == 6
+// Keys' kernel at |s| cells from a node, piece by piece: |s| < 1, < 2, < 3.
+float keys_near(float s) { return ((4.0 / 3.0) * s - 7.0 / 3.0) * s * s + 1.0; }
+float keys_mid(float s) { return ((-7.0 / 12.0 * s + 3.0) * s - 59.0 / 12.0) * s + 2.5; }
+float keys_far(float s) { return ((1.0 / 12.0 * s - 2.0 / 3.0) * s + 1.75) * s - 1.5; }
+#endif
+
+void axis_weights(float f, out float w[STENCIL]) {
+#if STENCIL == 6
+    w[0] = keys_far(2.0 + f);  w[1] = keys_mid(1.0 + f);  w[2] = keys_near(f);
+    w[3] = keys_near(1.0 - f); w[4] = keys_mid(2.0 - f);  w[5] = keys_far(3.0 - f);
+#elif STENCIL == 4
     float f2 = f * f, f3 = f2 * f;
-    return 0.5 * vec4(2.0 * f2 - f - f3, 2.0 - 5.0 * f2 + 3.0 * f3, f + 4.0 * f2 - 3.0 * f3, f3 - f2);
+    w[0] = 0.5 * (2.0 * f2 - f - f3);
+    w[1] = 0.5 * (2.0 - 5.0 * f2 + 3.0 * f3);
+    w[2] = 0.5 * (f + 4.0 * f2 - 3.0 * f3);
+    w[3] = 0.5 * (f3 - f2);
 #else
-    return vec4(1.0 - f, f, 0.0, 0.0);
+    w[0] = 1.0 - f;
+    w[1] = f;
 #endif
 }
 
@@ -209,49 +228,60 @@ Stencil stencil_at(vec3 p) {
     vec3 f = u - fl;
     Stencil t;
     t.base = ivec3(fl) - (STENCIL / 2 - 1);
-#if STENCIL == 4
+#if STENCIL > 2
     // the whole stencil kept on the field grid (only a point more than half a
     // cell outside the domain moves it), so no cell needs a clamp of its own
-    t.base = clamp(t.base, ivec3(0), u_grid - 4);
+    t.base = clamp(t.base, ivec3(0), u_grid - STENCIL);
 #endif
-    t.wx = axis_weights(f.x);
-    t.wy = axis_weights(f.y);
-    t.wz = axis_weights(f.z);
+    axis_weights(f.x, t.wx);
+    axis_weights(f.y, t.wy);
+    axis_weights(f.z, t.wz);
     return t;
 }
 
+ivec3 stencil_cell_at(Stencil t, ivec3 o) {
+    return clamp(t.base + o, ivec3(0), u_grid - 1);   // (a no-op for the cubic stencils)
+}
+
 ivec3 stencil_cell(Stencil t, int c) {
-    ivec3 o = ivec3(c % STENCIL, (c / STENCIL) % STENCIL, c / (STENCIL * STENCIL));
-    return clamp(t.base + o, ivec3(0), u_grid - 1);   // (a no-op for the cubic stencil)
+    return stencil_cell_at(t, ivec3(c % STENCIL, (c / STENCIL) % STENCIL, c / (STENCIL * STENCIL)));
 }
 
 float stencil_weight(Stencil t, int c) {
     return t.wx[c % STENCIL] * t.wy[(c / STENCIL) % STENCIL] * t.wz[c / (STENCIL * STENCIL)];
 }
 
-// The stencil's 4^2 cells of one slice, from one attachment: (x, y) weights.
+#if STENCIL > 2
+// The stencil's STENCIL^2 cells of one slice, from one attachment: (x, y) weights.
 vec4 slice_sum(sampler2D a, ivec2 texel0, Stencil t) {
     vec4 s = vec4(0.0);
-    for (int j = 0; j < 4; ++j) {
-        vec4 row = t.wx[0] * texelFetch(a, texel0 + ivec2(0, j), 0) + t.wx[1] * texelFetch(a, texel0 + ivec2(1, j), 0)
-                 + t.wx[2] * texelFetch(a, texel0 + ivec2(2, j), 0) + t.wx[3] * texelFetch(a, texel0 + ivec2(3, j), 0);
+    for (int j = 0; j < STENCIL; ++j) {
+        vec4 row = vec4(0.0);
+        for (int i = 0; i < STENCIL; ++i)
+            row += t.wx[i] * texelFetch(a, texel0 + ivec2(i, j), 0);
         s += t.wy[j] * row;
     }
     return s;
 }
 
-// The four slices of a cubic stencil are four consecutive k, so each lies in a
-// different attachment: one slice per attachment, chosen without a branch that
-// would diverge between particles.
+// A cubic stencil's slices are consecutive k, and slice k lies in attachment
+// k % 4: each attachment holds the stencil's slice z0 (and z0 + 4 for six
+// slices), visited without a branch that would diverge between particles.
 vec4 cubic_attachment(sampler2D a, int attachment, Stencil t) {
     int z = (attachment - t.base.z) & 3;
     int k = t.base.z + z;
-    return t.wz[z] * slice_sum(a, tile_origin(k >> 2) + t.base.xy, t);
+    vec4 s = t.wz[z] * slice_sum(a, tile_origin(k >> 2) + t.base.xy, t);
+#if STENCIL == 6
+    if (z < 2)
+        s += t.wz[z + 4] * slice_sum(a, tile_origin((k + 4) >> 2) + t.base.xy, t);
+#endif
+    return s;
 }
+#endif
 
 vec4 sample_exact(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, vec3 p) {
     Stencil t = stencil_at(p);
-#if STENCIL == 4
+#if STENCIL > 2
     return cubic_attachment(a0, 0, t) + cubic_attachment(a1, 1, t)
          + cubic_attachment(a2, 2, t) + cubic_attachment(a3, 3, t);
 #else
@@ -273,7 +303,7 @@ vec4 sample_hardware(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, vec
     Stencil t = stencil_at(p);
     vec4 s0 = sample_slice_hw(a0, a1, a2, a3, stencil_cell(t, 0).z, p.xy);
     vec4 s1 = sample_slice_hw(a0, a1, a2, a3, stencil_cell(t, 4).z, p.xy);
-    return mix(s0, s1, t.wz.y);
+    return mix(s0, s1, t.wz[1]);
 }
 
 vec4 sample_field(sampler2D a0, sampler2D a1, sampler2D a2, sampler2D a3, vec3 p) {

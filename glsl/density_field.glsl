@@ -44,19 +44,20 @@ float density_slice_hw(int k, vec2 xy) {
     return four[k & 3];
 }
 
-#if STENCIL == 4
-// The cubic stencil's four slices k0 .. k0 + 3 are channels of the packed
-// texels of groups g0 = k0 / 4 and g0 + 1, which sit in different attachments.
-// Each attachment is visited once with the channel weights of the group it
-// holds (zero if neither): no branch that diverges between particles.
+#if STENCIL > 2
+// A cubic stencil's slices k0 .. k0 + STENCIL - 1 are channels of the packed
+// texels of groups g0 = k0 / 4, g0 + 1 (and g0 + 2 for six slices), which sit
+// in different attachments. Each attachment is visited once with the channel
+// weights of the group it holds (zero if none): no branch that diverges
+// between particles.
 float cubic_density_attachment(sampler2D a, int attachment, Stencil t) {
     int g0 = t.base.z >> 2;
-    int g = ((g0 & 3) == attachment) ? g0 : g0 + 1;
-    bool holds = (g & 3) == attachment && 4 * g <= t.base.z + 3;
+    int g = g0 + ((attachment - g0) & 3);
+    bool holds = 4 * g <= t.base.z + STENCIL - 1;
     vec4 w = vec4(0.0);
     for (int c = 0; c < 4; ++c) {
         int z = 4 * g + c - t.base.z;
-        w[c] = (holds && z >= 0 && z < 4) ? t.wz[z] : 0.0;
+        w[c] = (holds && z >= 0 && z < STENCIL) ? t.wz[clamp(z, 0, STENCIL - 1)] : 0.0;
     }
     // a group beyond the stencil may lie beyond the atlas: fetch g0's texels instead
     return dot(w, slice_sum(a, density_tile_origin((holds ? g : g0) >> 2) + t.base.xy, t));
@@ -65,11 +66,11 @@ float cubic_density_attachment(sampler2D a, int attachment, Stencil t) {
 
 float sample_density(vec3 p) {
     Stencil t = stencil_at(p);
-#if STENCIL == 4
+#if STENCIL > 2
     return cubic_density_attachment(u_density0, 0, t) + cubic_density_attachment(u_density1, 1, t)
          + cubic_density_attachment(u_density2, 2, t) + cubic_density_attachment(u_density3, 3, t);
 #elif defined(SAMPLING_HARDWARE)
-    return mix(density_slice_hw(stencil_cell(t, 0).z, p.xy), density_slice_hw(stencil_cell(t, 4).z, p.xy), t.wz.y);
+    return mix(density_slice_hw(stencil_cell(t, 0).z, p.xy), density_slice_hw(stencil_cell(t, 4).z, p.xy), t.wz[1]);
 #else
     float s = 0.0;
     for (int c = 0; c < STENCIL_CELLS; ++c)
@@ -115,10 +116,13 @@ float particle_density(vec3 p) {
 #if defined(SELF_CORRECTION)
     Stencil t = stencil_at(p);
     float own = 0.0;
-    for (int c = 0; c < STENCIL_CELLS; ++c) {
-        vec3 r = cell_center(stencil_cell(t, c)) - p;
-        own += stencil_weight(t, c) * w_splat(dot(r, r));
-    }
+    // nested loops with constant bounds, unrolled: the weights' indices are constants then
+    for (int k = 0; k < STENCIL; ++k)
+        for (int j = 0; j < STENCIL; ++j)
+            for (int i = 0; i < STENCIL; ++i) {
+                vec3 r = cell_center(stencil_cell_at(t, ivec3(i, j, k))) - p;
+                own += t.wx[i] * t.wy[j] * t.wz[k] * w_splat(dot(r, r));
+            }
     rho += u_mass * (w_density(0.0) - own);
 #endif
     return rho;

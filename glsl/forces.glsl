@@ -76,14 +76,17 @@ float own_splat_pressure(ivec3 cell, float pressure_i) {
 void remove_own_splat(vec3 p, float rho, float pressure_i, inout vec4 F, inout vec4 C) {
     Stencil t = stencil_at(p);
     float m_rho = u_mass / rho;
-    for (int c = 0; c < STENCIL_CELLS; ++c) {
-        ivec3 cell = stencil_cell(t, c);
-        float w = stencil_weight(t, c);
-        vec3 r = cell_center(cell) - p;
-        float r2 = dot(r, r);
-        F.xyz += w * (m_rho * pair_pressure(own_splat_pressure(cell, pressure_i), pressure_i, r2)) * grad_pressure(r, sqrt(r2));
-        C -= w * m_rho * vec4(grad_poly6(r, r2), lapl_poly6(r2));
-    }
+    for (int k = 0; k < STENCIL; ++k)           // unrolled, as particle_density's
+        for (int j = 0; j < STENCIL; ++j)
+            for (int i = 0; i < STENCIL; ++i) {
+                ivec3 cell = stencil_cell_at(t, ivec3(i, j, k));
+                float w = t.wx[i] * t.wy[j] * t.wz[k];
+                vec3 r = cell_center(cell) - p;
+                float r2 = dot(r, r);
+                F.xyz += w * (m_rho * pair_pressure(own_splat_pressure(cell, pressure_i), pressure_i, r2))
+                       * grad_pressure(r, sqrt(r2));
+                C -= w * m_rho * vec4(grad_poly6(r, r2), lapl_poly6(r2));
+            }
     C.w += m_rho * lapl_poly6(0.0);
 }
 

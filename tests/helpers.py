@@ -74,12 +74,26 @@ def lapl_visc(r, h):
     return 45 / (math.pi * h ** 6) * (h - r) if r <= h else 0.0
 
 
-SAMPLING_KERNELS = [("exact", "spiky"), ("cubic", "wendland")]   # (sampling, pressure_kernel) pairs to test
+SAMPLING_KERNELS = [("exact", "spiky"), ("cubic", "wendland"), ("cubic6", "wendland")]   # (sampling, pressure_kernel) pairs to test
 
 
-def axis_weights_ref(f, cubic):
-    """Per-axis stencil weights: trilinear (1 - f, f) or Catmull-Rom's four."""
-    if not cubic:
+def keys_ref(s):
+    """Keys' six-point kernel u(s) of CONVENTIONS.md 'Sampling', for 0 <= s < 3."""
+    if s < 1:
+        return 4 / 3 * s ** 3 - 7 / 3 * s ** 2 + 1
+    if s < 2:
+        return -7 / 12 * s ** 3 + 3 * s ** 2 - 59 / 12 * s + 5 / 2
+    return 1 / 12 * s ** 3 - 2 / 3 * s ** 2 + 7 / 4 * s - 3 / 2
+
+
+STENCIL_LOW = {"exact": 0, "hardware": 0, "cubic": -1, "cubic6": -2}   # the lowest cell from i0
+
+
+def axis_weights_ref(f, sampling):
+    """Per-axis stencil weights: trilinear (1 - f, f), Catmull-Rom's four or Keys' six."""
+    if sampling == "cubic6":
+        return [np.vectorize(keys_ref)(np.abs(f - k)) for k in range(-2, 4)]
+    if sampling != "cubic":
         return [1 - f, f]
     return [(-f + 2 * f * f - f ** 3) / 2, (2 - 5 * f * f + 3 * f ** 3) / 2,
             (f + 4 * f * f - 3 * f ** 3) / 2, (f ** 3 - f * f) / 2]
@@ -88,14 +102,15 @@ def axis_weights_ref(f, cubic):
 def stencil_ref(P, p):
     """CONVENTIONS.md 'Sampling', one point, plain loops: [(weight, (i, j, k))]
     over the stencil's cells, indices clamped to the field grid."""
-    cubic = p.sampling == "cubic"
+    low = STENCIL_LOW[p.sampling]
     lo, wts = [], []
     for a in range(3):
         u = P[a] / p.dx - 0.5 + p.field_margin
         i0 = math.floor(u)
-        # the cubic stencil is kept on the grid as a whole, trilinear clamps per cell
-        lo.append(min(max(i0 - 1, 0), p.field_grid[a] - 4) if cubic else i0)
-        wts.append(axis_weights_ref(u - i0, cubic))
+        w = axis_weights_ref(u - i0, p.sampling)
+        # a cubic stencil is kept on the grid as a whole, trilinear clamps per cell
+        lo.append(min(max(i0 + low, 0), p.field_grid[a] - len(w)) if low else i0)
+        wts.append(w)
     out = []
     for offs in np.ndindex(*(len(w) for w in wts)):
         wgt = wts[0][offs[0]] * wts[1][offs[1]] * wts[2][offs[2]]
@@ -105,7 +120,7 @@ def stencil_ref(P, p):
 
 
 def sample_ref(field, P, p):
-    """The field sampled at P by the spec's stencil (trilinear or cubic, as p says)."""
+    """The field sampled at P by the spec's stencil (trilinear, cubic or cubic6, as p says)."""
     return sum(w * field[i[2], i[1], i[0]] for w, i in stencil_ref(P, p))
 
 

@@ -17,14 +17,15 @@ from . import inputs
 from .errors import ParameterError
 
 INTEGRATORS = ("symplectic_euler", "verlet")
-SAMPLINGS = ("cubic", "exact", "hardware")
+SAMPLINGS = ("cubic6", "cubic", "exact", "hardware")
 PRESSURE_KERNELS = ("spiky", "wendland", "poly6")
 DENSITY_KERNELS = ("poly6", "wendland")
-# Cells of field grid beyond each face of the domain, at least: a particle on a
-# wall then has its whole sampling stencil (four cells per axis for cubic) on
-# cells that really hold the splatted sums, instead of clamped copies half a cell
-# inside. Params.field_margin is more where the solid lies in the margin.
-FIELD_MARGIN = 2
+# Cells of field grid beyond each face of the domain, at least, per sampling: a
+# particle on a wall then has its whole stencil (half of its 4 or 6 cells per axis
+# for cubic and cubic6, rounded up to an even count so the field grid stays a
+# multiple of 4) on cells that really hold the splatted sums, instead of clamped
+# copies half a cell inside. Params.field_margin is more where the solid lies in it.
+FIELD_MARGIN = {"cubic6": 4, "cubic": 2, "exact": 2, "hardware": 2}
 PRECISIONS = ("float32", "float16")
 WALL_FORCES = ("gradient", "solid")
 NO_SLIP = ("none", "floor", "all")
@@ -73,7 +74,7 @@ class Params:
     adaptive_dt: bool = False           # dt from the CFL bound of GPU-measured maxima, every 10 steps
     restitution: float = 0.3            # normal velocity kept after a wall hit
     integrator: str = "symplectic_euler"
-    sampling: str = "cubic"             # cubic: Catmull-Rom over 4^3 cells; exact: trilinear
+    sampling: str = "cubic6"            # cubic6: Keys' cubic convolution over 6^3 cells; cubic: Catmull-Rom, 4^3; exact: trilinear
                                         # texelFetch of 8 cells; hardware: bilinear texture()
     density_kernel: str = "wendland"    # W of the density (and the walls' and the solid's): Wendland C2,
                                         # whose gradient peaks at h / 4, inside the spacing, so its own
@@ -192,12 +193,13 @@ class Params:
 
     @property
     def field_margin(self) -> int:
-        """Field cells beyond each face of the box: FIELD_MARGIN, and with solid walls
+        """Field cells beyond each face of the box: FIELD_MARGIN[sampling], and with solid walls
         at least h, so that the frozen solid behind a face is as deep as a kernel
         reaches into it (even, so that the field grid stays a multiple of 4)."""
+        margin = FIELD_MARGIN[self.sampling]
         if not self.solid_walls:
-            return FIELD_MARGIN
-        return max(FIELD_MARGIN, 2 * math.ceil(self.h / self.dx / 2 - 1e-9))
+            return margin
+        return max(margin, 2 * math.ceil(self.h / self.dx / 2 - 1e-9))
 
     @property
     def field_grid(self) -> tuple:

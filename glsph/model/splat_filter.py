@@ -48,6 +48,13 @@ def stencil_weight_function(sampling):
             return np.where(t < 1, 1.5 * t ** 3 - 2.5 * t ** 2 + 1,
                             np.where(t < 2, -0.5 * t ** 3 + 2.5 * t ** 2 - 4 * t + 2, 0.0))
         return catmull_rom, 2
+    if sampling == "cubic6":
+        def keys(t):
+            t = np.abs(t)
+            return np.where(t < 1, (4 / 3 * t - 7 / 3) * t * t + 1,
+                            np.where(t < 2, ((-7 / 12 * t + 3) * t - 59 / 12) * t + 2.5,
+                                     np.where(t < 3, ((t / 12 - 2 / 3) * t + 1.75) * t - 1.5, 0.0)))
+        return keys, 3
     return (lambda t: np.clip(1.0 - np.abs(t), 0.0, None)), 1
 
 

@@ -80,7 +80,7 @@ reaches through the box's floor or ceiling (a base standing on the floor),
 the part the box already counts is taken out. A radial face is taken as the
 whole cylinder it lies on (cylinder_profiles, a 3-D quadrature per face).
 A cell inside an obstacle's solid is sampled by the particles next to it (a
-cubic stencil reaches two cells into a wall), so it takes its nearest open
+stencil reaches two or three cells into a wall), so it takes its nearest open
 face's field continued into the solid, D_w = 2 f(0) - f(e) and G = g(e) n at
 depth e, once where two solids overlap: in the tank with a ring standing in it
 the liquid's kinetic energy then fell from 0.08 to 0.04 J/kg over 1.5 s, where

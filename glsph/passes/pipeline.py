@@ -175,6 +175,7 @@ class Pipeline:
     def _flags(self) -> dict:
         p = self.params
         flags = {"SAMPLING_HARDWARE": p.sampling == "hardware", "SAMPLING_CUBIC": p.sampling == "cubic",
+                 "SAMPLING_CUBIC6": p.sampling == "cubic6",
                  "PRESSURE_WENDLAND": p.pressure_kernel == "wendland", "PRESSURE_POLY6": p.pressure_kernel == "poly6",
                  "DENSITY_WENDLAND": p.density_kernel == "wendland", "SPLAT_FILTER": p.splat_filter,
                  "SELF_CORRECTION": p.self_correction, "CLAMP_PRESSURE": p.clamp_pressure, "HAS_REPULSION": p.repulsion > 0,

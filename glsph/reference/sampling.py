@@ -2,7 +2,8 @@
 
 Trilinear (S = 2 cells per axis) for sampling "exact" and "hardware" (the
 hardware filter only changes the GPU's rounding), Catmull-Rom (S = 4) for
-"cubic"; also the stencil itself, which the self correction needs.
+"cubic", Keys' six-point cubic convolution (S = 6) for "cubic6"; also the
+stencil itself, which the self correction needs.
 """
 from __future__ import annotations
 
@@ -11,8 +12,27 @@ import numpy as np
 from ..model.kernels import kernel_constants
 
 
+# Keys' six-point kernel at |s| cells from a node, for |s| < 1, < 2, < 3, and its slope
+# there (a cubic per piece: it reproduces cubics, so its error falls as dx^4).
+_KEYS = (np.array([4 / 3, -7 / 3, 0.0, 1.0]), np.array([-7 / 12, 3.0, -59 / 12, 2.5]),
+         np.array([1 / 12, -2 / 3, 7 / 4, -1.5]))
+# node k = -2 .. 3 of the stencil lies at s = f - k: its piece and the sign of s
+_KEYS_NODES = ((2, 2.0, 1.0), (1, 1.0, 1.0), (0, 0.0, 1.0), (0, 1.0, -1.0), (1, 2.0, -1.0), (2, 3.0, -1.0))
+
+
+def _keys(f, slope):
+    out = []
+    for piece, c, sign in _KEYS_NODES:
+        s = c + sign * f
+        coef = np.polyder(_KEYS[piece]) if slope else _KEYS[piece]
+        out.append(np.polyval(coef, s) * (sign if slope else 1.0))
+    return np.stack(out, axis=-1)
+
+
 def axis_weights(f, params):
     """Per-axis weights (N, 3, S) of the sampling stencil at fractions f (N, 3)."""
+    if params.sampling == "cubic6":
+        return _keys(f, slope=False)
     if params.sampling != "cubic":
         return np.stack([1.0 - f, f], axis=-1)
     f2, f3 = f * f, f * f * f
@@ -21,6 +41,8 @@ def axis_weights(f, params):
 
 def axis_derivatives(f, params):
     """d/df of axis_weights (N, 3, S): what the gradient of a sampled field needs."""
+    if params.sampling == "cubic6":
+        return _keys(f, slope=True)
     if params.sampling != "cubic":
         return np.stack([-np.ones_like(f), np.ones_like(f)], axis=-1)
     f2 = f * f
@@ -36,7 +58,7 @@ def _offsets(S):
 def corners(points, params):
     """The sampling stencil of each point: field cell indices (N, S^3, 3) as (i, j, k),
     kept on the field grid, and weights (N, S^3), exactly as CONVENTIONS.md
-    'Sampling' (S = 2 trilinear, 4 Catmull-Rom); corner c has offsets
+    'Sampling' (S = 2 trilinear, 4 Catmull-Rom, 6 Keys); corner c has offsets
     (c % S, (c // S) % S, c // S^2) from the stencil's lowest cell."""
     n = np.array(params.field_grid)
     u = points / params.dx - 0.5 + params.field_margin
@@ -45,8 +67,8 @@ def corners(points, params):
     wa = axis_weights(f, params)                  # (N, 3, S)
     S = wa.shape[-1]
     base = i0.astype(np.int64) - (S // 2 - 1)
-    if S == 4:                                    # the cubic stencil moves as a whole
-        base = np.clip(base, 0, n - 4)
+    if S > 2:                                     # a cubic stencil moves as a whole
+        base = np.clip(base, 0, n - S)
     offs = _offsets(S)
     idx = np.clip(base[:, None, :] + offs[None], 0, n - 1)
     w = wa[:, 0, offs[:, 0]] * wa[:, 1, offs[:, 1]] * wa[:, 2, offs[:, 2]]

@@ -34,7 +34,7 @@ def test_broken_shader_names_file_and_line(ctx, tmp_path, monkeypatch):
     assert ">    4 | float g() { return undefined_name; }" in message
 
 
-VARIANTS = [{}, {"sampling": "hardware"}, {"integrator": "verlet"}, {"clamp_pressure": True},
+VARIANTS = [{}, {"sampling": "hardware"}, {"sampling": "cubic"}, {"integrator": "verlet"}, {"clamp_pressure": True},
             {"scheme": "paper"}, {"scheme": "paper", "integrator": "verlet"},
             {"surface_tension": 0.0, "viscosity": 0.0}, {"self_correction": False}, {"precision": "float16"}]
 

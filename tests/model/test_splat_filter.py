@@ -12,21 +12,20 @@ import pytest
 from glsph import Params
 from glsph.model.kernels import kernel_constants, w_of
 from glsph.model.splat_filter import w_splat
-from tests.helpers import axis_weights_ref
+from tests.helpers import STENCIL_LOW, axis_weights_ref
 
 # rms over radii of the mean reading's error, filtered over plain
-RESIDUAL = {"cubic": 0.13, "exact": 0.15}   # measured 0.10 and 0.09 (one Van Cittert step: 0.15 and 0.29)
+RESIDUAL = {"cubic6": 0.13, "cubic": 0.13, "exact": 0.15}   # measured 0.10, 0.10 and 0.09 (one Van Cittert step,
+# cubic and exact: 0.15 and 0.29)
 
 
 def mean_reading(params, kernel, r, rng, samples=8000):
     """Mean over random grid offsets and directions of sum_c w_c(reader) kernel(|x_c - source|)."""
-    cubic = params.sampling == "cubic"
     d = rng.normal(size=(samples, 3))
     d *= r / np.linalg.norm(d, axis=1, keepdims=True)
     reader = rng.uniform(0.0, 1.0, (samples, 3))             # in cells, within the reader's cell
-    lo = -1 if cubic else 0
-    offs = np.arange(lo, lo + (4 if cubic else 2))
-    wts = np.stack(axis_weights_ref(reader, cubic), axis=-1)  # (samples, 3, S)
+    wts = np.stack(axis_weights_ref(reader, params.sampling), axis=-1)  # (samples, 3, S)
+    offs = STENCIL_LOW[params.sampling] + np.arange(wts.shape[-1])
     total = np.zeros(samples)
     for i, a in enumerate(offs):
         for j, b in enumerate(offs):
@@ -38,7 +37,7 @@ def mean_reading(params, kernel, r, rng, samples=8000):
     return float(total.mean())
 
 
-@pytest.mark.parametrize("sampling", ["cubic", "exact"])
+@pytest.mark.parametrize("sampling", ["cubic6", "cubic", "exact"])
 def test_a_pair_reads_the_kernel_on_average(sampling):
     # the dam break's resolution: Wendland C2, h = 3.2 cells, neighbours from about 0.3 h out
     params = Params.create(n=32, h=0.1, density_kernel="wendland", sampling=sampling)

@@ -5,7 +5,8 @@ in the field's margin, and by the cup's floor and its annular wall, against the
 kernels summed by the midpoint rule over the solid within h of the cell: a cube
 of Q^3 points around it, the solid tested point by point. Nothing of
 glsph.model.walls is used but the field itself. Field cell (i, j, k) has its centre at
-((i, j, k) - FIELD_MARGIN + 0.5) dx (walls without the solid: the least margin).
+((i, j, k) - M + 0.5) dx, M = FIELD_MARGIN of the default sampling (walls without the solid:
+the least margin).
 The solid is the continuum here (wall_layers = False); tests/model/test_wall_layers.py
 checks the layers' correction on top of it.
 """
@@ -15,10 +16,11 @@ import pytest
 from glsph import ParameterError, Params
 from glsph.model.kernels import kernel_constants
 from glsph.model.obstacles import cup
-from glsph.model.params import FIELD_MARGIN as M
+from glsph.model.params import FIELD_MARGIN
 from glsph.model.walls import wall_field
 
 Q = 128          # quadrature points per axis across 2h
+M = FIELD_MARGIN[Params().sampling]
 
 
 def kernels(p, u):
@@ -132,15 +134,17 @@ def test_cup_floor_and_wall_match_the_quadrature(density):
         check(p, W, cell, solid, scale)
 
 
-@pytest.mark.parametrize("h_cells, margin", [(2.0, 2), (3.2, 4), (4.0, 4), (6.4, 8)])
-def test_the_frozen_solid_is_as_deep_as_a_kernel_reaches(h_cells, margin):
+@pytest.mark.parametrize("h_cells, sampling, margin", [(2.0, "cubic", 2), (2.0, "cubic6", 4), (3.2, "cubic", 4),
+                                                       (4.0, "cubic6", 4), (6.4, "cubic6", 8)])
+def test_the_frozen_solid_is_as_deep_as_a_kernel_reaches(h_cells, sampling, margin):
     """With wall_force = "solid" every cell within h of a point in the box that lies
     beyond a face is a solid cell of the field grid: the margin is the smallest even
-    number of cells >= h / dx (2 at least); without the solid it stays FIELD_MARGIN."""
+    number of cells >= h / dx, and at least the sampling's own (FIELD_MARGIN: 2 for Catmull-Rom,
+    4 for the six-point stencil); without the solid it stays FIELD_MARGIN."""
     p = Params.create(grid=(16, 16, 16), domain=(1.0, 1.0, 1.0), h=h_cells / 16, walls=True,
-                      wall_force="solid")
+                      wall_force="solid", sampling=sampling)
     assert p.field_margin == margin
-    assert p.replace(wall_force="gradient").field_margin == M
+    assert p.replace(wall_force="gradient").field_margin == FIELD_MARGIN[sampling]
     W = wall_field(p)
     centres = (np.indices(p.field_grid[::-1]).reshape(3, -1)[::-1].T - margin + 0.5) * p.dx
     outside = ((centres < 0) | (centres > 1.0)).any(axis=1)

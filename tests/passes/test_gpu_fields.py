@@ -140,14 +140,14 @@ def test_wrong_layout_is_caught(ctx, rng, monkeypatch, broken):
 
 
 def test_non_cubic_grid_fields(ctx, rng):
-    """A long tank: 64 x 16 x 24 cells; with the margin the field is 68 x 20 x 28
-    (seven slice groups, tiles 68 x 20 in a 3 x 3 atlas)."""
+    """A long tank: 64 x 16 x 24 cells; with the six-point stencil's margin of 4 cells the
+    field is 72 x 24 x 32 (eight slice groups, tiles 72 x 24 in a 3 x 3 atlas)."""
     params = cloud_params(n=None, grid=(64, 16, 24), domain=(2.0, 0.5, 0.75), h=0.125,
                           mass=2e-4 * 0.125 ** 3 / 0.2 ** 3)
     x = rng.uniform((0.0, 0.0, 0.0), (2.0, 0.5, 0.75), (500, 3))
     v = rng.normal(0.0, 0.3, x.shape)
     sim = make_sim(params, x, v)
-    assert sim.pipeline.layout.size == (3 * 68, 3 * 20)
+    assert sim.pipeline.layout.size == (3 * 72, 3 * 24)
     check_fields(sim, x, v)
 
 

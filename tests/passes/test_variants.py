@@ -92,10 +92,10 @@ def test_compiled_out_terms_equal_zero_coefficient(ctx, rng, term):
         assert rel_err(b[k], a[k]) < TOL, k
 
 
-@pytest.mark.parametrize("sampling", ["exact", "cubic"])
+@pytest.mark.parametrize("sampling", ["exact", "cubic", "cubic6"])
 def test_mask_shades_only_sampled_cells(ctx, rng, sampling):
     """With the mask the force pass leaves every cell no particle samples at
-    zero, and the sampled cells (the stencil: 2 or 4 per axis) hold the full
+    zero, and the sampled cells (the stencil: 2, 4 or 6 per axis) hold the full
     field's values."""
     x, v = sparse_cloud(rng)
     sim = make_sim(cloud_params(n=32, surface_tension=0.0, sampling=sampling), x, v)
@@ -103,7 +103,7 @@ def test_mask_shades_only_sampled_cells(ctx, rng, sampling):
     step.run_fields(sim.pipeline)                      # the step's own passes: masked
     masked = sim.pipeline.force_atlas.read()
     n = sim.params.field_grid[0]
-    width = 4 if sampling == "cubic" else 2
+    width = {"cubic": 4, "cubic6": 6}.get(sampling, 2)
     lo = np.floor(x / sim.params.dx - 0.5 + sim.params.field_margin).astype(int) - (width // 2 - 1)
     sampled = np.zeros((n, n, n), bool)
     for c in np.ndindex(width, width, width):

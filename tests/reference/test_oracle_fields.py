@@ -177,7 +177,8 @@ def test_grid_fields_match_brute_force(monkeypatch, self_correction, clamp, sche
             A[idx][:3] += m / (2 * rj) * grad_pk(p)(rv, h)
 
     D_o = oracle.density(x, None, p)
-    assert D_o.shape == (20, 16, 12) == tuple(reversed(p.field_grid))
+    m2 = 2 * p.field_margin                   # the sampling's margin: 2 cells (4 for cubic6)
+    assert D_o.shape == (16 + m2, 12 + m2, 8 + m2) == tuple(reversed(p.field_grid))
     np.testing.assert_allclose(D_o, D, rtol=1e-12, atol=1e-12 * D.max())
     np.testing.assert_allclose(oracle.particle_density(D_o, x, p), rho, rtol=1e-12)
     np.testing.assert_allclose(oracle.color(x, None, D_o, p), C, rtol=1e-10, atol=1e-10 * np.abs(C).max())
@@ -252,7 +253,7 @@ def test_sampling_clamps_beyond_the_margin():
     np.testing.assert_allclose(oracle.sample(field, pts, p), want, rtol=1e-13)
 
 
-@pytest.mark.parametrize("sampling", ["exact", "cubic"])
+@pytest.mark.parametrize("sampling", ["exact", "cubic", "cubic6"])
 def test_sample_gradient_is_the_derivative_of_the_sampling(sampling):
     """grad S(P) against central differences of S itself (the energy lab's exact wall
     gradient); a wrong derivative weight is off by O(1), the differences by 1e-8."""

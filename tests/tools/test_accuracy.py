@@ -23,7 +23,7 @@ SHIPPED = {"cup": "cup_direct_1800.npz", "tank": "tank_direct_300.npz", "pool": 
 # density by 0.1% of rho_0 (a tenth of the 1% compression a weakly compressible
 # liquid is allowed), particles on the walls included. The mean error (net) may be
 # a third of the RMS bound: a bias that large would drift a liquid at rest.
-# Measured with the defaults (Catmull-Rom, Wendland, the wall force grad D_w, llvmpipe
+# Measured on the paper's model (Catmull-Rom, poly6's density, the wall force grad D_w, llvmpipe
 # float32): cup 0.061 / 0.005 g RMS at 32^3 / 64^3 (wall band 0.079 / 0.006 g), tank
 # 0.051 / 0.0062 g; density 0.049% / 0.005% (cup), 0.037% / 0.005% (tank). With the
 # GPU's pressure force scaled by 0.9 the cup reads 0.117 / 0.124 g RMS and a net 0.092 /
@@ -37,10 +37,11 @@ def _bounds(n):
             "density_rms": DENSITY, "density_rms_wall": DENSITY}
 
 
-# The pool is the liquid model's tank at 2.4 spacings, settled by the direct sums. On its own 32^3
-# grid (6.4 cells per h) the GPU is 0.27 g RMS and 0.14% from them, over the goal (0.15 g and
-# 0.10% with the splat filter), so it is held only at 64^3 (12.8 cells per h: 0.019 g, 0.010%).
-BOUNDS = {(state, n): _bounds(n) for state in ("cup", "tank") for n in (32, 64)} | {("pool", 64): _bounds(64)}
+# The pool is the liquid model's tank at 2.4 spacings, settled by the direct sums, read back by
+# the defaults' six-point stencil. On its own 32^3 grid (6.4 cells per h) the GPU is 0.089 g RMS
+# (walls 0.078 g) and 0.043% from them; by Catmull-Rom it was 0.27 g and 0.14%, over the goal.
+# At 64^3 (12.8 cells per h) it is within the 64^3 bound.
+BOUNDS = {(state, n): _bounds(n) for state in ("cup", "tank", "pool") for n in (32, 64)}
 COUNTS = {"cup": 2400, "tank": 2400, "pool": 864}
 
 

@@ -20,8 +20,11 @@ from .dambreak import DAMBREAK_COARSE_GRID, dambreak_spec
 # The column at rest stands on the dam break's grid before, 3.2 cells per h, where its studies and
 # bounds were measured: that scene's h, mass and dt, its splat filter and its settled column, and
 # Müller's pair force: that grid does not resolve the short-range part, which at 1e-4 took the
-# column from 2.3e-4 g a of kinetic energy after 0.1 s (at 1e-5) to 7.5e-3
-COLUMN_PARAMS = {"h": 0.02, "mass": (0.1 / 12) ** 3, "dt": 1.5e-4, "splat_filter": True, "repulsion": 0.0}
+# column from 2.3e-4 g a of kinetic energy after 0.1 s (at 1e-5) to 7.5e-3. It is read back by
+# Catmull-Rom, as it was settled: by the six-point stencil the settled column is off balance on
+# that grid (7.5e-4 g a after 0.1 s)
+COLUMN_PARAMS = {"h": 0.02, "mass": (0.1 / 12) ** 3, "dt": 1.5e-4, "splat_filter": True, "repulsion": 0.0,
+                 "sampling": "cubic"}
 
 
 def rest_column_spec(width=0.1, **params):
