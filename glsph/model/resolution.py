@@ -24,9 +24,10 @@ from .errors import ParameterError
 from .kernels import kernel_constants, w_of
 
 H_PER_SPACING = 2.4
-# On the liquid pool that the direct sums settled, the GPU's force is 0.27 g RMS from theirs at
-# 6.4 cells per h, 0.12 g at 8 and 0.02 g at 12.8 (docs/accuracy.md); 8 cells per h doubles
-# the step (the cup at 80^3 against 64^3: 2.0x), and the main job's 3 minutes with it.
+# On the liquid pool that the direct sums settled, the GPU's force is 0.089 g RMS from theirs at
+# 6.4 cells per h, 0.033 g at 8 and 0.004 g at 12.8 by the six-point stencil (Catmull-Rom: 0.27,
+# 0.12, 0.02; docs/accuracy.md); 8 cells per h doubles the step (the cup at 80^3 against 64^3:
+# 2.0x), and the main job's 3 minutes with it.
 CELLS_PER_H = 6.4
 # h / s from which a column at rest pairs (scripts/regime.py). With Müller's pair force: none of
 # its particles at 2.0 and 2.4 spacings, 7.8% at 3 within 0.2 s, GPU and direct sums alike, 25%
