@@ -74,8 +74,9 @@ class Params:
     adaptive_dt: bool = False           # dt from the CFL bound of GPU-measured maxima, every 10 steps
     restitution: float = 0.3            # normal velocity kept after a wall hit
     integrator: str = "symplectic_euler"
-    sampling: str = "cubic6"            # cubic6: Keys' cubic convolution over 6^3 cells; cubic: Catmull-Rom, 4^3; exact: trilinear
-                                        # texelFetch of 8 cells; hardware: bilinear texture()
+    sampling: str = "cubic6"            # cubic6: Keys' cubic convolution over 6^3 cells; cubic:
+                                        # Catmull-Rom over 4^3; exact: trilinear texelFetch of 8
+                                        # cells; hardware: bilinear texture()
     density_kernel: str = "wendland"    # W of the density (and the walls' and the solid's): Wendland C2,
                                         # whose gradient peaks at h / 4, inside the spacing, so its own
                                         # pressure gradient does not pair particles, or Müller's poly6

@@ -33,6 +33,7 @@ import functools
 import numpy as np
 
 from .kernels import kernel_constants, w_of
+from .stencils import keys
 
 SPLAT_DEGREE = 8            # K in q = r / h: within 5e-4 W(0) of the quadrature's K, at r = 0 (10: 7e-5, and slower)
 VAN_CITTERT_STEPS = 2       # the module's docstring gives 1, 2 and 3 steps' errors
@@ -49,11 +50,6 @@ def stencil_weight_function(sampling):
                             np.where(t < 2, -0.5 * t ** 3 + 2.5 * t ** 2 - 4 * t + 2, 0.0))
         return catmull_rom, 2
     if sampling == "cubic6":
-        def keys(t):
-            t = np.abs(t)
-            return np.where(t < 1, (4 / 3 * t - 7 / 3) * t * t + 1,
-                            np.where(t < 2, ((-7 / 12 * t + 3) * t - 59 / 12) * t + 2.5,
-                                     np.where(t < 3, ((t / 12 - 2 / 3) * t + 1.75) * t - 1.5, 0.0)))
         return keys, 3
     return (lambda t: np.clip(1.0 - np.abs(t), 0.0, None)), 1
 

@@ -10,23 +10,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.kernels import kernel_constants
-
-
-# Keys' six-point kernel at |s| cells from a node, for |s| < 1, < 2, < 3, and its slope
-# there (a cubic per piece: it reproduces cubics, so its error falls as dx^4).
-_KEYS = (np.array([4 / 3, -7 / 3, 0.0, 1.0]), np.array([-7 / 12, 3.0, -59 / 12, 2.5]),
-         np.array([1 / 12, -2 / 3, 7 / 4, -1.5]))
-# node k = -2 .. 3 of the stencil lies at s = f - k: its piece and the sign of s
-_KEYS_NODES = ((2, 2.0, 1.0), (1, 1.0, 1.0), (0, 0.0, 1.0), (0, 1.0, -1.0), (1, 2.0, -1.0), (2, 3.0, -1.0))
+from ..model.stencils import keys, keys_slope
 
 
 def _keys(f, slope):
-    out = []
-    for piece, c, sign in _KEYS_NODES:
-        s = c + sign * f
-        coef = np.polyder(_KEYS[piece]) if slope else _KEYS[piece]
-        out.append(np.polyval(coef, s) * (sign if slope else 1.0))
-    return np.stack(out, axis=-1)
+    """Keys' weights (or their d/df) at the six nodes k = -2 .. 3, at s = f - k from f."""
+    s = f[..., None] - np.arange(-2, 4)
+    return keys_slope(s) if slope else keys(s)
 
 
 def axis_weights(f, params):
