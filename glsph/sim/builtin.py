@@ -22,9 +22,9 @@ FLOOR_FRICTION = {"no_slip": "floor", "skin_friction": 0.004}
 # Kolb & Cuntz's cup as published: Müller's poly6 density at h = 6.25 spacings, the walls' whole
 # gradient force from a continuous solid, a numerical viscosity (about 0.025 h c) that keeps the
 # large kernel from churning, and Müller's pair force with no short-range repulsion; in the liquid
-# model's terms, the paper's own choices; read back by Catmull-Rom, which is the closer beside the
-# continuous solid's field (the cup settled by the direct sums: 0.061 g RMS, 0.19 g by cubic6;
-# docs/accuracy.md)
+# model's terms, the paper's own choices; read back by Catmull-Rom, as the paper's figures and the
+# bench were measured (the six-point stencil would read the cup closer: 0.026 against 0.061 g RMS
+# at 32^3 on the state the direct sums settled; docs/accuracy.md)
 PAPER_MODEL = {"density_kernel": "poly6", "wall_force": "gradient", "repulsion": 0.0, "wall_layers": False,
                "sampling": "cubic"}
 
