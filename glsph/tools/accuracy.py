@@ -49,9 +49,7 @@ STANDARD_G = 9.80665            # the unit of force per mass where a scene has n
 WALL_BAND = 0.25                # "near a wall": within 0.25 h of a wall (0.05 at h = 0.2)
 FORCE_TERMS = (("pressure", "pressure_force"), ("viscosity", "viscosity_force"),
                ("surface", "surface_force"))
-# Params fields that change only the GPU's approximation, not the direct sums' particle sums
-# (with walls on, the direct sums read the static wall field by `sampling` too; a settled state
-# is kept across it, and measure() always computes the direct sums at the params it is given)
+# The GPU's approximation, kept out of a direct-sum state's key (`sampling` also reads the wall field)
 GPU_ONLY = frozenset({"precision", "sampling", "self_correction", "splat_filter", "adaptive_dt"})
 SEED = 20050104
 # direct-sum steps: the cup pours for about 1.3 s (870 steps); at 900 steps its liquid still
