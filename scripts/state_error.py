@@ -21,14 +21,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from glsph.tools import accuracy  # noqa: E402
 
 GOAL_G, GOAL_DENSITY = 0.15, 0.001      # near rest, the bounds of tests/tools/test_accuracy.py at 32^3
-SAMPLING_NAMES = {"cubic6": "six-point (cubic6)", "cubic": "Catmull-Rom (cubic)", "exact": "trilinear (exact)",
-                  "hardware": "hardware bilinear"}
 
 
 def plot(rows, note, path):
     """Force (g RMS) and density (% rho_0 RMS) error against cells per h, a line per sampling."""
     from glsph.tools.plot import Axes, limits
-    from glsph.tools.validation.plots import WALL_COLORS, image, legend
+    from glsph.tools.validation.plots import SAMPLING_NAMES, WALL_COLORS, image, legend
     img = image(1100, 460)
     colors = [WALL_COLORS["gpu"], WALL_COLORS["gpu_slip"], WALL_COLORS["gpu_noslip"], WALL_COLORS["direct"]]
     samplings = list(dict.fromkeys(r["sampling"] for r in rows))

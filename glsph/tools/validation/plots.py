@@ -249,7 +249,8 @@ def plot_rest(runs, path):
     img.save(path)
 
 
-SAMPLING_NAMES = {"cubic": "Catmull-Rom (cubic)", "exact": "trilinear (exact)"}
+SAMPLING_NAMES = {"cubic6": "six-point (cubic6)", "cubic": "Catmull-Rom (cubic)", "exact": "trilinear (exact)",
+                  "hardware": "hardware bilinear"}
 
 
 def plot_reading(curves, path):
